@@ -1,0 +1,1 @@
+"""ROS 2 glue shared by the gt-fdi nodes, and the record, replay and doctor_probe tools."""

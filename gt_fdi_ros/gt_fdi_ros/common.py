@@ -1,0 +1,206 @@
+"""Pieces every gt-fdi node uses: QoS profiles, parameter declaration with descriptors and
+validation, a small /diagnostics publisher, and a clean spin/shutdown wrapper.
+
+diagnostic_updater is not available as a wheel, so :class:`Diagnostics` publishes
+``diagnostic_msgs/DiagnosticArray`` itself, at about 1 Hz, from a status callback.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import sys
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+# Contract topics (relative names, so a graph can be pushed into a namespace).
+MEASUREMENTS = "gt/measurements"
+FAULT_TRUTH = "gt/fault_truth"
+RESIDUALS = "fdi/residuals"
+FAULT = "fdi/fault"
+
+#: Data topics: reliable, keep_last 50 (DESIGN §4: keep_last >= 50 for measurements).
+DATA_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=50,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
+OK, WARN, ERROR, STALE = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR,
+                          DiagnosticStatus.STALE)
+
+
+@dataclass
+class Param:
+    """A parameter to declare: default value, description and optional constraints.
+
+    ``low``/``high`` become a descriptor range (numbers); ``choices`` is checked on set;
+    ``check`` is an extra validator returning an error string or None.
+    """
+
+    default: Any
+    description: str
+    low: float | None = None
+    high: float | None = None
+    choices: Iterable[Any] | None = None
+    read_only: bool = False
+    check: Callable[[Any], str | None] | None = None
+
+    def descriptor(self, name: str) -> ParameterDescriptor:
+        d = ParameterDescriptor(name=name, description=self.description, read_only=self.read_only)
+        if self.choices is not None:
+            d.additional_constraints = "one of: " + ", ".join(map(str, self.choices))
+        if self.low is not None and self.high is not None:
+            if isinstance(self.default, bool):
+                pass
+            elif isinstance(self.default, int):
+                d.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high),
+                                                step=0)]
+            elif isinstance(self.default, float):
+                d.floating_point_range = [FloatingPointRange(from_value=float(self.low),
+                                                             to_value=float(self.high), step=0.0)]
+        return d
+
+    def validate(self, name: str, value: Any) -> str | None:
+        """Return why ``value`` is not acceptable for parameter ``name``, or None."""
+        if isinstance(value, float) and not math.isfinite(value):
+            return f"{name} must be finite, got {value}"
+        if self.choices is not None and value not in tuple(self.choices):
+            return f"{name} must be one of {', '.join(map(str, self.choices))}; got {value!r}"
+        if self.low is not None and isinstance(value, int | float) and value < self.low:
+            return f"{name} must be >= {self.low}; got {value}"
+        if self.high is not None and isinstance(value, int | float) and value > self.high:
+            return f"{name} must be <= {self.high}; got {value}"
+        if self.check is not None:
+            return self.check(value)
+        return None
+
+
+def declare_parameters(node: Node, params: dict[str, Param],
+                       on_change: Callable[[dict[str, Any]], str | None] | None = None
+                       ) -> dict[str, Any]:
+    """Declare ``params`` on ``node`` and return their validated start values.
+
+    A start value that fails validation (e.g. from a params file) is reported and replaced by
+    the default, so the node still starts. Later changes are validated the same way: a bad
+    value is rejected with its reason; ``on_change`` receives the accepted new values and may
+    itself refuse them by returning a reason.
+    """
+    values: dict[str, Any] = {}
+    for name, p in params.items():
+        value = node.declare_parameter(name, p.default, p.descriptor(name)).value
+        why = p.validate(name, value)
+        if why:
+            node.get_logger().error(f"invalid parameter at start: {why}; using default "
+                                    f"{p.default!r}")
+            node.set_parameters([rclpy.parameter.Parameter(name, value=p.default)])
+            value = p.default
+        values[name] = value
+
+    def _on_set(changes) -> SetParametersResult:
+        accepted: dict[str, Any] = {}
+        for c in changes:
+            p = params.get(c.name)
+            if p is None:
+                continue
+            why = p.validate(c.name, c.value)
+            if why:
+                node.get_logger().warning(f"rejected parameter change: {why}")
+                return SetParametersResult(successful=False, reason=why)
+            accepted[c.name] = c.value
+        if accepted and on_change is not None:
+            why = on_change(accepted)
+            if why:
+                node.get_logger().warning(f"rejected parameter change: {why}")
+                return SetParametersResult(successful=False, reason=why)
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(_on_set)
+    return values
+
+
+class Diagnostics:
+    """Publish one ``DiagnosticStatus`` on ``/diagnostics`` about once per ``period`` seconds.
+
+    ``status()`` must return ``(level, message, {key: value})``. Problems reported with
+    :meth:`problem` are logged at once and shown (with their count) in the next status.
+    """
+
+    def __init__(self, node: Node, status: Callable[[], tuple[int, str, dict[str, Any]]],
+                 *, hardware_id: str = "", period: float = 1.0) -> None:
+        self._node = node
+        self._status = status
+        self._hardware_id = hardware_id
+        self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._timer = node.create_timer(period, self.publish)
+        self.last_problem = ""
+        self.problems = 0
+
+    def problem(self, text: str) -> None:
+        """Log a problem with an input (bad message, bad parameter) and count it."""
+        self.problems += 1
+        self.last_problem = text
+        self._node.get_logger().warning(text, throttle_duration_sec=1.0)
+
+    def publish(self) -> None:
+        try:
+            level, message, values = self._status()
+        except Exception as exc:  # a status bug must not kill the node
+            level, message, values = ERROR, f"status failed: {exc}", {}
+        if self.problems:
+            values = dict(values, problems=self.problems, last_problem=self.last_problem)
+        st = DiagnosticStatus(
+            level=level,
+            name=f"{self._node.get_fully_qualified_name()}",
+            message=message,
+            hardware_id=self._hardware_id,
+            values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()],
+        )
+        arr = DiagnosticArray(status=[st])
+        arr.header.stamp = self._node.get_clock().now().to_msg()
+        self._pub.publish(arr)
+
+
+def stamp_to_ns(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
+    """Init rclpy, spin the node from ``factory`` until SIGINT/SIGTERM, shut down cleanly.
+
+    A node that refuses to start (raises ``ValueError``/``OSError`` from its constructor, e.g.
+    a missing model file) exits with status 2 and one clear message.
+    """
+    rclpy.init(args=args if args is not None else sys.argv)
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    executor = SingleThreadedExecutor()
+    node = None
+    try:
+        node = factory()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, OSError) as exc:
+        print(f"refusing to start: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,24 @@
+from setuptools import find_packages, setup
+
+PACKAGE = "gt_fdi_ros"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml", "README.md"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="gt-fdi maintainers",
+    maintainer_email="maintainers@gt-fdi.invalid",
+    description="ROS 2 glue shared by the gt-fdi nodes, and the record/replay/doctor tools.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "doctor_probe = gt_fdi_ros.doctor_probe:main",
+        ],
+    },
+)

@@ -1,0 +1,15 @@
+# Residuals r = y - y_hat of the predictor bank, with the threshold bands
+# mu +/- beta*sigma learned on fault-free data. Array order: qoc, toc, pocc, pccb.
+# Each element is in the unit of its output: [N*m], [K], [Pa], [Pa].
+
+std_msgs/Header header   # stamp of the measurement the residuals belong to
+uint64 sample            # sample index of that measurement
+
+float64[4] residual      # measured minus predicted output [unit of the output]
+float64[4] lower         # lower threshold, mu - beta*sigma [unit of the output]
+float64[4] upper         # upper threshold, mu + beta*sigma [unit of the output]
+bool[4] alarm            # residual outside its band
+bool fault_detected      # detector decision for this sample (any alarm, after the detection rule)
+bool ready               # false while the delay lines fill, after a gap, or on a rejected sample
+float64 beta             # threshold width factor in use [1]
+string mode              # prediction mode: "one_step" or "free_run"

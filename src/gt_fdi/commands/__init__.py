@@ -1,0 +1,1 @@
+"""Sub-commands of ``gt-fdi``; see :mod:`gt_fdi.cli` for the registration contract."""

@@ -27,8 +27,7 @@ def main() -> int:
     _say(True, "rclpy import", f"ros-rclpy {md.version('ros-rclpy')} "
          f"({os.path.dirname(rclpy.__file__)})")
     try:
-        from gt_fdi_msgs.msg import (FaultIsolation, FaultTruth, GasTurbineMeasurement,
-                                     Residuals)
+        from gt_fdi_msgs.msg import FaultIsolation, FaultTruth, GasTurbineMeasurement, Residuals
         _say(True, "gt_fdi_msgs import", "GasTurbineMeasurement, FaultTruth, Residuals, "
              "FaultIsolation")
     except Exception as exc:

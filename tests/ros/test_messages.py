@@ -8,7 +8,7 @@ from pathlib import Path
 
 HERE = Path(__file__).parent
 sys.path.insert(0, str(HERE))
-from msg_samples import samples, same  # noqa: E402
+from msg_samples import same, samples  # noqa: E402
 
 
 def _subscribe_all(ros, node):
@@ -20,8 +20,9 @@ def _subscribe_all(ros, node):
 
 
 def test_fault_constants_match_core():
-    import gt_fdi
     from gt_fdi_msgs.msg import FaultIsolation, FaultTruth
+
+    import gt_fdi
 
     for cls in (FaultTruth, FaultIsolation):
         assert (cls.NONE, cls.COMPRESSOR_CONTAMINATION, cls.THERMOCOUPLE_DRIFT,

@@ -1,0 +1,114 @@
+"""Online residual generation for one turbine: predictor bank + threshold band + detector.
+
+This is the whole per-message computation of ``fdi_residual_node`` (the node only converts
+messages), and the same object produces residuals offline, so evaluation and the node agree.
+
+Per sample: a measurement with a non-finite or physically impossible value never enters the
+delay lines (the step is returned not ready, reason "rejected"); a jump in the sample index
+resets the delay lines (reason "gap") and they refill before alarms resume.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gt_fdi import INPUTS, OUTPUTS
+from gt_fdi.detect import DetectionRule, Detector, ThresholdBand
+
+#: Physically possible range of every signal (SI units); outside it a sample is rejected.
+PLAUSIBLE = {
+    "av": (0.0, np.pi / 2),      # rad, butterfly valve
+    "ff": (0.0, 10.0),           # kg/s
+    "qoc": (0.0, 1.0e5),         # N m
+    "toc": (200.0, 1500.0),      # K
+    "pocc": (1.0e4, 1.0e7),      # Pa
+    "pccb": (1.0e4, 1.0e7),      # Pa
+}
+_LO = np.array([PLAUSIBLE[n][0] for n in INPUTS + OUTPUTS])
+_HI = np.array([PLAUSIBLE[n][1] for n in INPUTS + OUTPUTS])
+
+
+def implausible(values: np.ndarray) -> str | None:
+    """Why a measurement vector (av, ff, qoc, toc, pocc, pccb) is unusable, or None."""
+    v = np.asarray(values, float)
+    names = INPUTS + OUTPUTS
+    for i, x in enumerate(v):
+        if not np.isfinite(x):
+            return f"{names[i]} is {x}"
+        if not (_LO[i] <= x <= _HI[i]):
+            return f"{names[i]} = {x:g} outside [{_LO[i]:g}, {_HI[i]:g}]"
+    return None
+
+
+@dataclass
+class ResidualStep:
+    sample: int
+    residual: np.ndarray
+    alarm: np.ndarray
+    detected: bool
+    ready: bool
+    reason: str = ""  # "", "filling", "gap", "rejected: ..."
+
+
+@dataclass
+class Counters:
+    processed: int = 0
+    rejected: int = 0
+    gaps: int = 0
+    alarms: int = 0
+    detections: int = 0
+    extra: dict = field(default_factory=dict)
+
+
+class ResidualGenerator:
+    """Streaming residuals r = y - y_hat with alarms, for one turbine."""
+
+    def __init__(self, bank, band: ThresholdBand, rule: DetectionRule | None = None) -> None:
+        if bank.n_outputs != len(band.mu):
+            raise ValueError(f"bank has {bank.n_outputs} outputs but the band has "
+                             f"{len(band.mu)}")
+        self.bank, self.band = bank, band
+        self.detector = Detector(rule)
+        self.last_sample: int | None = None
+        self.count = Counters()
+
+    def set_beta(self, beta: float) -> None:
+        self.band = self.band.with_beta(beta)
+
+    def reset(self) -> None:
+        self.bank.reset()
+        self.detector.reset()
+        self.last_sample = None
+
+    def push(self, sample: int, values: np.ndarray) -> ResidualStep:
+        """One measurement (av, ff, qoc, toc, pocc, pccb) at index ``sample``."""
+        n = len(OUTPUTS)
+        nan = np.full(n, np.nan)
+        no = np.zeros(n, bool)
+        why = implausible(values)
+        if why:
+            self.count.rejected += 1
+            # the bad sample leaves a hole: the next good one starts a fresh delay line
+            self.reset()
+            return ResidualStep(sample, nan, no, False, False, f"rejected: {why}")
+        reason = ""
+        if self.last_sample is not None and sample != self.last_sample + 1:
+            self.count.gaps += 1
+            self.reset()
+            reason = "gap"
+        self.last_sample = sample
+        v = np.asarray(values, float)
+        u, y = v[: len(INPUTS)], v[len(INPUTS):]
+        yhat, ready = self.bank.push(u, y)
+        self.count.processed += 1
+        if not ready:
+            self.detector.push(False, False)
+            return ResidualStep(sample, nan, no, False, False, reason or "filling")
+        r = y - yhat
+        alarm = self.band.alarms(r)
+        detected = self.detector.push(bool(alarm.any()), True)
+        self.count.alarms += int(alarm.any())
+        self.count.detections += int(detected)
+        return ResidualStep(sample, r, alarm, detected, True, reason)

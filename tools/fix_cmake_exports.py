@@ -18,7 +18,8 @@ import sysconfig
 from pathlib import Path
 
 BUILD_PREFIX = r"/opt/python/cp3\d+-cp3\d+"
-NUMPY_INCLUDE = re.compile(BUILD_PREFIX + r"/lib/python3\.\d+/site-packages/numpy/(?:_?core)/include")
+NUMPY_INCLUDE = re.compile(
+    BUILD_PREFIX + r"/lib/python3\.\d+/site-packages/numpy/(?:_?core)/include")
 PY_INCLUDE = re.compile(BUILD_PREFIX + r"/include/python3\.\d+")
 ANY_LEFT = re.compile(BUILD_PREFIX + r"[^;\"\s)]*")
 
@@ -47,7 +48,8 @@ def main(argv: list[str]) -> int:
             path.write_text(new, encoding="utf-8", errors="surrogateescape")
             changed += 1
         leftovers += [f"{path}: {m}" for m in ANY_LEFT.findall(new)]
-    print(f"fix_cmake_exports: {changed} file(s) rewritten (python {py_include}, numpy {np_include})")
+    print(f"fix_cmake_exports: {changed} file(s) rewritten "
+          f"(python {py_include}, numpy {np_include})")
     if leftovers:
         print("fix_cmake_exports: build-machine paths left that this script does not know:",
               *leftovers, sep="\n  ", file=sys.stderr)

@@ -16,6 +16,7 @@ from gt_fdi import __version__
 # Sub-command modules, in the order ``--help`` lists them.
 COMMANDS = (
     "gt_fdi.commands.doctor",
+    "gt_fdi.commands.simulate",
 )
 
 

@@ -1,0 +1,301 @@
+"""Simulator API: run a scenario block-wise (fast path) or sample by sample (live node).
+
+Time convention: row k is the plant at t_k = k Ts; av[k] is held over [t_k, t_k+1).  So every
+output at sample k depends on av up to k-1 (one-sample input delay), while ff[k] is measured at
+the same instant as the outputs.
+"""
+
+from __future__ import annotations
+
+import csv
+import functools
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gt_fdi import NONE, SAMPLE_TIME
+from gt_fdi.plant import kernel as K
+from gt_fdi.plant.faults import FaultSchedule, fault_code
+from gt_fdi.plant.parameters import DEFAULT, PlantParameters, derive
+from gt_fdi.plant.profiles import rng_streams, valve_profile
+from gt_fdi.scenario import Scenario
+
+MEASUREMENTS = ("av", "ff", "qoc", "toc", "pocc", "pccb")
+# state columns: kernel outputs after the 6 measurements; the true valve angle is av_true
+STATE = tuple("av_true" if n == "av" else n for n in K.OUTPUT_FIELDS[6:])
+
+UNITS = {
+    "sample": "-", "t": "s", "fault": "-", "fault_size": "x nominal",
+    "av": "rad", "ff": "kg/s", "qoc": "N m", "toc": "K", "pocc": "Pa", "pccb": "Pa",
+    "av_true": "rad", "omega": "rad/s", "n": "-", "wc": "kg/s", "wb": "kg/s", "wcc": "kg/s",
+    "wt": "kg/s", "wv": "kg/s", "wf": "kg/s", "wf_dem": "kg/s", "t1": "K", "t2": "K",
+    "t3": "K", "t4": "K", "p1": "Pa", "p2": "Pa", "p3": "Pa", "p4": "Pa", "pc": "W",
+    "pt": "W", "ploss": "W", "q": "W", "domega": "rad/s^2", "qc": "N m", "sm": "-",
+    "eta_c": "-", "eta_t": "-", "phi": "-", "toc_sensor": "K", "drift": "K", "t4t": "K",
+    "wleak": "kg/s", "area": "m^2", "xi": "kg/s", "m3": "kg", "stuck": "-",
+}
+NOISE_CHUNK = 4096
+
+
+class PlantEnvelopeError(RuntimeError):
+    """The plant left its valid envelope; the run stopped before publishing bad samples.
+
+    ``sample``: interval in which the violation happened; ``variable``, ``value``, ``limit``;
+    ``result``: the valid samples 0 .. sample-1 (a :class:`RunResult`, possibly empty).
+    """
+
+    def __init__(self, sample: int, code: int, value: float, limit: float,
+                 result: RunResult | None = None, context: str = "") -> None:
+        variable, what = K.VIOLATIONS.get(code, ("?", f"violation code {code}"))
+        self.sample, self.code, self.variable = sample, code, variable
+        self.value, self.limit, self.result = value, limit, result
+        where = context or f"at sample {sample} (t = {sample * SAMPLE_TIME:.2f} s)"
+        super().__init__(
+            f"plant left its envelope {where}: "
+            f"{variable} = {value:.6g}, limit {limit:.6g} ({what})"
+        )
+
+
+@dataclass
+class RunResult:
+    """All signals of one run, one row per sample.
+
+    ``columns`` maps names to arrays: sample, t, fault, fault_size, the six measurements
+    (av, ff, qoc, toc, pocc, pccb) and the true internal state (:data:`STATE`).
+    """
+
+    name: str
+    columns: dict[str, np.ndarray]
+    error: PlantEnvelopeError | None = field(default=None, repr=False)
+
+    def __len__(self) -> int:
+        return len(self.columns["sample"])
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        return self.columns[key]
+
+    @property
+    def measurements(self) -> np.ndarray:
+        """(N, 6) in the order av, ff, qoc, toc, pocc, pccb."""
+        return np.column_stack([self.columns[k] for k in MEASUREMENTS])
+
+    @property
+    def outputs(self) -> np.ndarray:
+        """(N, 4) monitored outputs qoc, toc, pocc, pccb."""
+        return self.measurements[:, 2:]
+
+    @property
+    def fault(self) -> np.ndarray:
+        return self.columns["fault"]
+
+    @property
+    def fault_size(self) -> np.ndarray:
+        return self.columns["fault_size"]
+
+    @property
+    def state(self) -> dict[str, np.ndarray]:
+        return {k: self.columns[k] for k in STATE}
+
+    def to_csv(self, path: str | Path) -> None:
+        """CSV with a header row ``name[unit]``; one row per sample."""
+        names = list(self.columns)
+        with Path(path).open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow([f"{n}[{UNITS.get(n, '-')}]" for n in names])
+            data = np.column_stack([self.columns[n].astype(np.float64) for n in names])
+            ints = {i for i, n in enumerate(names) if n in ("sample", "fault")}
+            for row in data:
+                w.writerow([str(int(v)) if i in ints else repr(float(v))
+                            for i, v in enumerate(row)])
+
+    def to_npz(self, path: str | Path) -> None:
+        """Compressed numpy archive of every column (plus ``units``)."""
+        np.savez_compressed(path, **self.columns,
+                            units=np.array([f"{k}:{UNITS.get(k, '-')}" for k in self.columns]))
+
+    def save(self, path: str | Path) -> None:
+        """``.npz`` -> numpy archive, anything else -> CSV."""
+        (self.to_npz if str(path).endswith(".npz") else self.to_csv)(path)
+
+
+def _params_for(scenario: Scenario, noise: bool) -> PlantParameters:
+    p = DEFAULT.with_(**scenario.plant) if scenario.plant else DEFAULT
+    scale = scenario.noise.scale if (noise and scenario.noise.enabled) else 0.0
+    return p.with_(noise_scale=scale)
+
+
+@functools.lru_cache(maxsize=256)
+def steady_state(av: float, params: PlantParameters = DEFAULT) -> tuple[np.ndarray, float]:
+    """Settled fault-free, noise-free state at valve angle ``av`` (rad) -> (x, wf_dem).
+
+    Starts at the design point, ramps the valve to ``av`` over 40 s and holds it for 100 s.
+    Raises PlantEnvelopeError when ``av`` cannot be reached inside the envelope.
+    """
+    kern, d = derive(params.with_(noise_scale=0.0))
+    kp = K.make_params(kern)
+    x = np.zeros(K.NX)
+    x[:7] = [d["omega"], d["p2"], d["p3"], d["m3"], d["p4"], d["wf"], d["wf"]]
+    x[8:] = [d["t2"], d["p3"], d["p2"], d["torque"]]
+    wf = np.array([d["wf"]])
+    prof = np.concatenate([np.linspace(params.av_d, av, 500), np.full(1250, av)])
+    n = len(prof)
+    rows, _, err = K.run_block(kp, x, prof, np.zeros((n, 4)), np.zeros((n, 6)), wf)
+    if rows < n:
+        raise PlantEnvelopeError(0, int(err[0]), err[1], err[2], context=(
+            f"before sample 0: no steady state at the initial valve angle {av:.4g} rad "
+            f"(useful range 0.95-1.50 rad)"))
+    x.setflags(write=False)
+    return x, float(wf[0])
+
+
+class _NoiseStream:
+    """Sequential standard-normal rows drawn in fixed chunks (block and step runs agree)."""
+
+    def __init__(self, rng: np.random.Generator | None) -> None:
+        self.rng, self.buf, self.pos = rng, np.zeros((0, 6)), 0
+
+    def take(self, n: int) -> np.ndarray:
+        if self.rng is None:
+            return np.zeros((n, 6))
+        out = np.empty((n, 6))
+        i = 0
+        while i < n:
+            if self.pos >= len(self.buf):
+                self.buf, self.pos = self.rng.standard_normal((NOISE_CHUNK, 6)), 0
+            m = min(n - i, len(self.buf) - self.pos)
+            out[i:i + m] = self.buf[self.pos:self.pos + m]
+            i, self.pos = i + m, self.pos + m
+        return out
+
+
+class Simulator:
+    """Sample-by-sample or block-wise simulation of one scenario.
+
+    ``noise`` switches sensor noise (only if the scenario also enables it); ``fault=False``
+    ignores the scenario's fault.  Faults can be injected or cleared mid-run with
+    :meth:`set_fault` / :meth:`clear_fault`.  Beyond the scenario duration the valve angle
+    holds its last value unless ``step(av=...)`` overrides it.
+    """
+
+    def __init__(self, scenario: Scenario, *, noise: bool = True, fault: bool = True,
+                 params: PlantParameters | None = None) -> None:
+        self.scenario = scenario
+        self.params = params if params is not None else _params_for(scenario, noise)
+        self.noise_on = noise and scenario.noise.enabled and self.params.noise_scale > 0
+        prof_rng, noise_rng = rng_streams(scenario.seed)
+        self.av_profile = valve_profile(scenario.profile, scenario.duration, prof_rng)
+        self._noise = _NoiseStream(noise_rng if self.noise_on else None)
+        kern, self.design = derive(self.params)
+        self._kp = K.make_params(kern)
+        f = scenario.fault
+        self.schedule = FaultSchedule(f.code, f.size, f.inception, f.ramp) if (
+            fault and f.code != NONE) else FaultSchedule()
+        x0, wf0 = steady_state(float(self.av_profile[0]), self.params.with_(noise_scale=0.0))
+        self._x = np.array(x0)
+        self._wf = np.array([wf0])
+        self.sample = 0
+        self.failed: PlantEnvelopeError | None = None
+
+    # ---------------------------------------------------------------- faults
+
+    def set_fault(self, fault: int | str, size: float = 1.0, inception: int | None = None,
+                  ramp: int = 0) -> None:
+        """Inject a fault (replacing any other): ramp from ``inception`` (default: now)."""
+        code = fault_code(fault)
+        k0 = self.sample if inception is None else int(inception)
+        if size < 0 or ramp < 0:
+            raise ValueError("fault size and ramp must be >= 0")
+        self.schedule = FaultSchedule(code, float(size), k0, int(ramp))
+
+    def clear_fault(self) -> None:
+        """Remove the fault from the current sample on (severity 0, truth NONE)."""
+        s = self.schedule
+        if s.code != NONE and (s.cleared_at is None or s.cleared_at > self.sample):
+            s.cleared_at = max(self.sample, s.inception)
+            if s.cleared_at == s.inception:
+                self.schedule = FaultSchedule()
+
+    # ---------------------------------------------------------------- stepping
+
+    @property
+    def remaining(self) -> int:
+        return max(0, self.scenario.duration - self.sample)
+
+    def _av(self, k0: int, n: int) -> np.ndarray:
+        prof = self.av_profile
+        idx = np.minimum(np.arange(k0, k0 + n), len(prof) - 1)
+        return prof[idx]
+
+    def _advance(self, av: np.ndarray) -> RunResult:
+        if self.failed is not None:
+            raise RuntimeError(f"simulator stopped after an envelope violation: {self.failed}")
+        n, k0 = len(av), self.sample
+        faults = self.schedule.matrix(k0, n)
+        noise = self._noise.take(n)
+        rows, out, err = K.run_block(self._kp, self._x, av, faults, noise, self._wf)
+        res = self._result(out[:rows], k0)
+        self.sample += rows
+        if rows < n:
+            self.failed = PlantEnvelopeError(k0 + rows, int(err[0]), err[1], err[2], res)
+            res.error = self.failed
+            raise self.failed
+        return res
+
+    def _result(self, out: np.ndarray, k0: int) -> RunResult:
+        n = len(out)
+        cols: dict[str, np.ndarray] = {
+            "sample": np.arange(k0, k0 + n, dtype=np.int64),
+            "t": np.arange(k0, k0 + n) * self.params.ts,
+            "fault": self.schedule.active(k0, n),
+            "fault_size": self.schedule.severity(k0, n),
+        }
+        for i, name in enumerate(MEASUREMENTS):
+            cols[name] = out[:, i].copy()
+        for i, name in enumerate(STATE):
+            cols[name] = out[:, 6 + i].copy()
+        return RunResult(self.scenario.name, cols)
+
+    def step(self, av: float | None = None) -> dict[str, float]:
+        """Publish sample ``self.sample`` and advance one sample time (valve angle ``av`` in
+        rad overrides the profile).  Returns every column of that sample as a dict."""
+        a = self._av(self.sample, 1) if av is None else np.array([float(av)])
+        res = self._advance(a)
+        return {k: (int(v[0]) if k in ("sample", "fault") else float(v[0]))
+                for k, v in res.columns.items()}
+
+    def run(self, n: int | None = None) -> RunResult:
+        """Advance ``n`` samples (default: to the end of the scenario) in one kernel call."""
+        n = self.remaining if n is None else int(n)
+        return self._advance(self._av(self.sample, n))
+
+
+def simulate(scenario: Scenario, noise: bool = True, fault: bool = True) -> RunResult:
+    """Whole run of a scenario.  ``simulate(s, fault=False, noise=False)`` equals
+    ``simulate(s.twin())``: the fault-free, noise-free twin ("perfect-model bound")."""
+    return Simulator(scenario, noise=noise, fault=fault).run()
+
+
+def simulate_batch(scenarios: Sequence[Scenario], noise: bool = True) -> list[RunResult]:
+    """Several runs in one C call (same duration and plant parameters required; otherwise
+    they are run one after the other).  Results equal :func:`simulate` run by run."""
+    sims = [Simulator(s, noise=noise) for s in scenarios]
+    same = len({(s.scenario.duration, s.params.with_(noise_scale=0.0)) for s in sims}) == 1
+    if not sims or not same or len({s.params.noise_scale for s in sims}) != 1:
+        return [s.run() for s in sims]
+    n = sims[0].remaining
+    x = np.ascontiguousarray(np.stack([s._x for s in sims]))
+    av = np.ascontiguousarray(np.stack([s._av(0, n) for s in sims]))
+    faults = np.ascontiguousarray(np.stack([s.schedule.matrix(0, n) for s in sims]))
+    noise_arr = np.ascontiguousarray(np.stack([s._noise.take(n) for s in sims]))
+    wf = np.ascontiguousarray(np.concatenate([s._wf for s in sims]))
+    status, out, err = K.run_batch(sims[0]._kp, x, av, faults, noise_arr, wf)
+    results = []
+    for i, s in enumerate(sims):
+        rows = int(status[i])
+        res = s._result(out[i, :rows], 0)
+        if rows < n:
+            res.error = PlantEnvelopeError(rows, int(err[i, 0]), err[i, 1], err[i, 2], res)
+        results.append(res)
+    return results

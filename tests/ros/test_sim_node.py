@@ -1,0 +1,122 @@
+"""gt_sim_node: in-process at faster than real time with /clock, live fault injection,
+parameter validation, and the installed executable publishing at 12.5 Hz."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from gt_fdi_msgs.msg import FaultTruth, GasTurbineMeasurement
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from gt_fdi import THERMOCOUPLE_DRIFT, ament
+from gt_fdi.plant import simulate
+from gt_fdi.scenario import builtin_dir, load_scenario
+from gt_sim_node.node import GtSimNode
+
+QOS = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def _sim(ros, **params):
+    overrides = [Parameter(k, value=v) for k, v in params.items()]
+    return ros.add(GtSimNode(context=ros.context, namespace=ros.ns,
+                             parameter_overrides=overrides))
+
+
+def _listen(ros, node):
+    meas, truth, clock = [], [], []
+    node.create_subscription(GasTurbineMeasurement, "gt/measurements", meas.append, QOS)
+    node.create_subscription(FaultTruth, "gt/fault_truth", truth.append, QOS)
+    node.create_subscription(Clock, "/clock", clock.append, QOS)
+    return meas, truth, clock
+
+
+def test_fast_run_with_clock_matches_the_core_simulator(ros):
+    scen = str(builtin_dir() / "f2_nominal.toml")
+    listener = ros.node("listener")
+    meas, truth, clock = _listen(ros, listener)
+    sim = _sim(ros, scenario=scen, speed=50.0)
+    assert ros.spin_until(lambda: len(meas) >= 400, timeout=60)
+    sim.timer.cancel()
+    ros.spin_for(0.2)
+    k = [m.sample for m in meas]
+    assert k == list(range(len(k))), "samples must arrive in order without loss"
+    ref = simulate(load_scenario(scen)).measurements[: len(meas)]
+    got = np.array([[m.av, m.ff, m.qoc, m.toc, m.pocc, m.pccb] for m in meas])
+    np.testing.assert_array_equal(got, ref)
+    # /clock carries the header stamps: start + k * 80 ms
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in meas]
+    assert np.all(np.diff(stamps) == 80_000_000)
+    cl = [c.clock.sec * 10**9 + c.clock.nanosec for c in clock]
+    assert cl and set(cl) <= set(stamps)
+    assert [t.sample for t in truth[:len(meas)]] == k[: len(truth)]
+    assert all(t.fault == 0 for t in truth if t.sample < 250)
+    assert all(t.fault == THERMOCOUPLE_DRIFT and 0 < t.severity <= 1 for t in truth
+               if t.sample > 250)
+
+
+def test_live_fault_injection_and_clearing_show_in_truth(ros):
+    listener = ros.node("listener")
+    _, truth, _ = _listen(ros, listener)
+    sim = _sim(ros, scenario=str(builtin_dir() / "fault_free.toml"), speed=50.0)
+    assert ros.spin_until(lambda: len(truth) >= 50, timeout=30)
+    assert all(t.fault == 0 for t in truth)
+    res = sim.set_parameters([Parameter("fault", value="f3"), Parameter("ramp", value=20)])
+    assert all(r.successful for r in res)
+    k_inj = sim.sim.sample
+    assert ros.spin_until(lambda: truth[-1].sample > k_inj + 40, timeout=30)
+    after = [t for t in truth if t.sample > k_inj + 25]
+    assert after and all(t.fault == 3 and t.severity == 1.0 and t.inception == k_inj
+                         for t in after)
+    assert sim.set_parameters([Parameter("fault", value="none")])[0].successful
+    k_clr = sim.sim.sample
+    assert ros.spin_until(lambda: truth[-1].sample > k_clr + 5, timeout=30)
+    assert all(t.fault == 0 for t in truth if t.sample >= k_clr)
+
+
+def test_invalid_parameters_are_rejected_and_the_node_keeps_running(ros):
+    listener = ros.node("listener")
+    meas, _, _ = _listen(ros, listener)
+    sim = _sim(ros, speed=50.0)
+    bad = {"fault": "f9", "size": 50.0, "ramp": -5}
+    for name, value in bad.items():
+        r = sim.set_parameters([Parameter(name, value=value)])[0]
+        assert not r.successful and name in r.reason, (name, r.reason)
+    r = sim.set_parameters([Parameter("speed", value=2.0)])[0]
+    assert not r.successful and "read-only" in r.reason
+    n = len(meas)
+    assert ros.spin_until(lambda: len(meas) > n + 20, timeout=30)
+
+
+def test_bad_scenario_file_refuses_to_start_naming_the_field(tmp_path, procs):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "x"\nseed = 1\nduration = 100\n[profile]\ntype = "constant"\n'
+                   'value = 1.1\n[fault]\ntype = "f7"\n')
+    exe = ament.resolve_executable("gt_sim_node", "gt_sim_node")
+    p = procs.start([exe, "--ros-args", "-p", f"scenario:={bad}"])
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 2
+    assert "fault.type" in err and "refusing to start" in err
+
+
+def test_installed_executable_publishes_at_12_5_hz(ros, procs):
+    exe = ament.resolve_executable("gt_sim_node", "gt_sim_node")
+    listener = ros.node("listener")
+    arrivals = []
+    listener.create_subscription(GasTurbineMeasurement, "gt/measurements",
+                                 lambda m: arrivals.append((time.monotonic(), m.sample,
+                                                            m.header.stamp)), QOS)
+    p = procs.start([exe, "--ros-args", "-r", f"__ns:={ros.ns}"])
+    assert ros.spin_until(lambda: len(arrivals) >= 5 or p.poll() is not None, timeout=60), \
+        "no measurement from the installed gt_sim_node"
+    assert p.poll() is None, p.stderr.read()
+    first = len(arrivals)
+    ros.spin_until(lambda: len(arrivals) >= first + 50, timeout=20)
+    window = arrivals[first:]
+    rate = (len(window) - 1) / (window[-1][0] - window[0][0])
+    assert abs(rate - 12.5) / 12.5 < 0.02, f"measured {rate:.3f} Hz"
+    samples = [a[1] for a in arrivals]
+    assert samples == list(range(samples[0], samples[0] + len(samples)))
+    assert procs.stop(p) == 0, "gt_sim_node must exit 0 on SIGINT"

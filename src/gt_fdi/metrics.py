@@ -1,5 +1,7 @@
 """Detection and isolation metrics of the evaluation protocol (DESIGN §7).
 
+The isolation confusion matrix (paper Table 6) is :func:`gt_fdi.isolate.confusion_matrix`.
+
 All functions take per-sample arrays of one run indexed by sample number k, with ``ready``
 marking the samples the residual node could evaluate; not-ready samples are ignored.
 """
@@ -65,18 +67,3 @@ def isolation_metrics(isolated: np.ndarray, truth: int, detected: np.ndarray,
     else:
         stays = int((k0 or 0) + (wrong[-1] + 1 if len(wrong) else 0))
     return {"isolation_accuracy": acc, "isolated_fault": held, "correct_from": stays}
-
-
-def confusion_matrix(actual: np.ndarray, predicted: np.ndarray,
-                     classes: tuple[int, ...] = (1, 2, 3, 4)) -> np.ndarray:
-    """Rows = actual, columns = predicted, in % of the row (NaN rows with no pattern)."""
-    a, p = np.asarray(actual, int), np.asarray(predicted, int)
-    m = np.zeros((len(classes), len(classes)))
-    for i, c in enumerate(classes):
-        row = p[a == c]
-        if len(row) == 0:
-            m[i] = np.nan
-            continue
-        for j, d in enumerate(classes):
-            m[i, j] = 100.0 * np.mean(row == d)
-    return m

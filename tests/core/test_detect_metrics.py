@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from gt_fdi.detect import DetectionRule, ThresholdBand
-from gt_fdi.metrics import confusion_matrix, detection_metrics, isolation_metrics
+from gt_fdi.metrics import detection_metrics, isolation_metrics
 
 
 def test_band_alarm_rate_matches_beta_on_gaussian_residuals():
@@ -53,12 +53,9 @@ def test_detection_metrics_follow_the_protocol():
     assert detection_metrics(np.zeros(100, bool), 50)["delay"] is None
 
 
-def test_isolation_metrics_and_confusion_rows():
+def test_isolation_metrics():
     iso = np.array([0, 0, 4, 1, 1, 4, 1, 1, 1, 1])
     det = iso != 0
     m = isolation_metrics(iso, 1, det, k0=2)
     assert m["isolation_accuracy"] == pytest.approx(6 / 8)
     assert m["isolated_fault"] == 1 and m["correct_from"] == 6
-    cm = confusion_matrix([1, 1, 2, 2, 3, 4], [1, 4, 2, 2, 3, 4])
-    np.testing.assert_allclose(cm[0], [50, 0, 0, 50])
-    np.testing.assert_allclose(cm.sum(axis=1), 100)

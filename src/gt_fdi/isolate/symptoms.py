@@ -1,0 +1,221 @@
+"""Analytical symptoms from residuals (the paper's Sec. III-B and Sec. IV, actuator fault).
+
+The paper obtains symptoms as the changes of the residuals with respect to their fault-free
+("normal") values, and for the fuel actuator fault, whose effect the governor hides in steady
+state, it takes absolute values of the residuals and post-filters them. This module builds one
+symptom vector that serves all four faults:
+
+Definition
+----------
+With the fault-free residual statistics of the threshold stage (mean ``mu``, standard
+deviation ``sigma``, the same numbers as the band ``mu +- beta*sigma`` of the paper's Eq. 3),
+each residual ``r_i(k)`` is first normalised to its change from the normal value,
+
+    z_i(k) = (r_i(k) - mu_i) / sigma_i                      (dimensionless, in sigmas)
+
+and two features per residual are formed, both by first-order low-pass post-filters
+``x(k) = x(k-1) + a (u(k) - x(k-1))`` with ``a = 1 - exp(-Ts / tau)``:
+
+* **signed change** ``s_i(k) = LPF_tau_s[z_i](k)`` -- keeps the sign, so it carries the
+  ``+ / - / 0`` fault signature (Table 5); default ``tau_s = 2.0 s`` (25 samples,
+  ``a = 0.0392``), which cuts white residual noise to 0.14 sigma;
+* **dynamic energy** ``e_i(k) = sqrt(LPF_tau_e[z_i**2](k)) - 1`` -- the post-filtered RMS of
+  the normalised change minus its fault-free value 1 (``E z**2 = 1`` by definition of
+  ``sigma``, so ``e ~ 0`` without a fault, with no assumption on the residual distribution).
+  It is the paper's "absolute value + post-filter" in RMS form: a fault that shows only in the
+  dynamics (f4, fuel actuator friction: no steady offset, larger transient residuals) raises
+  ``e`` while ``s`` stays near 0, whereas an offset fault raises both (``e ~ |s|``). Default
+  ``tau_e = 5.0 s`` (62.5 samples, ``a = 0.0159``): longer, because friction shows in bursts
+  at operating-point changes and the evidence must be held between them.
+
+The symptom vector is ``[s_qoc, s_toc, s_pocc, s_pccb, e_qoc, e_toc, e_pocc, e_pccb]``
+(:data:`SYMPTOM_NAMES`); ``energy=False`` keeps only the four signed changes.
+
+Filter state and gaps
+---------------------
+Both filters start in the fault-free state (``s = 0``, ``LPF[z**2] = 1``), at the start of a run
+and after every reset. A non-finite residual row (or a row marked invalid) resets the state and
+yields a NaN symptom row; the next valid sample starts again from the fault-free state. The
+batch function :func:`compute_symptoms` and the streaming :class:`SymptomFilter` implement the
+same recursion and agree to rounding.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from scipy.signal import lfilter
+
+from gt_fdi import OUTPUTS, SAMPLE_TIME
+
+__all__ = [
+    "SymptomConfig",
+    "SymptomFilter",
+    "compute_symptoms",
+    "symptom_names",
+    "SYMPTOM_NAMES",
+]
+
+SYMPTOM_NAMES = tuple(f"s_{o}" for o in OUTPUTS) + tuple(f"e_{o}" for o in OUTPUTS)
+
+
+@dataclass(frozen=True)
+class SymptomConfig:
+    """Post-filter settings of the symptoms (see the module docstring).
+
+    Attributes:
+        tau_signed: time constant of the signed-change low-pass filter, s.
+        tau_energy: time constant of the mean-square low-pass filter, s.
+        sample_time: residual sample time, s (DESIGN: 0.08 s).
+        energy: include the dynamic-energy features (8 symptoms instead of 4).
+    """
+
+    tau_signed: float = 2.0
+    tau_energy: float = 5.0
+    sample_time: float = SAMPLE_TIME
+    energy: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("tau_signed", "tau_energy", "sample_time"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ValueError(f"SymptomConfig.{name} must be a positive number, got {v!r}")
+
+    @property
+    def alpha_signed(self) -> float:
+        """Filter gain ``a = 1 - exp(-Ts/tau_signed)`` of the signed change."""
+        return 1.0 - math.exp(-self.sample_time / self.tau_signed)
+
+    @property
+    def alpha_energy(self) -> float:
+        """Filter gain ``a = 1 - exp(-Ts/tau_energy)`` of the mean square."""
+        return 1.0 - math.exp(-self.sample_time / self.tau_energy)
+
+    def n_symptoms(self, n_residuals: int = len(OUTPUTS)) -> int:
+        return 2 * n_residuals if self.energy else n_residuals
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> SymptomConfig:
+        return cls(**{k: d[k] for k in ("tau_signed", "tau_energy", "sample_time", "energy")})
+
+
+def symptom_names(config: SymptomConfig, outputs: tuple[str, ...] = OUTPUTS) -> tuple[str, ...]:
+    """Names of the symptom columns for ``config``."""
+    names = tuple(f"s_{o}" for o in outputs)
+    return names + tuple(f"e_{o}" for o in outputs) if config.energy else names
+
+
+def _check_stats(mu: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    mu = np.asarray(mu, dtype=np.float64).reshape(-1)
+    sigma = np.asarray(sigma, dtype=np.float64).reshape(-1)
+    if mu.shape != sigma.shape:
+        raise ValueError(f"mu {mu.shape} and sigma {sigma.shape} differ in shape")
+    if not (np.all(np.isfinite(mu)) and np.all(np.isfinite(sigma)) and np.all(sigma > 0)):
+        raise ValueError("mu must be finite and sigma finite and > 0")
+    return mu, sigma
+
+
+def _lowpass(u: np.ndarray, alpha: float, x0: float) -> np.ndarray:
+    """First-order low-pass along axis 0 from initial state ``x0`` (per column)."""
+    zi = np.full((1, u.shape[1]), (1.0 - alpha) * x0)
+    y, _ = lfilter([alpha], [1.0, alpha - 1.0], u, axis=0, zi=zi)
+    return y
+
+
+def compute_symptoms(
+    residuals: np.ndarray,
+    mu: np.ndarray,
+    sigma: np.ndarray,
+    config: SymptomConfig | None = None,
+    valid: np.ndarray | None = None,
+) -> np.ndarray:
+    """Symptoms of one run (batch form of :class:`SymptomFilter`).
+
+    Args:
+        residuals: ``(N, n)`` residuals ``r = y - yhat`` in physical units, columns in the order
+            of :data:`gt_fdi.OUTPUTS`.
+        mu, sigma: ``(n,)`` fault-free residual mean and standard deviation (threshold stage,
+            the paper's Eq. 3).
+        config: filter settings; defaults to ``SymptomConfig()``.
+        valid: optional ``(N,)`` bool; ``False`` rows (like non-finite rows) reset the filters
+            and give NaN symptoms.
+
+    Returns:
+        ``(N, 2n)`` symptoms ``[signed changes, dynamic energies]`` (``(N, n)`` without energy).
+    """
+    cfg = config or SymptomConfig()
+    mu, sigma = _check_stats(mu, sigma)
+    R = np.asarray(residuals, dtype=np.float64)
+    if R.ndim != 2 or R.shape[1] != mu.size:
+        raise ValueError(f"residuals must be (N, {mu.size}), got {R.shape}")
+    ok = np.all(np.isfinite(R), axis=1)
+    if valid is not None:
+        v = np.asarray(valid, dtype=bool).reshape(-1)
+        if v.shape != (R.shape[0],):
+            raise ValueError(f"valid must be ({R.shape[0]},), got {v.shape}")
+        ok &= v
+    out = np.full((R.shape[0], cfg.n_symptoms(mu.size)), np.nan)
+    n = mu.size
+    # contiguous valid segments each start from the fault-free state
+    edges = np.diff(np.concatenate([[0], ok.astype(np.int8), [0]]))
+    for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
+        z = (R[a:b] - mu) / sigma
+        out[a:b, :n] = _lowpass(z, cfg.alpha_signed, 0.0)
+        if cfg.energy:
+            ms = _lowpass(z * z, cfg.alpha_energy, 1.0)
+            out[a:b, n:] = np.sqrt(np.maximum(ms, 0.0)) - 1.0
+    return out
+
+
+class SymptomFilter:
+    """Streaming symptoms: ``push(r)`` per residual sample, same recursion as the batch form.
+
+    Args:
+        mu, sigma: ``(n,)`` fault-free residual mean and standard deviation.
+        config: filter settings; defaults to ``SymptomConfig()``.
+    """
+
+    def __init__(
+        self, mu: np.ndarray, sigma: np.ndarray, config: SymptomConfig | None = None
+    ) -> None:
+        self.config = config or SymptomConfig()
+        self.mu, self.sigma = _check_stats(mu, sigma)
+        self._a_s = self.config.alpha_signed
+        self._a_e = self.config.alpha_energy
+        self.n_samples = 0  #: valid samples since the last reset
+        self.reset()
+
+    @property
+    def n_symptoms(self) -> int:
+        return self.config.n_symptoms(self.mu.size)
+
+    def reset(self) -> None:
+        """Back to the fault-free state (start of a run, after a gap)."""
+        self._s = np.zeros(self.mu.size)
+        self._ms = np.ones(self.mu.size)
+        self.n_samples = 0
+
+    def push(self, residual: np.ndarray) -> np.ndarray:
+        """Filter one residual sample ``(n,)``; returns the symptom vector.
+
+        A non-finite residual resets the filters and returns a NaN vector.
+        """
+        r = np.asarray(residual, dtype=np.float64).reshape(-1)
+        if r.shape != self.mu.shape:
+            raise ValueError(f"residual must have shape {self.mu.shape}, got {r.shape}")
+        if not np.all(np.isfinite(r)):
+            self.reset()
+            return np.full(self.n_symptoms, np.nan)
+        z = (r - self.mu) / self.sigma
+        self._s = self._s + self._a_s * (z - self._s)
+        self.n_samples += 1
+        if not self.config.energy:
+            return self._s.copy()
+        self._ms = self._ms + self._a_e * (z * z - self._ms)
+        return np.concatenate([self._s, np.sqrt(np.maximum(self._ms, 0.0)) - 1.0])

@@ -1,0 +1,123 @@
+"""Symptoms (signed change + dynamic energy) and the signature table (Table 5)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gt_fdi import OUTPUTS
+from gt_fdi.isolate import (
+    MINUS,
+    PLUS,
+    ZERO,
+    LabelledRun,
+    SymptomConfig,
+    SymptomFilter,
+    compute_symptoms,
+    signature_table,
+)
+from gt_fdi.isolate.synthetic import MU, SIGMA, SIGNATURES, labelled_runs, synthetic_residual_run
+
+
+def test_streaming_equals_batch_with_gaps_and_invalid_rows():
+    r = synthetic_residual_run(1, seed=3, n=400)
+    R = r.residuals.copy()
+    R[120, 2] = np.nan  # a gap inside the run
+    valid = np.ones(len(R), bool)
+    valid[200:204] = False
+    S = compute_symptoms(R, MU, SIGMA, valid=valid)
+    f = SymptomFilter(MU, SIGMA)
+    rows = []
+    for k in range(len(R)):
+        if not valid[k]:
+            f.reset()
+            rows.append(np.full(8, np.nan))
+        else:
+            rows.append(f.push(R[k]))
+    S2 = np.array(rows)
+    np.testing.assert_array_equal(np.isnan(S), np.isnan(S2))
+    np.testing.assert_allclose(S[~np.isnan(S)], S2[~np.isnan(S2)], rtol=1e-12, atol=1e-12)
+    assert np.isnan(S[:5]).all() and np.isnan(S[120]).all() and np.isnan(S[200:204]).all()
+    # after each gap the filters restart from the fault-free state
+    z = (R[121] - MU) / SIGMA
+    a = SymptomConfig().alpha_signed
+    np.testing.assert_allclose(S[121, :4], a * z, rtol=1e-12)
+
+
+def test_filter_constants_and_step_response():
+    cfg = SymptomConfig(tau_signed=2.0, tau_energy=5.0, sample_time=0.08)
+    assert cfg.alpha_signed == pytest.approx(1 - math.exp(-0.04))
+    assert cfg.alpha_energy == pytest.approx(1 - math.exp(-0.016))
+    mu, sigma = np.zeros(4), np.ones(4) * 2.0
+    R = np.tile([6.0, 0.0, -6.0, 0.0], (400, 1))  # a +3 / -3 sigma step
+    S = compute_symptoms(R, mu, sigma, cfg)
+    k_tau = 25  # one time constant: 63 % of the step
+    assert S[k_tau - 1, 0] == pytest.approx(3.0 * (1 - math.exp(-1)), rel=1e-9)
+    np.testing.assert_allclose(S[-1, :4], [3.0, 0.0, -3.0, 0.0], atol=1e-6)
+    # energy: sqrt(LPF(z^2)) - 1 from the fault-free state LPF = 1, z^2 = 9 or 0
+    decay = (1 - cfg.alpha_energy) ** 400
+    ms = np.array([9.0, 0.0, 9.0, 0.0]) * (1 - decay) + decay
+    np.testing.assert_allclose(S[-1, 4:], np.sqrt(ms) - 1.0, rtol=1e-9)
+    assert compute_symptoms(R, mu, sigma, SymptomConfig(energy=False)).shape == (400, 4)
+
+
+def test_fault_free_symptoms_are_near_zero_and_f4_raises_only_energy():
+    free = synthetic_residual_run(0, seed=11, n=3000)
+    S0 = compute_symptoms(free.residuals, MU, SIGMA, valid=free.ready)[100:]
+    assert np.all(np.abs(S0[:, :4].mean(axis=0)) < 0.15)
+    assert np.all(np.abs(S0[:, 4:].mean(axis=0)) < 0.1)
+    f4 = synthetic_residual_run(4, seed=12, n=700, size=6.0)
+    S4 = compute_symptoms(f4.residuals, MU, SIGMA, valid=f4.ready)[500:]
+    e, s = S4[:, 4:].mean(axis=0), S4[:, :4].mean(axis=0)
+    assert e[0] > 1.0 and e[2] > 1.0  # qoc, pocc dynamics grew
+    assert abs(e[1]) < 0.2 and abs(e[3]) < 0.2
+    assert np.all(np.abs(s) < 1.0)  # no mean shift
+
+
+def test_bad_inputs_are_rejected():
+    with pytest.raises(ValueError, match="sigma"):
+        compute_symptoms(np.zeros((3, 4)), np.zeros(4), np.array([1, 0, 1, 1.0]))
+    with pytest.raises(ValueError, match="residuals"):
+        compute_symptoms(np.zeros((3, 3)), np.zeros(4), np.ones(4))
+    with pytest.raises(ValueError, match="tau_signed"):
+        SymptomConfig(tau_signed=0.0)
+    f = SymptomFilter(np.zeros(4), np.ones(4))
+    f.push(np.ones(4))
+    assert np.isnan(f.push(np.array([1.0, np.nan, 0, 0]))).all()
+    assert f.n_samples == 0  # reset by the non-finite sample
+
+
+def test_signature_table_matches_the_synthetic_design():
+    runs = [lab for _, lab in labelled_runs(seeds=(0, 1))]
+    table = signature_table(runs, beta=2.0)
+    sym = {"+": PLUS, "-": MINUS, "0": ZERO}
+    for f, expected in SIGNATURES.items():
+        assert table.signs[f] == tuple(sym[c] for c in expected), f
+    assert table.dynamic(4, "qoc") and table.dynamic(4, "pocc")
+    assert not table.dynamic(4, "toc") and not table.dynamic(2, "qoc")
+    assert table.isolable()
+    md = table.markdown()
+    assert md.splitlines()[0].startswith("| fault | R(qoc) | R(toc) | R(pocc) | R(pccb)")
+    assert "| f3 turbine_seal_damage | 0 | 0 | \u2212 | + |" in md
+    assert "0~" in md
+    assert table.sign(1, "qoc") == MINUS and table.outputs == OUTPUTS
+    # a larger beta turns small shifts into 0
+    assert signature_table(runs, beta=50.0).signs[1] == (ZERO,) * 4
+    with pytest.raises(ValueError, match="no sample of fault 3"):
+        signature_table([lab for lab in runs if lab.truth.max() != 3])
+
+
+def test_signature_uses_only_detected_samples():
+    n = 100
+    S = np.zeros((n, 8))
+    S[60:, 1] = 5.0
+    truth = np.r_[np.zeros(50, int), np.full(50, 2)]
+    det = np.zeros(n, bool)
+    det[60:] = True
+    t = signature_table([LabelledRun(S, truth, det)], faults=(2,))
+    assert t.signs[2] == (ZERO, PLUS, ZERO, ZERO) and t.n_samples[0] == 40
+    t_all = signature_table([LabelledRun(S, truth, det)], faults=(2,), beta=4.5,
+                            require_detected=False)
+    assert t_all.signs[2][1] == ZERO  # mean over all 50 faulty samples is 4.0

@@ -19,6 +19,8 @@ setup(
     entry_points={
         "console_scripts": [
             "doctor_probe = gt_fdi_ros.doctor_probe:main",
+            "record = gt_fdi_ros.record:main",
+            "replay = gt_fdi_ros.replay:main",
         ],
     },
 )

@@ -7,6 +7,7 @@ diagnostic_updater is not available as a wheel, so :class:`Diagnostics` publishe
 
 from __future__ import annotations
 
+import importlib
 import math
 import signal
 import sys
@@ -24,7 +25,11 @@ from rcl_interfaces.msg import (
 )
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from gt_fdi.bag import qos_profile
+from gt_fdi.bag.msgdef import split_type_name
 
 # Contract topics (relative names, so a graph can be pushed into a namespace).
 MEASUREMENTS = "gt/measurements"
@@ -100,6 +105,7 @@ def declare_parameters(node: Node, params: dict[str, Param],
     value is rejected with its reason; ``on_change`` receives the accepted new values and may
     itself refuse them by returning a reason.
     """
+    _sanitize_overrides(node, params)
     values: dict[str, Any] = {}
     for name, p in params.items():
         value = node.declare_parameter(name, p.default, p.descriptor(name)).value
@@ -107,7 +113,7 @@ def declare_parameters(node: Node, params: dict[str, Param],
         if why:
             node.get_logger().error(f"invalid parameter at start: {why}; using default "
                                     f"{p.default!r}")
-            node.set_parameters([rclpy.parameter.Parameter(name, value=p.default)])
+            node.set_parameters([Parameter(name, value=p.default)])
             value = p.default
         values[name] = value
 
@@ -131,6 +137,50 @@ def declare_parameters(node: Node, params: dict[str, Param],
 
     node.add_on_set_parameters_callback(_on_set)
     return values
+
+
+def _sanitize_overrides(node: Node, params: dict[str, Param]) -> None:
+    """Make start values declarable: an int given for a float parameter (``-p rate:=2``)
+    becomes a float; a value of another wrong type is dropped with an error (default used),
+    so a bad command line never kills the node in ``declare_parameter``."""
+    overrides = getattr(node, "_parameter_overrides", {})
+    for name, p in params.items():
+        o = overrides.get(name)
+        if o is None:
+            continue
+        want = Parameter.Type.from_parameter_value(p.default)
+        if o.type_ == want:
+            continue
+        if want == Parameter.Type.DOUBLE and o.type_ == Parameter.Type.INTEGER:
+            overrides[name] = Parameter(name, value=float(o.value))
+            continue
+        node.get_logger().error(f"invalid parameter at start: {name} must be of type "
+                                f"{want.name.lower()}, got {o.value!r}; using default "
+                                f"{p.default!r}")
+        del overrides[name]
+
+
+def message_class(type_name: str) -> Any:
+    """The Python class of ``pkg/msg/Type`` (``ValueError`` when it cannot be imported)."""
+    try:
+        pkg, ns, short = split_type_name(type_name)
+        return getattr(importlib.import_module(f"{pkg}.{ns}"), short)
+    except (ImportError, AttributeError, ValueError) as exc:
+        raise ValueError(f"message type {type_name} is not installed here ({exc})") from None
+
+
+def qos_dict(q: QoSProfile) -> dict[str, Any]:
+    """An rclpy QoS profile in the bag core's dict form."""
+    return qos_profile(q.history, q.depth, q.reliability, q.durability, q.deadline, q.lifespan,
+                       q.liveliness, q.liveliness_lease_duration,
+                       q.avoid_ros_namespace_conventions)
+
+
+def rclpy_qos(d: dict[str, Any]) -> QoSProfile:
+    """The history/depth/reliability/durability of a core QoS dict as an rclpy profile."""
+    return QoSProfile(history=HistoryPolicy[d["history"].upper()], depth=max(d["depth"], 1),
+                      reliability=ReliabilityPolicy[d["reliability"].upper()],
+                      durability=DurabilityPolicy[d["durability"].upper()])
 
 
 class Diagnostics:

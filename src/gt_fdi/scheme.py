@@ -1,0 +1,308 @@
+"""The shipped residual scheme: predictor bank + threshold bands + detection rule, loaded safely.
+
+``gt-fdi train`` writes two banks into ``models/`` (see ``models/README.md``):
+
+* ``residual_bank.pt`` + ``residual_bank.json`` -- the paper's four NNARX MLP predictors,
+* ``arx_bank.pt`` + ``arx_bank.json`` -- the linear ARX baseline with the same orders,
+
+each JSON holding, beside what :mod:`gt_fdi.ident.io` stores, the threshold statistics
+(mu, sigma per residual, for both prediction modes), the default beta and mode, Table 1 and the
+neuron sweep. :func:`load_scheme` loads one bank, validates it and returns a
+:class:`ResidualScheme`, whose :meth:`~ResidualScheme.generator` builds the per-turbine
+streaming :class:`gt_fdi.residuals.ResidualGenerator` the residual node runs (a new one per
+run or turbine). :func:`residuals_for_run` computes the same residuals, alarms and detection
+flags for a whole run offline; it is equal to feeding the run sample by sample through the
+generator (tested), and falls back to that streaming path when a run holds samples the
+generator would reject (non-finite or implausible values).
+
+Thresholds are stored as mu and sigma; beta is applied at run time (default 2, the paper's).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gt_fdi import INPUTS, OUTPUTS
+from gt_fdi.detect import DetectionRule, ThresholdBand
+from gt_fdi.ident.bank import PredictorBank
+from gt_fdi.ident.io import ModelFileError, load_predictors, metadata_path
+from gt_fdi.ident.predictor import MODES, NNARXPredictor
+from gt_fdi.residuals import PLAUSIBLE, ResidualGenerator
+
+__all__ = [
+    "BANK_FILES",
+    "SCHEME_FORMAT",
+    "ResidualScheme",
+    "load_scheme",
+    "models_dir",
+    "predictor_entries_sha256",
+    "residuals_for_run",
+    "scheme_paths",
+]
+
+#: Weight file of each bank kind inside a model directory.
+BANK_FILES = {"mlp": "residual_bank.pt", "arx": "arx_bank.pt"}
+#: ``extra.scheme_format`` written by the training pipeline.
+SCHEME_FORMAT = "gt_fdi.residual_scheme/1"
+
+_LO = np.array([PLAUSIBLE[n][0] for n in INPUTS + OUTPUTS])
+_HI = np.array([PLAUSIBLE[n][1] for n in INPUTS + OUTPUTS])
+
+
+def models_dir() -> Path:
+    """The project's shipped model directory (``models/`` at the project root)."""
+    return Path(__file__).resolve().parents[2] / "models"
+
+
+def _resolve_dir(model_dir: str | Path) -> Path:
+    d = Path(model_dir)
+    if not d.is_absolute() and not d.exists():
+        alt = models_dir().parent / d
+        if alt.exists():
+            return alt
+    return d
+
+
+def scheme_paths(model_dir: str | Path = "models", bank: str = "mlp") -> tuple[Path, Path]:
+    """(weights, metadata) paths of ``bank`` in ``model_dir``."""
+    if bank not in BANK_FILES:
+        raise ValueError(f"unknown bank {bank!r}; expected one of {sorted(BANK_FILES)}")
+    w = _resolve_dir(model_dir) / BANK_FILES[bank]
+    return w, metadata_path(w)
+
+
+def predictor_entries_sha256(entries: list[dict[str, Any]]) -> str:
+    """SHA-256 of the model-defining part of the metadata's predictor entries (name, kind,
+    inputs, orders, normalisation, neurons, weight shapes): detects hand edits of the JSON that
+    keep the weight shapes consistent (e.g. swapped orders with the same regressor count)."""
+    keys = ("name", "kind", "input_names", "orders", "n_hidden", "normalisation", "weights")
+    canon = [{k: e.get(k) for k in keys} for e in entries]
+    return hashlib.sha256(json.dumps(canon, sort_keys=True).encode()).hexdigest()
+
+
+@dataclass
+class ResidualScheme:
+    """A loaded, validated residual bank with its thresholds (one bank kind, one mode).
+
+    Attributes:
+        bank: ``"mlp"`` or ``"arx"``.
+        mode: prediction mode, ``"one_step"`` or ``"free_run"``.
+        beta: threshold width in sigmas (the paper's Eq. 3).
+        predictors: one predictor per output, in ``gt_fdi.OUTPUTS`` order.
+        stats: per mode the fault-free residual statistics ``{"mu": (4,), "sigma": (4,)}``.
+        metadata: the whole JSON metadata.
+        rule: detection rule (default: any residual alarm, the paper's Eq. 4).
+        path: the weight file.
+    """
+
+    bank: str
+    mode: str
+    beta: float
+    predictors: dict[str, NNARXPredictor]
+    stats: dict[str, ThresholdBand]
+    metadata: dict[str, Any]
+    rule: DetectionRule = field(default_factory=DetectionRule)
+    path: Path | None = None
+
+    @property
+    def band(self) -> ThresholdBand:
+        """The threshold band of the scheme's mode at its beta."""
+        return self.stats[self.mode].with_beta(self.beta)
+
+    def band_for(self, mode: str, beta: float | None = None) -> ThresholdBand:
+        return self.stats[mode].with_beta(self.beta if beta is None else beta)
+
+    @property
+    def default_mode(self) -> str:
+        return str(self.metadata["extra"]["default_mode"])
+
+    @property
+    def warmup(self) -> int:
+        return max(p.orders.max_lag for p in self.predictors.values())
+
+    def predictor_bank(self) -> PredictorBank:
+        """A fresh fused bank (empty delay lines) in the scheme's mode."""
+        return PredictorBank([self.predictors[o] for o in OUTPUTS], self.mode)
+
+    def generator(self) -> ResidualGenerator:
+        """A new streaming residual generator (one per run or turbine)."""
+        return ResidualGenerator(self.predictor_bank(), self.band, self.rule)
+
+    def with_mode(self, mode: str) -> ResidualScheme:
+        if mode not in MODES:
+            raise ValueError(f"unknown prediction mode {mode!r}; expected one of {MODES}")
+        return replace(self, mode=mode)
+
+    def with_beta(self, beta: float) -> ResidualScheme:
+        _check_beta(beta)
+        return replace(self, beta=float(beta))
+
+    def summary(self) -> str:
+        b = self.band
+        rows = [f"{self.bank} bank, {self.mode}, beta={self.beta:g}"]
+        for i, o in enumerate(OUTPUTS):
+            rows.append(f"  {o:5s} mu={b.mu[i]:+.4g} sigma={b.sigma[i]:.4g} "
+                        f"band=[{b.lower[i]:.4g}, {b.upper[i]:.4g}]")
+        return "\n".join(rows)
+
+
+def _check_beta(beta: float) -> None:
+    if isinstance(beta, bool) or not isinstance(beta, int | float) or not math.isfinite(beta) \
+            or beta <= 0:
+        raise ValueError(f"beta must be a positive number, got {beta!r}")
+
+
+def _need(d: Any, key: str, where: str, file: Path) -> Any:
+    if not isinstance(d, Mapping) or key not in d:
+        raise ModelFileError(file, f"metadata {where} lacks required key {key!r}")
+    return d[key]
+
+
+def load_scheme(model_dir: str | Path = "models", *, bank: str = "mlp", mode: str | None = None,
+                beta: float = 2.0, rule: DetectionRule | None = None) -> ResidualScheme:
+    """Load and validate a shipped residual bank.
+
+    Args:
+        model_dir: directory with the bank files (a relative path that does not exist from
+            the working directory is looked up from the project root, so the default finds
+            the shipped ``models/``).
+        bank: ``"mlp"`` (``residual_bank.*``) or ``"arx"`` (``arx_bank.*``).
+        mode: prediction mode; ``None`` takes the ``default_mode`` stored by training.
+        beta: threshold width (Eq. 3), applied at run time to the stored mu and sigma.
+        rule: detection rule (default: any alarm).
+
+    Raises:
+        ModelFileError: missing or corrupt file, or weights, orders, thresholds or metadata
+            inconsistent with each other; the message names the file and the mismatch.
+        ValueError: unknown bank or mode, or a non-positive beta.
+    """
+    _check_beta(beta)
+    if mode is not None and mode not in MODES:
+        raise ValueError(f"unknown prediction mode {mode!r}; expected one of {MODES}")
+    wpath, mpath = scheme_paths(model_dir, bank)
+    if not mpath.is_file():
+        raise ModelFileError(mpath, f"metadata file not found (the {bank} bank; run "
+                                    "'gt-fdi train' to regenerate the models)")
+    preds, meta = load_predictors(wpath)
+    extra = _need(meta, "extra", "top level", mpath)
+    fmt = _need(extra, "scheme_format", "extra", mpath)
+    if fmt != SCHEME_FORMAT:
+        raise ModelFileError(mpath, f"scheme_format {fmt!r}, expected {SCHEME_FORMAT!r}")
+    kind = _need(extra, "bank", "extra", mpath)
+    if kind != bank:
+        raise ModelFileError(mpath, f"file holds the {kind!r} bank, {bank!r} was requested")
+    names = list(preds)
+    if names != list(OUTPUTS):
+        raise ModelFileError(mpath, f"predictors {names}, expected {list(OUTPUTS)} in that order")
+    if list(_need(extra, "outputs", "extra", mpath)) != list(OUTPUTS) or \
+            list(_need(extra, "inputs", "extra", mpath)) != list(INPUTS):
+        raise ModelFileError(mpath, f"extra.outputs/inputs differ from {list(OUTPUTS)} / "
+                                    f"{list(INPUTS)}")
+    want_sha = _need(extra, "predictors_sha256", "extra", mpath)
+    if predictor_entries_sha256(meta["predictors"]) != want_sha:
+        raise ModelFileError(mpath, "predictor entries (orders, normalisation, neurons or "
+                                    "shapes) were edited after training: their SHA-256 does not "
+                                    "match extra.predictors_sha256")
+    orders = _need(extra, "orders", "extra", mpath)
+    for name, p in preds.items():
+        if p.kind != bank:
+            raise ModelFileError(mpath, f"{name}: predictor kind {p.kind!r} in the {bank} bank")
+        if tuple(p.input_names) != INPUTS:
+            raise ModelFileError(mpath, f"{name}: inputs {list(p.input_names)}, expected "
+                                        f"{list(INPUTS)}")
+        declared = _need(orders, name, "extra.orders", mpath)
+        if declared != p.orders.to_dict():
+            raise ModelFileError(mpath, f"{name}: orders {p.orders.to_dict()} differ from "
+                                        f"extra.orders {declared}")
+    thr = _need(extra, "thresholds", "extra", mpath)
+    stats: dict[str, ThresholdBand] = {}
+    for m in MODES:
+        t = _need(thr, m, "extra.thresholds", mpath)
+        try:
+            band = ThresholdBand.from_dict({"mu": _need(t, "mu", f"thresholds.{m}", mpath),
+                                            "sigma": _need(t, "sigma", f"thresholds.{m}",
+                                                           mpath)})
+        except (TypeError, ValueError) as exc:
+            raise ModelFileError(mpath, f"thresholds.{m}: {exc}") from exc
+        if band.mu.shape != (len(OUTPUTS),) or not np.all(np.isfinite(band.mu)):
+            raise ModelFileError(mpath, f"thresholds.{m}: mu must be {len(OUTPUTS)} finite "
+                                        f"values, got shape {band.mu.shape}")
+        stats[m] = band
+    default_mode = _need(extra, "default_mode", "extra", mpath)
+    if default_mode not in MODES:
+        raise ModelFileError(mpath, f"default_mode {default_mode!r} unknown; expected {MODES}")
+    return ResidualScheme(bank=bank, mode=mode or default_mode, beta=float(beta),
+                          predictors=preds, stats=stats, metadata=meta,
+                          rule=rule or DetectionRule(), path=wpath)
+
+
+def _measurements(run: Any) -> np.ndarray:
+    m = getattr(run, "measurements", run)
+    m = np.asarray(m, dtype=np.float64)
+    if m.ndim != 2 or m.shape[1] != len(INPUTS) + len(OUTPUTS):
+        raise ValueError(f"measurements must be (N, {len(INPUTS) + len(OUTPUTS)}) "
+                         f"(av, ff, qoc, toc, pocc, pccb), got {m.shape}")
+    return m
+
+
+def _streaming(scheme: ResidualScheme, m: np.ndarray,
+               samples: np.ndarray) -> dict[str, np.ndarray]:
+    gen = scheme.generator()
+    N, n = m.shape[0], len(OUTPUTS)
+    R = np.full((N, n), np.nan)
+    A = np.zeros((N, n), bool)
+    D = np.zeros(N, bool)
+    rd = np.zeros(N, bool)
+    for k in range(N):
+        st = gen.push(int(samples[k]), m[k])
+        R[k], A[k], D[k], rd[k] = st.residual, st.alarm, st.detected, st.ready
+    return {"residual": R, "alarm": A, "detected": D, "ready": rd}
+
+
+def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
+                      samples: np.ndarray | None = None,
+                      streaming: bool = False) -> dict[str, np.ndarray]:
+    """Residuals r = y - yhat, alarms and detection of one whole run, offline.
+
+    Args:
+        scheme: a loaded scheme (bank, mode, band, rule).
+        run_or_measurements: a :class:`gt_fdi.plant.RunResult` or an ``(N, 6)`` array
+            (av, ff, qoc, toc, pocc, pccb).
+        samples: sample indices (default ``0..N-1``); a jump resets the delay lines, as in
+            the node.
+        streaming: force the sample-by-sample path (the node's computation).
+
+    Returns:
+        ``{"residual": (N, 4), "alarm": (N, 4) bool, "detected": (N,) bool,
+        "ready": (N,) bool}``, residuals NaN where not ready. Equal to pushing every sample
+        through ``scheme.generator()``; consecutive, plausible runs use a vectorised path
+        (whole-run one-step prediction, or the free-run recursion per predictor).
+    """
+    m = _measurements(run_or_measurements)
+    N = m.shape[0]
+    k = np.arange(N) if samples is None else np.asarray(samples, dtype=np.int64)
+    if k.shape != (N,):
+        raise ValueError(f"samples must be ({N},), got {k.shape}")
+    with np.errstate(invalid="ignore"):
+        plausible = bool(np.all(np.isfinite(m)) and np.all((m >= _LO) & (m <= _HI)))
+    consecutive = bool(N < 2 or np.all(np.diff(k) == 1))
+    if streaming or not (plausible and consecutive):
+        return _streaming(scheme, m, k)
+    W = scheme.warmup
+    u = m[:, : len(INPUTS)]
+    R = np.full((N, len(OUTPUTS)), np.nan)
+    for i, o in enumerate(OUTPUTS):
+        y = m[:, len(INPUTS) + i]
+        R[:, i] = y - scheme.predictors[o].predict(u, y, scheme.mode, warmup=W)
+    ready = np.arange(N) >= W
+    alarm = scheme.band.alarms(R)
+    detected = scheme.rule.apply(alarm.any(axis=1), ready)
+    return {"residual": R, "alarm": alarm, "detected": detected, "ready": ready}

@@ -23,6 +23,7 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -37,13 +38,17 @@ FAULT_TRUTH = "gt/fault_truth"
 RESIDUALS = "fdi/residuals"
 FAULT = "fdi/fault"
 
-#: Data topics: reliable, keep_last 50 (DESIGN §4: keep_last >= 50 for measurements).
+#: Data topics: reliable, keep_last 200 (DESIGN §4 asks >= 50; the margin absorbs bursts
+#: of a faster-than-real-time simulator and the pauses of a busy Python executor).
 DATA_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=50,
+    depth=200,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
+
+#: Wall-clock timers: housekeeping must tick even under use_sim_time before /clock starts.
+STEADY = Clock(clock_type=ClockType.STEADY_TIME)
 
 OK, WARN, ERROR, STALE = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR,
                           DiagnosticStatus.STALE)
@@ -196,7 +201,7 @@ class Diagnostics:
         self._status = status
         self._hardware_id = hardware_id
         self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self._timer = node.create_timer(period, self.publish)
+        self._timer = node.create_timer(period, self.publish, clock=STEADY)
         self.last_problem = ""
         self.problems = 0
 

@@ -88,8 +88,8 @@ class RecorderNode(Node):
             self.diag.publish()
             raise OSError(self.error) from exc
         self.get_logger().info(f"recording {', '.join(self.wanted)} to {self.writer.bag_path}")
-        self.create_timer(self.p["flush_interval"], self._flush)
-        self.create_timer(self.p["discovery_interval"], self._discover)
+        self.create_timer(self.p["flush_interval"], self._flush, clock=common.STEADY)
+        self.create_timer(self.p["discovery_interval"], self._discover, clock=common.STEADY)
         self._discover()
 
     def _discover(self) -> None:

@@ -11,3 +11,4 @@ gt_sim_node:
     publish_clock: false    # also publish /clock at speed 1
     frame_id: "gt"
     exit_on_end: false      # shut down when the scenario's duration is reached
+    wait_for_subscribers: 0 # hold the first sample until gt/measurements has this many subscribers

@@ -59,7 +59,11 @@ PARAMS = {
     "publish_clock": Param(False, "publish /clock even at speed 1", read_only=True),
     "frame_id": Param("gt", "header frame_id (turbine name)", read_only=True),
     "exit_on_end": Param(False, "shut down when the scenario's duration is reached"),
+    "wait_for_subscribers": Param(0, "hold the first sample until gt/measurements has this many "
+                                  "subscribers (at most 30 s)", 0, 100, read_only=True),
 }
+WAIT_TIMEOUT_S = 30.0
+MAX_BURST = DATA_QOS.depth // 2
 
 
 class GtSimNode(Node):
@@ -73,7 +77,7 @@ class GtSimNode(Node):
         speed = self.p["speed"]
         self.pub_clock = (self.create_publisher(Clock, "/clock", 10)
                           if speed != 1.0 or self.p["publish_clock"] else None)
-        self.state, self.error = "running", ""
+        self.state, self.error = ("waiting" if self.p["wait_for_subscribers"] else "running"), ""
         self.origin_ns = time.time_ns()
         self.t0 = time.monotonic()
         self.timer = self.create_timer(max(SAMPLE_TIME / speed, 0.004), self._tick)
@@ -119,10 +123,19 @@ class GtSimNode(Node):
         return None
 
     def _tick(self) -> None:
+        if self.state == "waiting":
+            n = self.pub_meas.get_subscription_count()
+            waited = time.monotonic() - self.t0
+            if n < self.p["wait_for_subscribers"] and waited < WAIT_TIMEOUT_S:
+                return
+            if n < self.p["wait_for_subscribers"]:
+                self.get_logger().warning(f"starting with {n} subscriber(s) after {waited:.0f} s")
+            self.state, self.t0 = "running", time.monotonic()
         if self.state != "running":
             return
         due = int((time.monotonic() - self.t0) / SAMPLE_TIME * self.p["speed"]) + 1
-        for _ in range(min(due - self.sim.sample, 1000)):
+        # at most MAX_BURST per tick: a burst must fit the subscribers' keep_last queues
+        for _ in range(min(due - self.sim.sample, MAX_BURST)):
             if self.sim.sample >= self.scenario.duration:
                 self._finish("finished", "")
                 return

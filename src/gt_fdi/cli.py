@@ -15,8 +15,12 @@ from gt_fdi import __version__
 
 # Sub-command modules, in the order ``--help`` lists them.
 COMMANDS = (
+    "gt_fdi.commands.demo",
     "gt_fdi.commands.doctor",
     "gt_fdi.commands.simulate",
+    "gt_fdi.commands.train",
+    "gt_fdi.commands.record",
+    "gt_fdi.commands.replay",
 )
 
 

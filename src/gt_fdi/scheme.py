@@ -35,6 +35,7 @@ from gt_fdi.detect import DetectionRule, ThresholdBand
 from gt_fdi.ident.bank import PredictorBank
 from gt_fdi.ident.io import ModelFileError, load_predictors, metadata_path
 from gt_fdi.ident.predictor import MODES, NNARXPredictor
+from gt_fdi.paths import models_dir, project_root
 from gt_fdi.residuals import PLAUSIBLE, ResidualGenerator
 
 __all__ = [
@@ -57,15 +58,10 @@ _LO = np.array([PLAUSIBLE[n][0] for n in INPUTS + OUTPUTS])
 _HI = np.array([PLAUSIBLE[n][1] for n in INPUTS + OUTPUTS])
 
 
-def models_dir() -> Path:
-    """The project's shipped model directory (``models/`` at the project root)."""
-    return Path(__file__).resolve().parents[2] / "models"
-
-
 def _resolve_dir(model_dir: str | Path) -> Path:
     d = Path(model_dir)
     if not d.is_absolute() and not d.exists():
-        alt = models_dir().parent / d
+        alt = project_root() / d
         if alt.exists():
             return alt
     return d

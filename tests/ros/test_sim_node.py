@@ -120,3 +120,18 @@ def test_installed_executable_publishes_at_12_5_hz(ros, procs):
     samples = [a[1] for a in arrivals]
     assert samples == list(range(samples[0], samples[0] + len(samples)))
     assert procs.stop(p) == 0, "gt_sim_node must exit 0 on SIGINT"
+
+
+def test_integer_for_a_float_parameter_and_exit_on_end(tmp_path, procs):
+    """``-p speed:=20`` (an integer for a float) must not kill the node; a short scenario with
+    exit_on_end finishes and exits 0."""
+    short = tmp_path / "short.toml"
+    short.write_text('name = "short"\nseed = 3\nduration = 60\n[profile]\ntype = "constant"\n'
+                     'value = 1.1\n')
+    exe = ament.resolve_executable("gt_sim_node", "gt_sim_node")
+    p = procs.start([exe, "--ros-args", "-p", f"scenario:={short}", "-p", "speed:=20",
+                     "-p", "exit_on_end:=true", "-p", "fault:=f9"])
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 0, err
+    assert "speed 20x" in err and "finished after 60 samples" in err
+    assert "invalid parameter at start: fault must be" in err

@@ -1,0 +1,113 @@
+"""fdi_classifier_node: residuals in, isolated fault out (one ``fdi/fault`` per ``fdi/residuals``).
+
+A thin adapter over :class:`gt_fdi.isolate.Isolator`: symptoms are filtered changes of the
+residuals, the MLP classifier's output is decoded to the nearest 2-bit class code, and a vote
+over the last detected samples holds the published class (see ``gt_fdi.isolate.online``).
+NONE is published while no fault is detected; UNKNOWN while the symptom filters settle after a
+gap. Residuals that are not ready or hold NaN never produce a fault class.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from gt_fdi_msgs.msg import FaultIsolation, Residuals
+from rclpy.node import Node
+
+from gt_fdi.isolate import Isolator, IsolatorConfig, load_classifier
+from gt_fdi.paths import models_dir
+from gt_fdi_ros.common import (
+    DATA_QOS,
+    FAULT,
+    OK,
+    RESIDUALS,
+    WARN,
+    Diagnostics,
+    Param,
+    declare_parameters,
+    run_node,
+)
+
+CLASSIFIER_FILE = "classifier.json"
+
+PARAMS = {
+    "model_dir": Param("", "directory holding classifier.json/.npz; empty = shipped models",
+                       read_only=True),
+    "vote_window": Param(15, "majority vote over the last N detected samples", 1, 500),
+    "release": Param(25, "undetected samples that clear the vote", 1, 10_000),
+}
+
+
+class FdiClassifierNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__("fdi_classifier_node", **kwargs)
+        self.p = declare_parameters(self, PARAMS, self._on_change)
+        path = Path(self.p["model_dir"] or models_dir()) / CLASSIFIER_FILE
+        self.classifier, self.meta = load_classifier(path)  # ModelFileError: refuse to start
+        self.mode = self.meta.get("extra", {}).get("residual_mode", "")
+        self.isolator = self._isolator()
+        self.last_sample: int | None = None
+        self.counts = {"processed": 0, "not_ready": 0, "invalid": 0, "gaps": 0, "isolated": 0,
+                       "mode_mismatch": 0}
+        self.last = FaultIsolation.NONE
+        self.pub = self.create_publisher(FaultIsolation, FAULT, DATA_QOS)
+        self.create_subscription(Residuals, RESIDUALS, self._on_residuals, DATA_QOS)
+        self.diag = Diagnostics(self, self._status)
+        self.get_logger().info(f"classifier {path} ({self.classifier.n_in} symptoms, hidden "
+                               f"{self.classifier.hidden}, codes {self.classifier.codes.words})")
+
+    def _isolator(self) -> Isolator:
+        cfg = IsolatorConfig(vote_window=self.p["vote_window"], release=self.p["release"])
+        return Isolator.from_classifier(self.classifier, cfg)
+
+    def _on_change(self, new: dict) -> str | None:
+        self.p.update(new)
+        self.isolator = self._isolator()
+        return None
+
+    def _on_residuals(self, msg: Residuals) -> None:
+        k = int(msg.sample)
+        r = np.asarray(msg.residual, dtype=float)
+        ready = bool(msg.ready)
+        if self.last_sample is not None and k != self.last_sample + 1:
+            self.counts["gaps"] += 1
+            self.isolator.reset()
+        self.last_sample = k
+        if r.shape != (4,):
+            self.diag.problem(f"sample {k}: residual has {r.size} values, expected 4")
+            r, ready = np.full(4, np.nan), False
+        elif ready and not np.all(np.isfinite(r)):
+            self.counts["invalid"] += 1
+            self.diag.problem(f"sample {k}: non-finite residual {r.tolist()}")
+        if not ready:
+            self.counts["not_ready"] += 1
+        if ready and self.mode and msg.mode and msg.mode != self.mode:
+            self.counts["mode_mismatch"] += 1
+            self.diag.problem(f"residuals in mode '{msg.mode}', classifier trained on "
+                              f"'{self.mode}' residuals")
+        d = self.isolator.push(r, bool(msg.fault_detected) and ready, ready)
+        self.counts["processed"] += 1
+        self.counts["isolated"] += int(d.fault not in (FaultIsolation.NONE,
+                                                       FaultIsolation.UNKNOWN))
+        out = FaultIsolation(sample=k, fault=int(d.fault), label=d.label,
+                             output=[float(x) for x in d.output], distance=float(d.distance),
+                             detected=bool(d.detected))
+        out.header = msg.header
+        if d.fault != self.last:
+            self.get_logger().info(f"sample {k}: isolated fault {d.label}")
+            self.last = d.fault
+        self.pub.publish(out)
+
+    def _status(self):
+        c = self.counts
+        level = WARN if (c["invalid"] or c["mode_mismatch"]) else OK
+        return level, f"last decision {self.last}", dict(c)
+
+
+def main(args=None) -> int:
+    return run_node(FdiClassifierNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>fdi_classifier_node</name>
+  <version>0.1.0</version>
+  <description>Fault isolation node: analytical symptoms from residuals and an MLP classifier
+    with binary class codes, publishing the isolated fault.</description>
+  <maintainer email="maintainers@gt-fdi.invalid">gt-fdi maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>gt_fdi_msgs</exec_depend>
+  <exec_depend>gt_fdi_ros</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

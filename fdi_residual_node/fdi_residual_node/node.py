@@ -1,0 +1,110 @@
+"""fdi_residual_node: measurements in, residuals with threshold bands and alarms out.
+
+A thin adapter over :class:`gt_fdi.residuals.ResidualGenerator` (built by
+:func:`gt_fdi.scheme.load_scheme`): the four NNARX predictors are evaluated per message as one
+fused computation, r = y - y_hat is compared with mu +/- beta*sigma, and one ``fdi/residuals``
+message is published for every ``gt/measurements`` message. ``ready`` is false while the delay
+lines fill, after a gap in ``sample`` and for a rejected (NaN/Inf/impossible) measurement.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gt_fdi_msgs.msg import GasTurbineMeasurement, Residuals
+from rclpy.node import Node
+
+from gt_fdi.detect import DetectionRule
+from gt_fdi.paths import models_dir
+from gt_fdi.scheme import load_scheme
+from gt_fdi_ros.common import (
+    DATA_QOS,
+    MEASUREMENTS,
+    OK,
+    RESIDUALS,
+    WARN,
+    Diagnostics,
+    Param,
+    declare_parameters,
+    run_node,
+)
+
+PARAMS = {
+    "model_dir": Param("", "directory of the residual bank; empty = shipped models",
+                       read_only=True),
+    "bank": Param("mlp", "predictor bank: mlp (the paper's) or arx (linear baseline)",
+                  choices=("mlp", "arx"), read_only=True),
+    "mode": Param("", "prediction mode: one_step, free_run; empty = the model's default",
+                  choices=("", "one_step", "free_run")),
+    "beta": Param(2.0, "threshold width in sigmas (mu +/- beta*sigma)", 0.1, 10.0),
+    "detect_k": Param(1, "fault detected when k of the last n samples alarm", 1, 100),
+    "detect_n": Param(1, "window of the detection rule [samples]", 1, 100),
+}
+
+
+class FdiResidualNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__("fdi_residual_node", **kwargs)
+        self.p = declare_parameters(self, PARAMS, self._on_change)
+        self.scheme = self._load(self.p)  # ModelFileError (a ValueError): refuse to start
+        self.gen = self.scheme.generator()
+        self.pub = self.create_publisher(Residuals, RESIDUALS, DATA_QOS)
+        self.create_subscription(GasTurbineMeasurement, MEASUREMENTS, self._on_measurement,
+                                 DATA_QOS)
+        self.recent_rejects = 0
+        self.diag = Diagnostics(self, self._status)
+        self.get_logger().info(f"residual scheme: {self.scheme.summary()}")
+
+    def _load(self, p: dict):
+        rule = DetectionRule(p["detect_k"], p["detect_n"])
+        scheme = load_scheme(p["model_dir"] or models_dir(), bank=p["bank"],
+                             mode=p["mode"] or None, beta=p["beta"], rule=rule)
+        return scheme
+
+    def _on_change(self, new: dict) -> str | None:
+        p = dict(self.p, **new)
+        if p["detect_k"] > p["detect_n"]:
+            return f"detect_k ({p['detect_k']}) must not exceed detect_n ({p['detect_n']})"
+        if set(new) == {"beta"}:
+            self.scheme = self.scheme.with_beta(p["beta"])
+            self.gen.set_beta(p["beta"])
+        else:  # a new mode or rule: fresh delay lines, they refill before alarming again
+            self.scheme = self._load(p)
+            counts = self.gen.count
+            self.gen = self.scheme.generator()
+            self.gen.count = counts
+        self.p = p
+        self.get_logger().info(f"now {self.scheme.mode}, beta {self.scheme.beta:g}")
+        return None
+
+    def _on_measurement(self, m: GasTurbineMeasurement) -> None:
+        values = np.array([m.av, m.ff, m.qoc, m.toc, m.pocc, m.pccb])
+        step = self.gen.push(int(m.sample), values)
+        if step.reason.startswith("rejected"):
+            self.recent_rejects += 1
+            self.diag.problem(f"sample {m.sample}: {step.reason}")
+        band = self.gen.band
+        out = Residuals(sample=m.sample, residual=step.residual.tolist(),
+                        lower=band.lower.tolist(), upper=band.upper.tolist(),
+                        alarm=step.alarm.tolist(), fault_detected=step.detected,
+                        ready=step.ready, beta=band.beta, mode=self.scheme.mode)
+        out.header = m.header
+        self.pub.publish(out)
+
+    def _status(self):
+        c = self.gen.count
+        values = {"processed": c.processed, "rejected": c.rejected, "gaps": c.gaps,
+                  "alarm_samples": c.alarms, "detected_samples": c.detections,
+                  "mode": self.scheme.mode, "beta": self.scheme.beta, "bank": self.scheme.bank}
+        level = WARN if self.recent_rejects else OK
+        msg = (f"{self.recent_rejects} rejected measurement(s) in the last period"
+               if self.recent_rejects else f"{c.processed} measurements processed")
+        self.recent_rejects = 0
+        return level, msg, values
+
+
+def main(args=None) -> int:
+    return run_node(FdiResidualNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

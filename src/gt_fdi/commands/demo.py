@@ -1,0 +1,136 @@
+"""``gt-fdi demo``: the main job. Runs the live graph (simulator, residual and classifier
+nodes, recorder) on a fault scenario with the shipped models, faster than real time with
+/clock, then prints a summary of the run and writes a plot.
+
+Everything the run produced goes to one folder (default ``runs/demo-<time>/``): the MCAP bag,
+``summary.json``, ``plot.png`` and one log per node.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import uuid
+from pathlib import Path
+
+from gt_fdi import FAULT_LABELS
+from gt_fdi.ament import AmentLookupError
+from gt_fdi.launch import Graph
+from gt_fdi.metrics import detection_metrics, isolation_metrics
+from gt_fdi.runlog import RunLog, load_run
+from gt_fdi.scenario import ScenarioError, builtin_dir, load_scenario
+
+DEFAULT_SCENARIO = "demo_f1.toml"
+
+
+def summarize(log: RunLog) -> dict:
+    """Fault injected, when it was detected and isolated, and whether correctly."""
+    import numpy as np
+
+    r, f = log["residuals"], log["faults"]
+    k0, truth = log.inception, log.fault
+    out = {"bag": str(log.path), "fault_injected": FAULT_LABELS[truth], "inception": k0,
+           "measurements": log.count("measurements"), "residuals": log.count("residuals"),
+           "isolations": log.count("faults")}
+    if log.count("residuals"):
+        det = r["detected"] & r["ready"]
+        idx = r["sample"] - r["sample"][0]
+        base = int(r["sample"][0])
+        m = detection_metrics(det[np.argsort(idx)], None if k0 is None else k0 - base,
+                              r["ready"])
+        out.update({"far": m["far"], "tdr": m["tdr"],
+                    "detected_at": None if m["delay"] is None else k0 + m["delay"],
+                    "confirmed_at": (None if m["confirmed_delay"] is None
+                                     else k0 + m["confirmed_delay"])})
+    if log.count("faults"):
+        base = int(f["sample"][0])
+        iso = isolation_metrics(f["fault"], truth, f["detected"],
+                                None if k0 is None else k0 - base)
+        out.update({"isolated_fault": FAULT_LABELS.get(iso["isolated_fault"], "unknown"),
+                    "isolation_accuracy": iso["isolation_accuracy"],
+                    "isolated_correctly_from": (None if iso["correct_from"] is None
+                                                else base + iso["correct_from"]),
+                    "correct": iso["isolated_fault"] == truth})
+    return out
+
+
+def _print_summary(s: dict) -> None:
+    def fmt(v):
+        return "-" if v is None else (f"{v:.3f}" if isinstance(v, float) else str(v))
+
+    print("\nrun summary")
+    for key in ("fault_injected", "inception", "detected_at", "confirmed_at", "far", "tdr",
+                "isolated_fault", "isolated_correctly_from", "isolation_accuracy", "correct",
+                "measurements", "residuals", "isolations"):
+        if key in s:
+            print(f"  {key.replace('_', ' '):<24} {fmt(s[key])}")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("demo", help="run the live graph on a fault scenario and summarise it",
+                       description=__doc__.split("\n\n")[0])
+    p.add_argument("--scenario", help=f"scenario file (default: scenarios/{DEFAULT_SCENARIO})")
+    p.add_argument("--speed", type=float, default=10.0,
+                   help="rate factor over real time (default 10; 1 = 12.5 Hz)")
+    p.add_argument("--models", default=None, help="model directory (default: shipped models)")
+    p.add_argument("--out", help="output folder (default runs/demo-<time>)")
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    try:
+        scen_path = Path(args.scenario) if args.scenario else builtin_dir() / DEFAULT_SCENARIO
+        scen = load_scenario(scen_path)
+    except ScenarioError as exc:
+        print(f"gt-fdi demo: {exc}")
+        return 2
+    if not 0.01 <= args.speed <= 1000:
+        print("gt-fdi demo: --speed must be in [0.01, 1000]")
+        return 2
+    root = Path(os.environ.get("GT_FDI_ROOT", "."))
+    out = Path(args.out or root / "runs" / time.strftime("demo-%Y%m%d-%H%M%S"))
+    out.mkdir(parents=True, exist_ok=True)
+    bag = out / "run.mcap"
+    ns = "/demo_" + uuid.uuid4().hex[:6]
+    models = {"model_dir": str(Path(args.models).resolve())} if args.models else {}
+    print(f"scenario {scen.name}: {scen.fault.label} at sample {scen.fault.inception}, "
+          f"{scen.duration} samples ({scen.duration * 0.08:.0f} s plant time) at {args.speed:g}x")
+    sim_time = {"use_sim_time": True}
+    try:
+        with Graph(ns, log_dir=out) as g:
+            g.start("recorder", "gt_fdi_ros", "record", {"output": str(bag), **sim_time})
+            g.start("fdi_classifier_node", "fdi_classifier_node", "fdi_classifier_node",
+                    {**models, **sim_time})
+            g.start("fdi_residual_node", "fdi_residual_node", "fdi_residual_node",
+                    {**models, **sim_time})
+            # start the plant once the recorder hears both FDI nodes: nothing is missed
+            if not g.wait_for_output("recorder", [f"subscribed to {ns}/fdi/residuals",
+                                                  f"subscribed to {ns}/fdi/fault"], 90.0):
+                print("gt-fdi demo: the FDI nodes did not come up within 90 s")
+            g.start("gt_sim_node", "gt_sim_node", "gt_sim_node",
+                    {"scenario": str(scen_path.resolve()), "speed": args.speed,
+                     "exit_on_end": True, "wait_for_subscribers": 2})
+            timeout = scen.duration * 0.08 / args.speed * 3 + 60
+            rc = g.wait("gt_sim_node", timeout)
+            time.sleep(1.0)  # let the last residuals and decisions reach the recorder
+            dead = [p for p in g.dead() if p.name != "gt_sim_node"]
+            g.stop()
+    except AmentLookupError as exc:
+        print(f"gt-fdi demo: {exc}")
+        return 2
+    for p in dead:
+        print(f"gt-fdi demo: {p.name} exited with {p.popen.returncode}:\n{p.tail()}")
+    if rc is None or rc != 0:
+        print(f"gt-fdi demo: the simulator did not finish cleanly (status {rc}); "
+              f"see {out / 'gt_sim_node.log'}")
+        return 1
+    from gt_fdi.plots import plot_run
+
+    log = load_run(bag)
+    summary = summarize(log)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    png = plot_run(log, out / "plot.png", title=f"{scen.name}: {scen.fault.label}")
+    _print_summary(summary)
+    print(f"\nbag      {bag}\nsummary  {out / 'summary.json'}\nplot     {png}\nlogs     {out}")
+    return 0 if not dead else 1

@@ -1,0 +1,112 @@
+"""A minimal process launcher for the gt-fdi graph (ros2 launch is not available as a wheel).
+
+Executables are resolved through the ament index exactly as ``ros2 run`` does; each process
+runs in its own process group with its output in a log file, and :meth:`Graph.stop` ends them
+with SIGINT, then SIGTERM, then SIGKILL, whatever happened before.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from gt_fdi import ament
+
+
+def ros_value(v) -> str:
+    """Render a parameter value for ``-p name:=value`` (YAML scalar)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(ros_value(x) for x in v) + "]"
+    return str(v)
+
+
+@dataclass
+class Proc:
+    name: str
+    popen: subprocess.Popen
+    log: Path
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def tail(self, lines: int = 15) -> str:
+        try:
+            return "\n".join(self.log.read_text(errors="replace").splitlines()[-lines:])
+        except OSError:
+            return ""
+
+
+class Graph:
+    """Start node executables in a namespace; stop them all on exit (context manager)."""
+
+    def __init__(self, namespace: str = "", log_dir: str | Path = ".",
+                 env: dict[str, str] | None = None) -> None:
+        self.namespace = namespace
+        self.log_dir = Path(log_dir)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.env = dict(os.environ if env is None else env)
+        self.procs: dict[str, Proc] = {}
+
+    def start(self, name: str, pkg: str, exe: str, params: dict | None = None) -> Proc:
+        path = ament.resolve_executable(pkg, exe, self.env)
+        argv = [str(path), "--ros-args", "-r", f"__node:={name}"]
+        if self.namespace:
+            argv += ["-r", f"__ns:={self.namespace}"]
+        for k, v in (params or {}).items():
+            argv += ["-p", f"{k}:={ros_value(v)}"]
+        log = self.log_dir / f"{name}.log"
+        with log.open("w") as fh:
+            p = subprocess.Popen(argv, stdout=fh, stderr=subprocess.STDOUT, env=self.env,
+                                 start_new_session=True)
+        self.procs[name] = Proc(name, p, log)
+        return self.procs[name]
+
+    def wait(self, name: str, timeout: float) -> int | None:
+        """Wait for ``name`` to exit; None if it is still running after ``timeout`` s."""
+        try:
+            return self.procs[name].popen.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def wait_for_output(self, name: str, texts: list[str], timeout: float) -> bool:
+        """Wait until the log of ``name`` contains every one of ``texts`` (or it exits)."""
+        deadline = time.monotonic() + timeout
+        p = self.procs[name]
+        while time.monotonic() < deadline and p.alive():
+            log = p.log.read_text(errors="replace") if p.log.exists() else ""
+            if all(t in log for t in texts):
+                return True
+            time.sleep(0.1)
+        return False
+
+    def dead(self) -> list[Proc]:
+        return [p for p in self.procs.values() if not p.alive() and p.popen.returncode != 0]
+
+    def stop(self, name: str | None = None, timeout: float = 10.0) -> None:
+        names = [name] if name else list(reversed(self.procs))
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            live = [self.procs[n] for n in names if self.procs[n].alive()]
+            if not live:
+                return
+            for p in live:
+                try:
+                    os.killpg(p.popen.pid, sig)
+                except ProcessLookupError:
+                    pass
+            deadline = time.monotonic() + timeout
+            while time.monotonic() < deadline and any(p.alive() for p in live):
+                time.sleep(0.05)
+
+    def __enter__(self) -> Graph:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()

@@ -1,0 +1,97 @@
+"""The FDI graph end to end in one process: gt_sim_node -> fdi_residual_node ->
+fdi_classifier_node, with the shipped models, for the fault-free run and f1-f4 at nominal size.
+Also the three installed executables as separate processes, for one fault."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from gt_fdi_msgs.msg import FaultIsolation, FaultTruth, Residuals
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from fdi_classifier_node.node import FdiClassifierNode
+from fdi_residual_node.node import FdiResidualNode
+from gt_fdi import FAULT_LABELS, UNKNOWN, ament
+from gt_fdi.scenario import builtin_dir
+from gt_sim_node.node import GtSimNode
+
+QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+SCENARIOS = {0: "fault_free.toml", 1: "f1_nominal.toml", 2: "f2_nominal.toml",
+             3: "f3_nominal.toml", 4: "f4_nominal.toml"}
+
+
+class Collector:
+    def __init__(self, node) -> None:
+        self.res, self.iso, self.truth = [], [], []
+        node.create_subscription(Residuals, "fdi/residuals", self.res.append, QOS)
+        node.create_subscription(FaultIsolation, "fdi/fault", self.iso.append, QOS)
+        node.create_subscription(FaultTruth, "gt/fault_truth", self.truth.append, QOS)
+
+
+def _graph(ros, scenario: str):
+    col = Collector(ros.node("collector"))
+    kw = {"context": ros.context, "namespace": ros.ns}
+    ros.add(FdiClassifierNode(**kw))
+    ros.add(FdiResidualNode(**kw))
+    sim = ros.add(GtSimNode(**kw, parameter_overrides=[
+        Parameter("scenario", value=str(builtin_dir() / scenario)),
+        Parameter("speed", value=25.0), Parameter("wait_for_subscribers", value=1)]))
+    n = sim.scenario.duration
+    assert ros.spin_until(lambda: len(col.iso) >= n, timeout=240), (
+        f"{len(col.res)} residuals, {len(col.iso)} decisions of {n}")
+    return sim, col
+
+
+def _summary(col):
+    k = np.array([m.sample for m in col.res])
+    det = np.array([m.fault_detected and m.ready for m in col.res])
+    iso = np.array([m.fault for m in col.iso])
+    return k, det, iso
+
+
+@pytest.mark.parametrize("fault", [1, 2, 3, 4])
+def test_each_fault_is_detected_and_isolated(ros, fault):
+    sim, col = _graph(ros, SCENARIOS[fault])
+    k0 = sim.scenario.fault.inception
+    k, det, iso = _summary(col)
+    assert k.tolist() == list(range(len(k))), "one residual message per measurement, in order"
+    assert [m.sample for m in col.iso] == k.tolist(), "one decision per residual message"
+    after = k >= k0
+    tdr, far = det[after].mean(), det[~after].mean()
+    assert tdr > far + 0.08 and far < 0.25, f"{FAULT_LABELS[fault]}: TDR {tdr:.2f}, FAR {far:.2f}"
+    decided = after & det & (iso != UNKNOWN)
+    share = np.mean(iso[decided] == fault)
+    assert share > 0.7, (f"{FAULT_LABELS[fault]} isolated correctly on {share:.0%} of detected "
+                         f"samples: {np.unique(iso[decided], return_counts=True)}")
+    last = iso[decided][-200:]
+    assert np.bincount(last, minlength=5).argmax() == fault, "class held at the end of the run"
+
+
+def test_fault_free_run_stays_none_except_at_the_false_alarm_rate(ros):
+    sim, col = _graph(ros, SCENARIOS[0])
+    _, det, iso = _summary(col)
+    far = det.mean()
+    assert far < 0.25, f"false alarm rate {far:.3f}"  # 4 residuals at beta = 2: ~18 %
+    assert np.mean(iso != FaultIsolation.NONE) <= far + 1e-9
+    assert all(m.fault == 0 for m in col.truth)
+
+
+def test_installed_executables_as_processes(ros, procs):
+    col = Collector(ros.node("collector"))
+    ns = ["--ros-args", "-r", f"__ns:={ros.ns}"]
+    for pkg in ("fdi_classifier_node", "fdi_residual_node"):
+        procs.start([ament.resolve_executable(pkg, pkg), *ns])
+    sim = procs.start([ament.resolve_executable("gt_sim_node", "gt_sim_node"), *ns, "-p",
+                       f"scenario:={builtin_dir() / SCENARIOS[2]}", "-p", "speed:=8.0",
+                       "-p", "wait_for_subscribers:=1", "-p", "exit_on_end:=true"])
+    ros.spin_until(lambda: len(col.iso) >= 2000 or sim.poll() is not None, timeout=240)
+    assert sim.wait(timeout=30) == 0, sim.stderr.read()
+    ros.spin_for(2.0)  # the last decisions are still on their way
+    # across processes on a busy 2-core machine a few messages may be lost; nearly all arrive
+    assert len(col.iso) > 1900, f"{len(col.iso)} of 2000 decisions arrived"
+    iso = np.array([m.fault for m in col.iso])
+    det = np.array([m.detected for m in col.iso])
+    decided = det & (iso != UNKNOWN)
+    assert np.mean(iso[decided] == 2) > 0.7
+    assert np.bincount(iso[decided][-200:], minlength=5).argmax() == 2

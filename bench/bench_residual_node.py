@@ -14,33 +14,23 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import rclpy
+from gt_fdi_msgs.msg import GasTurbineMeasurement, Residuals
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from fdi_residual_node.node import FdiResidualNode
 from gt_fdi.plant import simulate
 from gt_fdi.scenario import builtin_dir, load_scenario
-from gt_fdi_msgs.msg import GasTurbineMeasurement, Residuals
+
+sys.path.insert(0, str(Path(__file__).parent))
+from relay_hop import make_relay  # noqa: E402
 
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-
-
-class Relay(Node):
-    def __init__(self, **kw) -> None:
-        super().__init__("relay", **kw)
-        self.pub = self.create_publisher(Residuals, "fdi/residuals", QOS)
-        self.create_subscription(GasTurbineMeasurement, "gt/measurements", self._cb, QOS)
-
-    def _cb(self, m: GasTurbineMeasurement) -> None:
-        out = Residuals(sample=m.sample, residual=[0.0] * 4, lower=[0.0] * 4, upper=[0.0] * 4,
-                        alarm=[False] * 4, fault_detected=False, ready=True, beta=2.0,
-                        mode="one_step")
-        out.header = m.header
-        self.pub.publish(out)
 
 
 def one_pass(kind: str, msgs: list[GasTurbineMeasurement], ns: str) -> float:
@@ -54,7 +44,8 @@ def one_pass(kind: str, msgs: list[GasTurbineMeasurement], ns: str) -> float:
         sink.create_subscription(Residuals, "fdi/residuals", lambda m: got.append(m.sample),
                                  QOS)
         pub = src.create_publisher(GasTurbineMeasurement, "gt/measurements", QOS)
-        dut = (Relay if kind == "relay" else FdiResidualNode)(context=ctx, namespace=ns)
+        dut = (make_relay("measurements", ctx, ns) if kind == "relay"
+               else FdiResidualNode(context=ctx, namespace=ns))
         for n in (src, sink, dut):
             ex.add_node(n)
         while pub.get_subscription_count() < 1 or dut.count_subscribers("fdi/residuals") < 1:

@@ -60,7 +60,8 @@ def main() -> int:
             pub.publish(msg)
             ex.spin_once(timeout_sec=0.1)
         ok = bool(got) and got[0].sample == 42 and got[0].toc == 640.5
-        detail = (f"GasTurbineMeasurement between two nodes in {time.monotonic() - t0:.2f} s "
+        detail = (f"GasTurbineMeasurement between two nodes in "
+                  f"{(time.monotonic() - t0) * 1e3:.1f} ms "
                   f"(ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')})" if ok
                   else "no message received within 20 s")
         _say(ok, "dds round trip", detail)

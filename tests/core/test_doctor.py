@@ -48,3 +48,16 @@ def test_executable_lookup_like_ros2_run(tmp_path):
         assert "not executable" in str(exc)
     exe.chmod(0o755)
     assert ament.resolve_executable("demo_pkg", "tool", env) == exe
+
+
+def test_healthy_environment_passes_every_check():
+    r = _doctor(dict(os.environ))
+    assert r.returncode == 0, r.stdout + r.stderr
+    lines = r.stdout.strip().splitlines()
+    assert lines[-1].endswith(" 0 failed")
+    names = " ".join(lines)
+    for pkg, exes in ament.PACKAGES.items():
+        assert f"ament package {pkg}" in names
+        for exe in exes:
+            assert f"executable {pkg}/{exe}" in names
+    assert "dds round trip" in names and "rmw implementation" in names

@@ -11,7 +11,8 @@ predictors with Table 1/2 sizes): single-turbine streaming (fused block-diagonal
 padded batched-matmul layout vs four separate streaming predictors vs torch), and the
 batched bank over 1,000 turbines.
 
-Run:  PYTHONPATH=src python bench/bench_lm_vs_adam.py [--quick]
+Run:  ./gt run python bench/bench_lm_vs_adam.py [--quick] [--plant]
+``--plant`` runs part 1 on the plant's Toc predictor and the shipped identification data.
 Single-threaded BLAS by default (the machines are shared); ``--threads N`` to change.
 """
 
@@ -28,6 +29,9 @@ def _parse() -> argparse.Namespace:
     ap.add_argument("--quick", action="store_true", help="smaller data, fewer seeds/epochs")
     ap.add_argument("--threads", type=int, default=1, help="BLAS / torch threads")
     ap.add_argument("--seeds", type=int, default=None, help="number of seeds")
+    ap.add_argument("--plant", action="store_true",
+                    help="part 1 on the plant's Toc predictor (paper orders, 7 neurons) trained "
+                         "on the shipped identification runs, instead of the synthetic system")
     return ap.parse_args()
 
 
@@ -57,11 +61,35 @@ from gt_fdi.ident import (  # noqa: E402
 from gt_fdi.ident.synthetic import simulate_system  # noqa: E402
 
 torch.set_num_threads(ARGS.threads)
-ORDERS = NNARXOrders(ny=2, nu=(3, 3))
+ORDERS = PAPER_ORDERS["toc"] if ARGS.plant else NNARXOrders(ny=2, nu=(3, 3))
 HIDDEN = 7
+_PLANT: list = []
+
+
+def _plant_data():
+    """Regressors of the Toc predictor on the shipped train/validation identification runs
+    (the same data ``gt-fdi train`` uses), cut to the first 4000/2000 samples of each split."""
+    from gt_fdi.dataset import generate
+
+    if not _PLANT:
+        ds = generate()
+        split = {}
+        for name, cap in (("train", 4000), ("validation", 2000)):
+            m = np.concatenate([r.measurements for r in ds.runs(name)])[:cap]
+            split[name] = (m[:, :2], m[:, 3])
+        nz = Normaliser.fit(*split["train"])
+        X, Y = build_regressors(nz.norm_u(split["train"][0]), nz.norm_y(split["train"][1]),
+                                ORDERS)
+        Xv, Yv = build_regressors(nz.norm_u(split["validation"][0]),
+                                  nz.norm_y(split["validation"][1]), ORDERS)
+        floor = 0.7**2 / nz.y_std**2  # thermocouple noise sigma 0.7 K (docs/plant.md)
+        _PLANT.append(([torch.from_numpy(a) for a in (X, Y, Xv, Yv)], float(floor)))
+    return _PLANT[0]
 
 
 def _data(n_train: int, n_val: int, seed: int):
+    if ARGS.plant:  # one data set; seeds vary only the initialisation
+        return _plant_data()
     u, y = simulate_system(n_train, 1000 + seed, noise_std=0.05)
     uv, yv = simulate_system(n_val, 2000 + seed, noise_std=0.05)
     nz = Normaliser.fit(u, y)
@@ -105,9 +133,11 @@ def bench_training(quick: bool, n_seeds: int) -> None:
     n_train, n_val = (2000, 1000) if quick else (4000, 2000)
     adam_epochs = 1500 if quick else 6000
     lm_epochs = 150
-    print(f"== Part 1: LM vs Adam  (system: synthetic nonlinear NNARX, orders ny={ORDERS.ny} "
+    system = ("plant Toc predictor, shipped identification runs" if ARGS.plant
+              else "synthetic nonlinear NNARX, noise var 2.5e-3 physical")
+    print(f"== Part 1: LM vs Adam  (system: {system}, orders ny={ORDERS.ny} "
           f"nu={ORDERS.nu} d={ORDERS.delay}, {HIDDEN} hidden, {n_train} train / {n_val} val "
-          f"samples, noise var 2.5e-3 physical; MSEs below in normalised units)")
+          f"samples; MSEs below in normalised units)")
     (X, Y, Xv, Yv), _ = _data(n_train, n_val, 0)
     theta0 = nguyen_widrow_init(X.shape[1], HIDDEN, torch.Generator().manual_seed(0))
     grid = (3e-3, 1e-2, 3e-2, 1e-1)
@@ -269,7 +299,8 @@ def main() -> int:
     print(f"torch {torch.__version__}, numpy {np.__version__}, threads {ARGS.threads}, "
           f"{'quick' if quick else 'full'} run")
     bench_training(quick, n_seeds)
-    bench_bank(quick)
+    if not ARGS.plant:
+        bench_bank(quick)
     return 0
 
 

@@ -7,6 +7,7 @@ with SIGINT, then SIGTERM, then SIGKILL, whatever happened before.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -18,14 +19,30 @@ from gt_fdi import ament
 
 
 def ros_value(v) -> str:
-    """Render a parameter value for ``-p name:=value`` (YAML scalar)."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return repr(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(ros_value(x) for x in v) + "]"
-    return str(v)
+    """Render a parameter value for ``-p name:=value`` as YAML: JSON for strings, booleans and
+    lists (so a path that looks like a number stays a string), ``repr`` for floats (they keep
+    their decimal point and stay floats)."""
+    return repr(v) if isinstance(v, float) else json.dumps(v)
+
+
+def exec_installed(prog: str, pkg: str, exe: str, ros_args: list[str],
+                   print_command: bool = False) -> int:
+    """Replace this process with ``<prefix>/lib/<pkg>/<exe> ros_args`` (as ``ros2 run``), or
+    print that command line; returns 2 with a message when the executable is not installed."""
+    import sys
+
+    try:
+        path = ament.resolve_executable(pkg, exe)
+    except ament.AmentLookupError as e:
+        print(f"{prog}: {e}", file=sys.stderr)
+        return 2
+    argv = [str(path), *ros_args]
+    if print_command:
+        print(" ".join(argv))
+        return 0
+    sys.stdout.flush()
+    os.execv(str(path), argv)
+    return 0  # pragma: no cover - execv does not return
 
 
 @dataclass

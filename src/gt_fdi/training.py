@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import json
 import math
-import platform
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
@@ -42,7 +41,6 @@ from typing import Any
 
 import numpy as np
 
-import gt_fdi
 from gt_fdi import FAULT_LABELS, INPUTS, OUTPUTS
 from gt_fdi.dataset import Dataset, RunData, generate
 from gt_fdi.detect import ThresholdBand
@@ -62,6 +60,7 @@ from gt_fdi.ident import (
     save_predictors,
 )
 from gt_fdi.metrics import detection_metrics
+from gt_fdi.modelfile import library_versions
 from gt_fdi.scenario import Scenario
 from gt_fdi.scheme import (
     BANK_FILES,
@@ -566,12 +565,6 @@ class TrainingReport:
     out_dir: str = ""
 
 
-def _versions() -> dict[str, str]:
-    import torch
-    return {"gt_fdi": gt_fdi.__version__, "numpy": np.__version__, "torch": torch.__version__,
-            "python": platform.python_version()}
-
-
 def train(config: TrainConfig | None = None, *,
           scenarios: Mapping[str, Sequence[Scenario]] | None = None,
           out_dir: str | Path | None = None,
@@ -673,7 +666,7 @@ def train(config: TrainConfig | None = None, *,
             "training_data_hash": data.hash,
             "data": summ,
             "training_config": cfg.to_dict(),
-            "library_versions": _versions(),
+            "library_versions": library_versions(),
             "regenerate": regen,
         }
         # predictors_sha256 needs the entries save_predictors writes: save, read, re-save

@@ -11,8 +11,8 @@ import argparse
 import os
 import sys
 
-from gt_fdi import ament
 from gt_fdi.commands.replay import ros_param
+from gt_fdi.launch import exec_installed
 
 
 def ros_args(args: argparse.Namespace) -> list[str]:
@@ -39,18 +39,8 @@ def run(args: argparse.Namespace) -> int:
     if args.flush_interval <= 0:
         print("gt-fdi record: --flush-interval must be > 0", file=sys.stderr)
         return 2
-    try:
-        exe = ament.resolve_executable("gt_fdi_ros", "record")
-    except ament.AmentLookupError as exc:
-        print(f"gt-fdi record: {exc}", file=sys.stderr)
-        return 2
-    argv = [str(exe), *ros_args(args)]
-    if args.print_command:
-        print(" ".join(argv))
-        return 0
-    sys.stdout.flush()
-    os.execv(str(exe), argv)
-    return 0  # pragma: no cover - execv does not return
+    return exec_installed("gt-fdi record", "gt_fdi_ros", "record", ros_args(args),
+                          args.print_command)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -8,21 +8,16 @@ signals, output and the exit status are the node's. This module never imports rc
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 
-from gt_fdi import ament
+from gt_fdi.launch import exec_installed, ros_value
 
 
 def ros_param(name: str, value: object) -> list[str]:
     """``-p name:=value`` with the value written as YAML (JSON strings/lists are valid YAML,
     so paths that look like numbers or booleans stay strings; floats keep a decimal point)."""
-    if isinstance(value, float):
-        text = repr(value)
-    else:
-        text = json.dumps(value)
-    return ["-p", f"{name}:={text}"]
+    return ["-p", f"{name}:={ros_value(value)}"]
 
 
 def ros_args(args: argparse.Namespace) -> list[str]:
@@ -58,18 +53,8 @@ def run(args: argparse.Namespace) -> int:
     if not os.path.exists(args.bag):
         print(f"gt-fdi replay: {args.bag}: no such bag file or directory", file=sys.stderr)
         return 2
-    try:
-        exe = ament.resolve_executable("gt_fdi_ros", "replay")
-    except ament.AmentLookupError as exc:
-        print(f"gt-fdi replay: {exc}", file=sys.stderr)
-        return 2
-    argv = [str(exe), *ros_args(args)]
-    if args.print_command:
-        print(" ".join(argv))
-        return 0
-    sys.stdout.flush()
-    os.execv(str(exe), argv)
-    return 0  # pragma: no cover - execv does not return
+    return exec_installed("gt-fdi replay", "gt_fdi_ros", "replay", ros_args(args),
+                          args.print_command)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

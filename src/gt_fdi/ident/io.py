@@ -18,10 +18,8 @@ naming the offending file and the mismatch.
 from __future__ import annotations
 
 import datetime as _dt
-import hashlib
 import json
 import math
-import platform
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -29,10 +27,10 @@ from typing import Any
 import numpy as np
 import torch
 
-import gt_fdi
 from gt_fdi.ident.normalise import Normaliser
 from gt_fdi.ident.predictor import MODES, ARXPredictor, MLPPredictor, NNARXPredictor
 from gt_fdi.ident.regressors import NNARXOrders
+from gt_fdi.modelfile import jsonable, library_versions, sha256_file
 
 __all__ = [
     "FORMAT",
@@ -62,37 +60,6 @@ class ModelFileError(ValueError):
 def metadata_path(path: str | Path) -> Path:
     """The JSON metadata file beside the weight file ``path``."""
     return Path(path).with_suffix(".json")
-
-
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, Mapping):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
-def _versions() -> dict[str, str]:
-    return {
-        "gt_fdi": gt_fdi.__version__,
-        "numpy": np.__version__,
-        "torch": torch.__version__,
-        "python": platform.python_version(),
-    }
 
 
 def save_predictors(
@@ -134,7 +101,7 @@ def save_predictors(
             "normalisation": p.normaliser.to_dict(),
             "default_mode": p.default_mode,
             "weights": {k: list(v.shape) for k, v in w.items()},
-            "training": _jsonable(p.info),
+            "training": jsonable(p.info),
         })
     path.parent.mkdir(parents=True, exist_ok=True)
     torch.save(tensors, path)
@@ -142,11 +109,11 @@ def save_predictors(
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
         "weights_file": path.name,
-        "weights_sha256": _sha256(path),
+        "weights_sha256": sha256_file(path),
         "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-        "versions": _versions(),
+        "versions": library_versions(),
         "predictors": entries,
-        "extra": _jsonable(dict(metadata or {})),
+        "extra": jsonable(dict(metadata or {})),
     }
     mpath = metadata_path(path)
     mpath.write_text(json.dumps(meta, indent=2, allow_nan=False) + "\n")
@@ -185,7 +152,7 @@ def load_predictors(path: str | Path) -> tuple[dict[str, NNARXPredictor], dict[s
     if not path.is_file():
         raise ModelFileError(path, "weight file not found")
     want_sha = _require(meta, "weights_sha256", "top level", mpath)
-    if _sha256(path) != want_sha:
+    if sha256_file(path) != want_sha:
         raise ModelFileError(path, "weight file does not match the SHA-256 in its metadata "
                                    f"{mpath.name} (corrupt or replaced)")
     try:

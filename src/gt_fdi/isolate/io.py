@@ -21,23 +21,19 @@ import datetime as _dt
 import hashlib
 import io as _io
 import json
-import math
 import os
-import platform
 import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import scipy
-import torch
 
-import gt_fdi
 from gt_fdi.ident.io import ModelFileError
 from gt_fdi.isolate.classifier import FaultClassifier, _shapes
 from gt_fdi.isolate.codes import CodeTable
 from gt_fdi.isolate.symptoms import SymptomConfig, symptom_names
+from gt_fdi.modelfile import jsonable, library_versions
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "ModelFileError", "save_classifier", "load_classifier",
            "classifier_paths"]
@@ -56,25 +52,6 @@ def classifier_paths(path: str | Path) -> tuple[Path, Path]:
 
 def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
-
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, Mapping):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
-def _versions() -> dict[str, str]:
-    return {"gt_fdi": gt_fdi.__version__, "numpy": np.__version__, "scipy": scipy.__version__,
-            "torch": torch.__version__, "python": platform.python_version()}
 
 
 def _atomic_write(path: Path, data: bytes) -> None:
@@ -111,7 +88,7 @@ def save_classifier(
         "weights_file": wpath.name,
         "weights_sha256": _sha256(data),
         "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-        "versions": _versions(),
+        "versions": library_versions(),
         "network": {
             "n_in": classifier.n_in,
             "hidden": list(classifier.hidden),
@@ -129,8 +106,8 @@ def save_classifier(
             "sigma": None if classifier.residual_sigma is None
             else classifier.residual_sigma.tolist(),
         },
-        "training": _jsonable(classifier.training),
-        "extra": _jsonable(dict(metadata or {})),
+        "training": jsonable(classifier.training),
+        "extra": jsonable(dict(metadata or {})),
     }
     _atomic_write(mpath, (json.dumps(meta, indent=2, allow_nan=False) + "\n").encode())
     return wpath, mpath

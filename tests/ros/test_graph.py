@@ -78,10 +78,17 @@ def test_fault_free_run_stays_none_except_at_the_false_alarm_rate(ros):
 
 
 def test_installed_executables_as_processes(ros, procs):
-    col = Collector(ros.node("collector"))
+    node = ros.node("collector")
+    col = Collector(node)
     ns = ["--ros-args", "-r", f"__ns:={ros.ns}"]
-    for pkg in ("fdi_classifier_node", "fdi_residual_node"):
-        procs.start([ament.resolve_executable(pkg, pkg), *ns])
+    fdi = [procs.start([ament.resolve_executable(pkg, pkg), *ns])
+           for pkg in ("fdi_classifier_node", "fdi_residual_node")]
+    # start the plant only once both FDI nodes are up and matched (they import torch: slow)
+    assert ros.spin_until(lambda: node.count_publishers("fdi/fault") >= 1
+                          and node.count_publishers("fdi/residuals") >= 1
+                          and node.count_subscribers("fdi/residuals") >= 2, timeout=60), \
+        [p.stderr.read() for p in fdi if p.poll() is not None]
+    ros.spin_for(0.5)
     sim = procs.start([ament.resolve_executable("gt_sim_node", "gt_sim_node"), *ns, "-p",
                        f"scenario:={builtin_dir() / SCENARIOS[2]}", "-p", "speed:=8.0",
                        "-p", "wait_for_subscribers:=1", "-p", "exit_on_end:=true"])

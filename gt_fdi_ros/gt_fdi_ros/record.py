@@ -4,6 +4,8 @@
 serialised (``raw=True``, never deserialised) and written with the node clock's ``now()`` at
 receive as log time, as rosbag2 does (so with ``use_sim_time`` log times follow ``/clock``);
 publish time is the DDS source timestamp (wall clock; the log time under ``use_sim_time``).
+Under ``use_sim_time`` messages that arrive before the first ``/clock`` have no log time:
+they are dropped and counted on ``/diagnostics``.
 Topics are looked up in the graph at start and again every ``discovery_interval`` s, so a
 publisher that starts later is picked up. QoS choices: :mod:`gt_fdi.bag.replay_plan`.
 A timer flushes the pending chunk every ``flush_interval`` s: a killed recorder leaves a file
@@ -36,7 +38,9 @@ from gt_fdi_ros.common import (
     run_node,
 )
 
-DEFAULT_TOPICS = [common.MEASUREMENTS, common.FAULT_TRUTH, common.RESIDUALS, common.FAULT,
+# fault truth before measurements: a simulator that waits for measurement subscribers then
+# finds the truth subscription already in place
+DEFAULT_TOPICS = [common.FAULT_TRUTH, common.MEASUREMENTS, common.RESIDUALS, common.FAULT,
                   "/diagnostics"]
 
 
@@ -70,6 +74,7 @@ class RecorderNode(Node):
         self.exit_code = 0
         self.error = ""
         self.counts: dict[str, int] = {}
+        self.before_clock = 0
         self.subs: dict[str, Any] = {}
         self._rec_clock = self.get_clock()
         self.wanted = list(dict.fromkeys(self.resolve_topic_name(t) for t in self.p["topics"]))
@@ -127,6 +132,9 @@ class RecorderNode(Node):
         if self.writer is None or self.writer.closed:
             return
         now = self._rec_clock.now().nanoseconds
+        if now == 0 and self._rec_clock.ros_time_is_active:
+            self.before_clock += 1  # use_sim_time and no /clock yet: there is no log time
+            return
         sent = None if self._rec_clock.ros_time_is_active else info.get("source_timestamp")
         try:
             self.writer.write(topic, data, now, sent or now)
@@ -150,6 +158,8 @@ class RecorderNode(Node):
 
     def _status(self) -> tuple[int, str, dict[str, Any]]:
         values: dict[str, Any] = {f"messages {t}": n for t, n in self.counts.items()}
+        if self.before_clock:
+            values["dropped before the first /clock"] = self.before_clock
         missing = [t for t in self.wanted if t not in self.subs]
         if missing:
             values["waiting for"] = ", ".join(missing)

@@ -21,6 +21,9 @@ COMMANDS = (
     "gt_fdi.commands.train",
     "gt_fdi.commands.record",
     "gt_fdi.commands.replay",
+    "gt_fdi.commands.evaluate",
+    "gt_fdi.commands.reproduce",
+    "gt_fdi.commands.bags",
 )
 
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -92,8 +93,12 @@ def measure(msgs, rate: float, setup) -> np.ndarray:
         return lat
     finally:
         for p in procs:
-            p.terminate()
-            p.wait(timeout=10)
+            p.send_signal(signal.SIGINT)
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
         ex.shutdown()
         rclpy.try_shutdown(context=ctx)
 

@@ -30,6 +30,13 @@ _LO = np.array([PLAUSIBLE[n][0] for n in INPUTS + OUTPUTS])
 _HI = np.array([PLAUSIBLE[n][1] for n in INPUTS + OUTPUTS])
 
 
+def plausible(values: np.ndarray) -> np.ndarray:
+    """Per row of ``(..., 6)`` measurements: every value finite and physically possible."""
+    v = np.asarray(values, float)
+    with np.errstate(invalid="ignore"):
+        return np.all(np.isfinite(v) & (v >= _LO) & (v <= _HI), axis=-1)
+
+
 def implausible(values: np.ndarray) -> str | None:
     """Why a measurement vector (av, ff, qoc, toc, pocc, pccb) is unusable, or None."""
     v = np.asarray(values, float)

@@ -36,7 +36,7 @@ from gt_fdi.ident.bank import PredictorBank
 from gt_fdi.ident.io import ModelFileError, load_predictors, metadata_path
 from gt_fdi.ident.predictor import MODES, NNARXPredictor
 from gt_fdi.paths import models_dir, project_root
-from gt_fdi.residuals import PLAUSIBLE, ResidualGenerator
+from gt_fdi.residuals import ResidualGenerator, plausible
 
 __all__ = [
     "BANK_FILES",
@@ -54,8 +54,6 @@ BANK_FILES = {"mlp": "residual_bank.pt", "arx": "arx_bank.pt"}
 #: ``extra.scheme_format`` written by the training pipeline.
 SCHEME_FORMAT = "gt_fdi.residual_scheme/1"
 
-_LO = np.array([PLAUSIBLE[n][0] for n in INPUTS + OUTPUTS])
-_HI = np.array([PLAUSIBLE[n][1] for n in INPUTS + OUTPUTS])
 
 
 def _resolve_dir(model_dir: str | Path) -> Path:
@@ -287,10 +285,9 @@ def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
     k = np.arange(N) if samples is None else np.asarray(samples, dtype=np.int64)
     if k.shape != (N,):
         raise ValueError(f"samples must be ({N},), got {k.shape}")
-    with np.errstate(invalid="ignore"):
-        plausible = bool(np.all(np.isfinite(m)) and np.all((m >= _LO) & (m <= _HI)))
+    all_plausible = bool(plausible(m).all())
     consecutive = bool(N < 2 or np.all(np.diff(k) == 1))
-    if streaming or not (plausible and consecutive):
+    if streaming or not (all_plausible and consecutive):
         return _streaming(scheme, m, k)
     W = scheme.warmup
     u = m[:, : len(INPUTS)]

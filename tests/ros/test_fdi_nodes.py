@@ -1,0 +1,97 @@
+"""Bad input at the FDI nodes: rejected measurements, gaps, not-ready or NaN residuals, and
+missing model files. The nodes report and go on, or refuse to start naming the file."""
+
+from __future__ import annotations
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from gt_fdi_msgs.msg import FaultIsolation, GasTurbineMeasurement, Residuals
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from fdi_classifier_node.node import FdiClassifierNode
+from fdi_residual_node.node import FdiResidualNode
+from gt_fdi import ament
+from gt_fdi.plant import simulate
+from gt_fdi.scenario import builtin_dir, load_scenario
+
+QOS = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def _diag(node, store):
+    node.create_subscription(DiagnosticArray, "/diagnostics",
+                             lambda a: store.extend(a.status), 50)
+
+
+def _values(status) -> dict:
+    return {kv.key: kv.value for kv in status.values}
+
+
+def test_residual_node_rejects_bad_measurements_and_refills_after_gaps(ros):
+    run = simulate(load_scenario(builtin_dir() / "fault_free.toml")).measurements[:120]
+    io = ros.node("io")
+    out, diag = [], []
+    io.create_subscription(Residuals, "fdi/residuals", out.append, QOS)
+    _diag(io, diag)
+    pub = io.create_publisher(GasTurbineMeasurement, "gt/measurements", QOS)
+    node = ros.add(FdiResidualNode(context=ros.context, namespace=ros.ns))
+    assert ros.spin_until(lambda: pub.get_subscription_count() >= 1)
+    sent = []
+    for k, row in enumerate(run):
+        if 70 <= k < 75:
+            continue  # a gap of five samples
+        v = row.copy()
+        if k == 30:
+            v[3] = np.nan   # toc NaN
+        if k == 40:
+            v[4] = -1.0     # pocc negative: impossible
+        pub.publish(GasTurbineMeasurement(sample=k, av=v[0], ff=v[1], qoc=v[2], toc=v[3],
+                                          pocc=v[4], pccb=v[5]))
+        sent.append(k)
+    assert ros.spin_until(lambda: len(out) >= len(sent), timeout=20)
+    by_k = {m.sample: m for m in out}
+    assert sorted(by_k) == sent, "one residual message per measurement, bad ones included"
+    warm = node.scheme.warmup
+    assert all(by_k[k].ready for k in range(warm, 30))
+    for bad in (30, 40):
+        assert not by_k[bad].ready and np.all(np.isnan(by_k[bad].residual))
+        # the delay lines refill after the hole before residuals are ready again
+        assert not any(by_k[k].ready for k in range(bad + 1, bad + 1 + warm))
+        assert by_k[bad + 1 + warm].ready
+    assert not any(by_k[k].ready for k in range(75, 75 + warm)) and by_k[75 + warm].ready
+    ros.spin_until(lambda: any(_values(s).get("rejected") == "2" for s in diag), timeout=5)
+    st = [s for s in diag if "fdi_residual_node" in s.name]
+    last = _values(st[-1])
+    assert last["rejected"] == "2" and last["gaps"] == "1"
+    assert any(s.level == s.WARN and "rejected" in s.message for s in st)
+    assert "sample 40: rejected: pocc = -1 outside" in last["last_problem"]
+
+
+def test_classifier_never_isolates_on_unready_or_nan_residuals(ros):
+    io = ros.node("io")
+    out = []
+    io.create_subscription(FaultIsolation, "fdi/fault", out.append, QOS)
+    pub = io.create_publisher(Residuals, "fdi/residuals", QOS)
+    ros.add(FdiClassifierNode(context=ros.context, namespace=ros.ns))
+    assert ros.spin_until(lambda: pub.get_subscription_count() >= 1)
+    big = [-500.0, 8.0, 30000.0, 30000.0]  # far outside every band
+    msgs = []
+    for k in range(60):
+        ready = k % 3 != 0
+        r = [np.nan, 0.0, 0.0, 0.0] if k % 3 == 1 else big
+        msgs.append(Residuals(sample=k, residual=r, ready=ready, fault_detected=True))
+    for m in msgs:
+        pub.publish(m)
+    assert ros.spin_until(lambda: len(out) >= len(msgs), timeout=20)
+    for m, d in zip(msgs, out, strict=True):
+        if not m.ready or not np.all(np.isfinite(m.residual)):
+            assert d.fault == FaultIsolation.NONE and not d.detected, m.sample
+
+
+def test_missing_models_refuse_to_start_naming_the_file(tmp_path, procs):
+    for pkg, name in (("fdi_residual_node", "residual_bank.json"),
+                      ("fdi_classifier_node", "classifier.json")):
+        p = procs.start([ament.resolve_executable(pkg, pkg), "--ros-args", "-p",
+                         f"model_dir:={tmp_path}"])
+        _, err = p.communicate(timeout=60)
+        assert p.returncode == 2, err
+        assert "refusing to start" in err and str(tmp_path / name) in err, err

@@ -23,7 +23,7 @@ def two_runs(tmp_path_factory):
     outs = []
     for i in range(2):
         d = tmp_path_factory.mktemp(f"rep{i}")
-        rc = main(["reproduce", "--tiny", "--out", str(d / "REPORT.md"), "--json",
+        rc = main(["reproduce", "--quick", "--out", str(d / "REPORT.md"), "--json",
                    str(d / "r.json"), "--quiet"])
         assert rc == 0
         outs.append(d)
@@ -59,7 +59,7 @@ def test_report_holds_every_table_the_paper_beside_and_the_suite(two_runs):
     assert "sizes 0.33 × nominal" in text and "seeds 37" in text
     data = json.loads((a / "r.json").read_text())
     names = {r["scenario"] for r in data["suites"]["nominal"]["scenarios"]}
-    assert names == {p.stem for p in suite_paths("tiny")["nominal"]}
+    assert names == {p.stem for p in suite_paths("quick")["nominal"]}
     # figures were written beside the report and are referenced by it
     figs = sorted((a / "figures").glob("report_*.png"))
     assert len(figs) >= 8

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from gt_fdi import FAULT_LABELS, INPUTS, OUTPUTS
+from gt_fdi.detect import DetectionRule
 from gt_fdi.evaluate import (
     METHOD_LABELS,
     TABLE_BETAS,
@@ -143,6 +144,8 @@ class ReproduceResult:
     steps: dict[str, float] = field(default_factory=dict)
     training_summary: str = ""
     data: dict[str, Any] = field(default_factory=dict)
+    #: the MLP scheme re-evaluated with :data:`IMPROVED_RULE` (beyond the paper)
+    improved: dict[str, EvaluationResult] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         return {"config": {"level": self.config.level, "shipped": self.config.shipped,
@@ -160,6 +163,10 @@ def _same_files(a: Path, b: Path) -> dict[str, bool]:
         pa, pb = a / f, b / f
         out[f] = pa.is_file() and pb.is_file() and pa.read_bytes() == pb.read_bytes()
     return out
+
+
+#: (k, n) of the persistence rule evaluated beyond the paper
+IMPROVED_RULE = (3, 5)
 
 
 def run_reproduce(cfg: ReproduceConfig,
@@ -223,12 +230,20 @@ def run_reproduce(cfg: ReproduceConfig,
             say(f"evaluation: suite '{name}' ({len(scs)} runs)")
             results[name] = evaluate(models, scs, progress=say)
         steps["evaluation"] = time.perf_counter() - t
+        t = time.perf_counter()
+        k, n = IMPROVED_RULE
+        say(f"evaluation beyond the paper: MLP scheme with a {k}-of-{n} persistence rule")
+        better = load_models(mdir, beta=cfg.beta, rule=DetectionRule(k=k, n=n),
+                             baselines=False)
+        improved = {name: evaluate(better, scs, sweep_betas=None)
+                    for name, scs in suites.items()}
+        steps["evaluation_improved"] = time.perf_counter() - t
         meta = models.scheme.metadata
         arx_meta = models.schemes["arx"].metadata
         res = ReproduceResult(config=cfg, model_dir=mdir, models_note=note, results=results,
                               metadata=meta, arx_metadata=arx_meta,
                               identical_to_shipped=identical, steps=steps,
-                              training_summary=summary)
+                              training_summary=summary, improved=improved)
         t = time.perf_counter()
         out = Path(cfg.out)
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -310,6 +325,29 @@ def _headline(res: EvaluationResult, paper: bool = True) -> tuple[str, dict[str,
                     + (["—"] if paper else []))
         for m in methods:
             data.setdefault(m, {})["0"] = sums[m]["0"]
+    return _table(head, rows), data
+
+
+def _improved(paper_rule: EvaluationResult, better: EvaluationResult) -> tuple[str, dict]:
+    """MLP scheme with the paper's any-residual rule against the persistence rule."""
+    a, b = paper_rule.summary("mlp"), better.summary("mlp")
+    k, n = IMPROVED_RULE
+    head = ["fault", "paper's rule (any residual)", f"{k} of the last {n} samples",
+            "paper (MLP)"]
+    rows, data = [], {}
+    for f in ("1", "2", "3", "4", "0"):
+        if f not in a or f not in b:
+            continue
+        cells = [f"{_p(s['tdr'])} / {_p(s['far'])} / {_n(s['confirmed_delay'])} / "
+                 f"{_p(s['isolation_accuracy'])}" if f != "0" else f"FAR {_p(s['far'])}"
+                 for s in (a[f], b[f])]
+        if f == "0":
+            rows.append(["fault-free runs", *cells, "—"])
+        else:
+            pt = PAPER_TABLE4[int(f)]
+            rows.append([f"f{f}", *cells, f"{pt[3]:.1f} / {pt[2]:.1f} / — / "
+                         f"{PAPER_TABLE6[int(f) - 1][int(f) - 1]:.1f}"])
+        data[f] = {"paper_rule": a[f], "persistence": b[f]}
     return _table(head, rows), data
 
 
@@ -500,6 +538,16 @@ def write_report(r: ReproduceResult, figs: Mapping[str, str], out: Path) -> str:
               head_small, ""]
     L += [_fig(figs, "tradeoff", "Detection trade-off per fault: TDR against FAR as β goes "
                "from 0.5 to 5 (pooled samples of the nominal suite; dots at β = 2)."), ""]
+    if r.improved.get("nominal") is not None:
+        k, n = IMPROVED_RULE
+        t_imp, r.data["improved"] = _improved(nom, r.improved["nominal"])
+        L += ["## Beyond the paper: a persistence rule", "",
+              f"The same models and classifier; a fault is detected when any residual alarmed "
+              f"on at least {k} of the last {n} samples instead of on the current one (the "
+              f"residual node's `detect_k:={k} detect_n:={n}`, `gt-fdi evaluate --persistence "
+              f"{k}/{n}`). Cells: TDR % / FAR % / confirmed delay / isolation accuracy %.", "",
+              note_nom.replace("any-residual rule", f"{k}-of-{n} rule in the third column"), "",
+              t_imp, ""]
     L += ["## Table 1 — predictors: neurons, epochs, MSE", "",
           "MSE normalised by the variance of each output over the training runs; the paper "
           "does not state its normalisation. Identification data: `scenarios/ident` "

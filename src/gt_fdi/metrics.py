@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from gt_fdi.isolate.evaluate import isolation_time
+
 CONFIRM_SAMPLES = 10  #: consecutive alarms needed for the confirmed detection delay
 
 
@@ -60,10 +62,6 @@ def isolation_metrics(isolated: np.ndarray, truth: int, detected: np.ndarray,
     mask = det & (k >= (k0 or 0))
     acc = float((iso[mask] == truth).mean()) if mask.any() else None
     held = int(iso[det][-1]) if det.any() else 0
-    correct = iso == truth
-    wrong = np.flatnonzero(~correct[(k0 or 0):])
-    if not correct[-1:].all():
-        stays = None
-    else:
-        stays = int((k0 or 0) + (wrong[-1] + 1 if len(wrong) else 0))
-    return {"isolation_accuracy": acc, "isolated_fault": held, "correct_from": stays}
+    t = isolation_time(iso, truth, k0 or 0)
+    return {"isolation_accuracy": acc, "isolated_fault": held,
+            "correct_from": None if t is None else t.sample}

@@ -231,7 +231,8 @@ def load_models(model_dir: str | Path | None = None, *, bank: str = "mlp",
     together; compute the reference bands. Every problem raises :class:`EvaluationError`."""
     from gt_fdi.ident.io import ModelFileError
     from gt_fdi.isolate import load_classifier
-    from gt_fdi.scheme import load_scheme, models_dir
+    from gt_fdi.paths import models_dir
+    from gt_fdi.scheme import load_scheme
 
     d = Path(model_dir) if model_dir is not None else models_dir()
     if not d.is_dir():

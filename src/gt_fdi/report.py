@@ -172,7 +172,7 @@ IMPROVED_RULE = (3, 5)
 def run_reproduce(cfg: ReproduceConfig,
                   progress: Callable[[str], None] = print) -> ReproduceResult:
     """Run the pipeline of the module docstring and write the report; returns its data."""
-    from gt_fdi.scheme import models_dir
+    from gt_fdi.paths import models_dir
     from gt_fdi.training import Progress, format_summary, train
 
     t_all = time.perf_counter()

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from gt_fdi import FAULT_LABELS, NONE
+from gt_fdi.paths import project_root
 
 # valve travel (physical limits of the angle, rad) and the useful operating range
 AV_TRAVEL = (0.0, math.pi / 2)
@@ -348,4 +349,4 @@ def load_scenario(path: str | Path) -> Scenario:
 
 def builtin_dir() -> Path:
     """The built-in scenario library (``scenarios/`` at the project root)."""
-    return Path(__file__).resolve().parents[2] / "scenarios"
+    return project_root() / "scenarios"

@@ -35,7 +35,7 @@ from gt_fdi.detect import DetectionRule, ThresholdBand
 from gt_fdi.ident.bank import PredictorBank
 from gt_fdi.ident.io import ModelFileError, load_predictors, metadata_path
 from gt_fdi.ident.predictor import MODES, NNARXPredictor
-from gt_fdi.paths import models_dir, project_root
+from gt_fdi.paths import project_root
 from gt_fdi.residuals import ResidualGenerator, plausible
 
 __all__ = [
@@ -43,7 +43,6 @@ __all__ = [
     "SCHEME_FORMAT",
     "ResidualScheme",
     "load_scheme",
-    "models_dir",
     "predictor_entries_sha256",
     "residuals_for_run",
     "scheme_paths",

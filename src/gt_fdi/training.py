@@ -61,12 +61,12 @@ from gt_fdi.ident import (
 )
 from gt_fdi.metrics import detection_metrics
 from gt_fdi.modelfile import library_versions
+from gt_fdi.paths import models_dir
 from gt_fdi.scenario import Scenario
 from gt_fdi.scheme import (
     BANK_FILES,
     SCHEME_FORMAT,
     ResidualScheme,
-    models_dir,
     predictor_entries_sha256,
     residuals_for_run,
 )

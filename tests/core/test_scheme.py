@@ -14,9 +14,10 @@ import torch
 from gt_fdi import OUTPUTS
 from gt_fdi.dataset import ident_dir
 from gt_fdi.ident import ModelFileError
+from gt_fdi.paths import models_dir
 from gt_fdi.plant import simulate
 from gt_fdi.scenario import load_scenario
-from gt_fdi.scheme import load_scheme, models_dir, residuals_for_run
+from gt_fdi.scheme import load_scheme, residuals_for_run
 
 
 @pytest.fixture(scope="module")

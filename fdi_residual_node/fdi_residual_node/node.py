@@ -47,6 +47,7 @@ class FdiResidualNode(Node):
         self.p = declare_parameters(self, PARAMS, self._on_change)
         self.scheme = self._load(self.p)  # ModelFileError (a ValueError): refuse to start
         self.gen = self.scheme.generator()
+        self._band_fields()
         self.pub = self.create_publisher(Residuals, RESIDUALS, DATA_QOS)
         self.create_subscription(GasTurbineMeasurement, MEASUREMENTS, self._on_measurement,
                                  DATA_QOS)
@@ -73,8 +74,14 @@ class FdiResidualNode(Node):
             self.gen = self.scheme.generator()
             self.gen.count = counts
         self.p = p
+        self._band_fields()
         self.get_logger().info(f"now {self.scheme.mode}, beta {self.scheme.beta:g}")
         return None
+
+    def _band_fields(self) -> None:
+        """The band as message fields, computed once per change rather than per message."""
+        b = self.gen.band
+        self.lower, self.upper, self.beta = b.lower.tolist(), b.upper.tolist(), float(b.beta)
 
     def _on_measurement(self, m: GasTurbineMeasurement) -> None:
         values = np.array([m.av, m.ff, m.qoc, m.toc, m.pocc, m.pccb])
@@ -82,11 +89,10 @@ class FdiResidualNode(Node):
         if step.reason.startswith("rejected"):
             self.recent_rejects += 1
             self.diag.problem(f"sample {m.sample}: {step.reason}")
-        band = self.gen.band
-        out = Residuals(sample=m.sample, residual=step.residual.tolist(),
-                        lower=band.lower.tolist(), upper=band.upper.tolist(),
-                        alarm=step.alarm.tolist(), fault_detected=step.detected,
-                        ready=step.ready, beta=band.beta, mode=self.scheme.mode)
+        out = Residuals(sample=m.sample, residual=step.residual.tolist(), lower=self.lower,
+                        upper=self.upper, alarm=step.alarm.tolist(),
+                        fault_detected=step.detected, ready=step.ready, beta=self.beta,
+                        mode=self.scheme.mode)
         out.header = m.header
         self.pub.publish(out)
 

@@ -26,19 +26,15 @@ DEFAULT_SCENARIO = "demo_f1.toml"
 
 def summarize(log: RunLog) -> dict:
     """Fault injected, when it was detected and isolated, and whether correctly."""
-    import numpy as np
-
     r, f = log["residuals"], log["faults"]
     k0, truth = log.inception, log.fault
     out = {"bag": str(log.path), "fault_injected": FAULT_LABELS[truth], "inception": k0,
            "measurements": log.count("measurements"), "residuals": log.count("residuals"),
            "isolations": log.count("faults")}
     if log.count("residuals"):
-        det = r["detected"] & r["ready"]
-        idx = r["sample"] - r["sample"][0]
+        det = r["detected"] & r["ready"]  # runlog arrays are sorted by sample
         base = int(r["sample"][0])
-        m = detection_metrics(det[np.argsort(idx)], None if k0 is None else k0 - base,
-                              r["ready"])
+        m = detection_metrics(det, None if k0 is None else k0 - base, r["ready"])
         out.update({"far": m["far"], "tdr": m["tdr"],
                     "detected_at": None if m["delay"] is None else k0 + m["delay"],
                     "confirmed_at": (None if m["confirmed_delay"] is None

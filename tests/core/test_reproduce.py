@@ -8,8 +8,8 @@ import json
 import pytest
 
 from gt_fdi.cli import main
+from gt_fdi.paths import models_dir
 from gt_fdi.report import PAPER_TABLE4, PAPER_TABLE6, strip_timing, suite_paths
-from gt_fdi.scheme import models_dir
 
 
 def _digest_models() -> dict[str, str]:

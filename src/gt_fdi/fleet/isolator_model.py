@@ -1,0 +1,106 @@
+"""The isolator of a fleet, built the way ``fdi_classifier_node`` builds its own.
+
+:class:`IsolatorModel` holds the loaded models and the decision settings of one isolator kind
+(``default``: the signature-direction model with one decision per episode; ``paper``: the
+paper's coded MLP with a majority vote). :meth:`IsolatorModel.single` gives a fresh
+single-turbine isolator, the unit every fleet isolator must equal turbine by turbine.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from gt_fdi.isolate import Isolator, IsolatorConfig, load_classifier
+from gt_fdi.isolate.direction import DirectionModel, load_direction_model
+from gt_fdi.isolate.episode import DirectionIsolator, EpisodeConfig
+from gt_fdi.isolate.symptoms import SymptomConfig
+from gt_fdi.paths import models_dir
+
+__all__ = ["ISOLATORS", "IsolatorModel", "load_isolator_model"]
+
+ISOLATORS = ("default", "paper")
+CLASSIFIER_FILE = "classifier.json"
+ISOLATOR_FILE = "isolator.json"
+
+
+@dataclass(frozen=True)
+class IsolatorModel:
+    """One isolator kind with its models and settings.
+
+    Attributes:
+        kind: ``"default"`` or ``"paper"``.
+        direction: the direction model (``isolator.json``), used by ``default``.
+        episode: its episode settings.
+        classifier: the paper's classifier (``classifier.json``), used by ``paper``.
+        paper: the paper isolator's settings.
+    """
+
+    kind: str
+    direction: DirectionModel | None = None
+    episode: EpisodeConfig | None = None
+    classifier: Any = None
+    paper: IsolatorConfig | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in ISOLATORS:
+            raise ValueError(f"unknown isolator {self.kind!r}; expected one of {ISOLATORS}")
+        if self.kind == "default" and (self.direction is None or self.episode is None):
+            raise ValueError("the default isolator needs a direction model and episode settings")
+        if self.kind == "paper" and (self.classifier is None or self.paper is None):
+            raise ValueError("the paper isolator needs a classifier and its settings")
+
+    def single(self) -> Isolator | DirectionIsolator:
+        """A fresh single-turbine isolator."""
+        if self.kind == "paper":
+            return Isolator.from_classifier(self.classifier, self.paper)
+        return DirectionIsolator(self.direction, self.episode)
+
+    @property
+    def width(self) -> int:
+        """Length of ``Decision.output``."""
+        if self.kind == "paper":
+            return int(self.classifier.n_out)
+        return len(self.direction.faults)
+
+    @property
+    def units(self) -> dict[int, str]:
+        """Size unit per fault code (only the default isolator estimates sizes)."""
+        if self.kind == "paper":
+            return {}
+        return {int(f): self.direction.unit(f) for f in self.direction.faults}
+
+    @property
+    def evidence(self) -> int:
+        """Detected samples after which an UNKNOWN answer is final rather than pending: the
+        symptom warm-up plus the evidence window (default) or the vote window (paper)."""
+        if self.kind == "paper":
+            scfg = self.classifier.symptom_config or SymptomConfig()
+            return self.paper.warmup_samples(scfg) + self.paper.vote_window
+        scfg = self.direction.symptom_config or SymptomConfig()
+        return self.episode.warmup_samples(scfg) + self.episode.window
+
+
+def load_isolator_model(model_dir: str | Path | None = None, isolator: str = "default", *,
+                        window: int = 0, commit: float = 0.0, vote_window: int = 15,
+                        release: int = 25) -> IsolatorModel:
+    """Load the isolator like the classifier node with the same parameters (``window`` /
+    ``commit`` 0: the values chosen on validation and stored in ``isolator.json``).
+
+    Raises:
+        ModelFileError: a model file is missing or damaged.
+        ValueError: unknown isolator or a setting out of range.
+    """
+    if isolator not in ISOLATORS:
+        raise ValueError(f"unknown isolator {isolator!r}; expected one of {ISOLATORS}")
+    path = Path(model_dir or models_dir()) / CLASSIFIER_FILE
+    if isolator == "paper":
+        classifier, _ = load_classifier(path)
+        return IsolatorModel("paper", classifier=classifier,
+                             paper=IsolatorConfig(vote_window=vote_window, release=release))
+    direction, meta = load_direction_model(path.with_name(ISOLATOR_FILE))
+    chosen = meta.get("extra", {}).get("episode", {}).get("chosen", {})
+    ep = EpisodeConfig(window=window or int(chosen.get("window", 50)),
+                       commit=commit or float(chosen.get("commit", 0.9)), release=release)
+    return IsolatorModel("default", direction=direction, episode=ep)

@@ -23,20 +23,22 @@ def site_runs(n: int, length: int, seed0: int = 0) -> np.ndarray:
     return out
 
 
-def mishaps(values: np.ndarray, turbine: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def mishaps(values: np.ndarray, turbine: int, start: int = 300
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per fleet step ``(sample (T, n), values (T, n, 8), present (T, n))`` where only
-    ``turbine`` has a gap (absent), a NaN, an implausible value, a swap of two samples (one
-    late), a duplicate and a restart; every other turbine streams 0, 1, 2, ..."""
+    ``turbine`` has, from step ``start`` on, a gap (absent), a NaN, an implausible value, a
+    swap of two samples (one late), a duplicate and a restart 200 steps later; every other
+    turbine streams 0, 1, 2, ..."""
     T, n, _ = values.shape
     k = np.tile(np.arange(T, dtype=np.int64)[:, None], (1, n))
     v, p = values.copy(), np.ones((T, n), bool)
-    j = turbine
-    p[300:312, j] = False  # gap
-    v[350, j, 3] = np.nan  # NaN toc
-    v[380, j, 4] = -5.0  # impossible pocc
-    k[420, j], k[421, j] = 421, 420  # reordered: 420 arrives after 421 (late, dropped)
-    v[420, j], v[421, j] = values[421, j], values[420, j]
-    k[450, j] = 449  # duplicate of 449
-    v[450, j] = values[449, j]
-    k[500:, j] = np.arange(T - 500)  # restart from 0
+    j, s = turbine, start
+    p[s:s + 12, j] = False  # gap
+    v[s + 50, j, 3] = np.nan  # NaN toc
+    v[s + 80, j, 4] = -5.0  # impossible pocc
+    k[s + 120, j], k[s + 121, j] = s + 121, s + 120  # reordered: the older one is late
+    v[s + 120, j], v[s + 121, j] = values[s + 121, j], values[s + 120, j]
+    k[s + 150, j] = s + 149  # duplicate
+    v[s + 150, j] = values[s + 149, j]
+    k[s + 200:, j] = np.arange(T - s - 200)  # restart from 0
     return k, v, p

@@ -137,3 +137,26 @@ def test_state_names() -> None:
     assert status.state_name(status.NO_DATA) == "no_data"
     with pytest.raises(ValueError, match="unknown operator state"):
         status.state_name(99)
+
+
+def test_fleet_monitor_equals_reference(scheme, model, streams) -> None:
+    """The vectorised monitor: every flag, reason, fault and state identical; floats to the
+    rounding of the predictor products."""
+    k, v, p = mishaps(streams, turbine=2)
+    ref = ReferenceFleetMonitor(scheme, model, ["a", "b", "c"])
+    fast = FleetMonitor(scheme, model, ["a", "b", "c"])
+    named = 0
+    for t in range(T):
+        s0, d0, st0 = ref.push(k[t], v[t], p[t])
+        s1, d1, st1 = fast.push(k[t], v[t], p[t])
+        assert s0.reason == s1.reason and np.array_equal(st0, st1), t
+        for f in ("alarm", "detected", "ready", "restarted", "ff_alarm", "ff_ready", "valid"):
+            assert np.array_equal(getattr(s0, f), getattr(s1, f)), (t, f)
+        for f in ("residual", "statistic", "threshold", "ff_residual"):
+            np.testing.assert_allclose(getattr(s1, f), getattr(s0, f), rtol=1e-12, atol=1e-8)
+        for f in ("fault", "detected", "valid"):
+            assert np.array_equal(getattr(d0, f), getattr(d1, f)), (t, f)
+        for f in ("confidence", "size", "size_sd", "distance", "output"):
+            np.testing.assert_allclose(getattr(d1, f), getattr(d0, f), rtol=1e-9, atol=1e-9)
+        named += int(np.isin(d0.fault, (1, 2, 3, 4)).sum())
+    assert named > 50

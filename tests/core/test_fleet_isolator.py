@@ -1,0 +1,239 @@
+"""BatchedIsolator: for every turbine, every decision field equals the single isolator's
+(the default direction isolator and the paper preset), sample by sample, on real residuals
+of short simulated runs with faults, with one turbine's gaps, NaN, not-ready rows, reordered
+and absent samples leaving the other turbines untouched."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from gt_fdi import NONE, UNKNOWN
+from gt_fdi.fleet.isolator import BatchedIsolator
+from gt_fdi.isolate import Isolator, IsolatorConfig, load_classifier
+from gt_fdi.isolate.direction import load_direction_model
+from gt_fdi.isolate.episode import DirectionIsolator, EpisodeConfig
+from gt_fdi.paths import models_dir
+from gt_fdi.plant import simulate
+from gt_fdi.scenario import FaultSpec, builtin_dir, load_scenario
+from gt_fdi.scheme import load_scheme, residuals_for_run
+
+N_SAMPLES = 700
+FIELDS = ("fault", "confidence", "size", "size_sd", "distance", "detected")
+
+
+@pytest.fixture(scope="module")
+def streams() -> dict[str, np.ndarray]:
+    """Residuals, detection and readiness of five short runs: fault-free and f1..f4 at
+    twice their nominal size from sample 150 (a short ramp), through the shipped scheme."""
+    scheme = load_scheme()
+    base = load_scenario(builtin_dir() / "f1_nominal.toml")
+    R, D, rd = [], [], []
+    for code in range(5):
+        sc = replace(base, seed=5100 + code, duration=N_SAMPLES,
+                     fault=FaultSpec(code=code, inception=150, ramp=100, size=2.0))
+        out = residuals_for_run(scheme, simulate(sc))
+        R.append(out["residual"])
+        D.append(out["detected"])
+        rd.append(out["ready"])
+    return {"residual": np.stack(R), "detected": np.stack(D), "ready": np.stack(rd)}
+
+
+@pytest.fixture(scope="module")
+def direction():
+    model, meta = load_direction_model(models_dir() / "isolator.json")
+    chosen = meta["extra"]["episode"]["chosen"]
+    return model, EpisodeConfig(window=int(chosen["window"]), commit=float(chosen["commit"]))
+
+
+@pytest.fixture(scope="module")
+def classifier():
+    clf, _ = load_classifier(models_dir() / "classifier.json")
+    return clf
+
+
+def fleet_inputs(streams, n: int, seed: int = 0) -> dict[str, np.ndarray]:
+    """``n`` turbines, each one of the five runs started at its own offset: arrays
+    ``(T, n, ...)`` of sample, residual, detected, ready and pushed (all True)."""
+    rng = np.random.default_rng(seed)
+    src = np.arange(n) % 5
+    off = rng.integers(0, 60, n)
+    T = N_SAMPLES - 60
+    t = np.arange(T)[:, None] + off[None, :]
+    return {"sample": np.broadcast_to(np.arange(T)[:, None], (T, n)).copy(),
+            "residual": streams["residual"][src[None, :], t],
+            "detected": streams["detected"][src[None, :], t],
+            "ready": streams["ready"][src[None, :], t],
+            "pushed": np.ones((T, n), bool)}
+
+
+def perturb(x: dict[str, np.ndarray], j: int) -> dict[str, np.ndarray]:
+    """Turbine ``j`` gets a gap, NaN rows, a not-ready stretch, a late and a duplicate
+    sample, a restart and absent samples; the other turbines keep their streams."""
+    x = {k: v.copy() for k, v in x.items()}
+    s, R, rd, p = x["sample"], x["residual"], x["ready"], x["pushed"]
+    s[200:, j] += 7            # a forward gap of 7 samples
+    R[260, j, 1] = np.nan      # NaN while ready
+    R[261, j] = np.inf
+    rd[300:310, j] = False     # not ready
+    s[350, j] = s[348, j]      # late
+    s[351, j] = s[349, j]      # a repeat of the last one accepted
+    s[400, j] = s[399, j]      # duplicate of the last one
+    p[450:470, j] = False      # absent
+    s[520:, j] -= s[520, j]    # restart at 0
+    return x
+
+
+def run_batched(iso: BatchedIsolator, x: dict[str, np.ndarray]) -> list:
+    return [iso.push_arrays(x["sample"][t], x["residual"][t], x["detected"][t],
+                            x["ready"][t], x["pushed"][t]) for t in range(x["sample"].shape[0])]
+
+
+def assert_same(got, want, where: str) -> None:
+    """Two Decisions equal field by field (NaN equal to NaN, otherwise exact)."""
+    for f in FIELDS + ("output",):
+        np.testing.assert_array_equal(getattr(got, f), getattr(want, f), err_msg=f"{where} {f}")
+    assert (got.label, got.size_unit) == (want.label, want.size_unit), where
+
+
+def assert_equal_to_single(batch: list, x: dict[str, np.ndarray], make) -> dict[int, int]:
+    """Every turbine's rows equal a fresh single isolator's decisions (NaN-aware, exact);
+    returns how many samples published each fault code."""
+    n = x["sample"].shape[1]
+    published: dict[int, int] = {}
+    for i in range(n):
+        single = make()
+        for t, b in enumerate(batch):
+            if not x["pushed"][t, i]:
+                assert not b.valid[i]
+                continue
+            rd = bool(x["ready"][t, i])
+            d = single.push(x["residual"][t, i], bool(x["detected"][t, i]) and rd, rd,
+                            sample=int(x["sample"][t, i]))
+            assert b.valid[i] == (d is not None), (i, t)
+            if d is None:
+                continue
+            assert_same(b.decision(i), d, f"turbine {i} row {t}")
+            published[d.fault] = published.get(d.fault, 0) + 1
+    return published
+
+
+@pytest.mark.parametrize("n", [1, 7, 40])
+def test_default_isolator_equals_single_per_turbine(streams, direction, n):
+    model, cfg = direction
+    x = fleet_inputs(streams, n, seed=n)
+    if n > 1:
+        x = perturb(x, 3)
+    batch = run_batched(BatchedIsolator(model, n, cfg), x)
+    pub = assert_equal_to_single(batch, x, lambda: DirectionIsolator(model, cfg))
+    assert pub.get(NONE, 0) > 0 and pub.get(UNKNOWN, 0) > 0
+    if n > 1:  # the faulty runs end named: the episode path is exercised
+        assert len(set(pub) & {1, 2, 3, 4}) >= 3, pub
+
+
+@pytest.mark.parametrize("n", [1, 12])
+def test_paper_isolator_equals_single_per_turbine(streams, classifier, n):
+    cfg = IsolatorConfig(vote_window=15, release=25)
+    x = fleet_inputs(streams, n, seed=10 + n)
+    if n > 1:
+        x = perturb(x, 5)
+    batch = run_batched(BatchedIsolator(classifier, n, cfg), x)
+    pub = assert_equal_to_single(batch, x, lambda: Isolator.from_classifier(classifier, cfg))
+    assert pub.get(NONE, 0) > 0
+    if n > 1:
+        assert len(set(pub) & {1, 2, 3, 4}) >= 2, pub
+
+
+def test_one_turbines_bad_input_leaves_the_others_untouched(streams, direction):
+    model, cfg = direction
+    x = fleet_inputs(streams, 10, seed=3)
+    clean = run_batched(BatchedIsolator(model, 10, cfg), x)
+    bad = run_batched(BatchedIsolator(model, 10, cfg), perturb(x, 4))
+    others = np.arange(10) != 4
+    changed = 0
+    for a, b in zip(clean, bad, strict=True):
+        for f in FIELDS + ("valid", "output"):
+            np.testing.assert_array_equal(getattr(a, f)[others], getattr(b, f)[others])
+        changed += int(not np.array_equal(a.fault[4], b.fault[4]) or a.valid[4] != b.valid[4])
+    assert changed > 0  # turbine 4 itself did see its perturbation
+
+
+def test_order_counts_per_turbine(streams, direction):
+    model, cfg = direction
+    x = perturb(fleet_inputs(streams, 6, seed=4), 2)
+    iso = BatchedIsolator(model, 6, cfg)
+    run_batched(iso, x)
+    single = DirectionIsolator(model, cfg)
+    for t in range(x["sample"].shape[0]):
+        if x["pushed"][t, 2]:
+            single.push(x["residual"][t, 2], bool(x["detected"][t, 2]), bool(x["ready"][t, 2]),
+                        sample=int(x["sample"][t, 2]))
+    assert iso.order_counts(2) == single.order.count
+    assert single.order.count.gaps >= 1 and single.order.count.late >= 1
+    assert iso.order_counts(0).as_dict() == {"duplicates": 0, "late": 0, "gaps": 0,
+                                             "restarts": 0, "skipped_samples": 0}
+
+
+def test_new_settings_restart_every_turbine_and_keep_the_order(streams, direction):
+    """A live parameter change: as the node, which rebuilds its isolator keeping the order."""
+    model, cfg = direction
+    x = fleet_inputs(streams, 5, seed=5)
+    new = replace(cfg, window=20, commit=0.8)
+    iso = BatchedIsolator(model, 5, cfg)
+    singles = [DirectionIsolator(model, cfg) for _ in range(5)]
+    T = x["sample"].shape[0]
+    named_after = 0
+    for t in range(T):
+        if t == 300:
+            iso.configure(new)
+            for i, s in enumerate(singles):
+                order = s.order
+                singles[i] = DirectionIsolator(model, new)
+                singles[i].order = order
+        b = iso.push_arrays(x["sample"][t], x["residual"][t], x["detected"][t], x["ready"][t])
+        for i, s in enumerate(singles):
+            d = s.push(x["residual"][t, i], bool(x["detected"][t, i]), bool(x["ready"][t, i]),
+                       sample=int(x["sample"][t, i]))
+            assert_same(b.decision(i), d, f"turbine {i} row {t}")
+            named_after += int(t > 300 and d.fault in (1, 2, 3, 4))
+    assert named_after > 0
+
+
+def test_stacked_products_equal_the_single_models_row_by_row(streams, direction, classifier):
+    """The batched projections and MLP outputs give the single models' bits for every row
+    (a plain product over many rows does not: it rounds differently for most rows)."""
+    from gt_fdi.fleet.isolator import _mlp_outputs, _projection
+    from gt_fdi.isolate import compute_symptoms
+
+    model, _ = direction
+    R = streams["residual"].reshape(-1, 4)
+    S = compute_symptoms(R, model.residual_mu, model.residual_sigma, model.symptom_config,
+                         streams["ready"].reshape(-1))[::3]
+    assert np.isnan(S).any() and np.isfinite(S).all(axis=1).sum() > 500
+    P, ev = _projection(model, S), model.evaluate(S)
+    ok = np.isfinite(S).all(axis=1)
+    Y = _mlp_outputs(classifier, S[ok])
+    for k in range(len(S)):
+        one = model.evaluate(S[k])
+        np.testing.assert_array_equal(P[k], one.projection[0])
+        for f in ("posterior", "distance", "accepted"):
+            np.testing.assert_array_equal(getattr(ev, f)[k], getattr(one, f)[0])
+    for k, s in enumerate(S[ok]):
+        np.testing.assert_array_equal(Y[k], classifier.outputs(s)[0])
+
+
+def test_bad_construction_and_shapes_are_clear_errors(direction, classifier):
+    model, cfg = direction
+    with pytest.raises(ValueError, match="n must be"):
+        BatchedIsolator(model, 0)
+    with pytest.raises(TypeError, match="EpisodeConfig"):
+        BatchedIsolator(model, 2, IsolatorConfig())
+    with pytest.raises(TypeError, match="IsolatorConfig"):
+        BatchedIsolator(classifier, 2, cfg)
+    with pytest.raises(TypeError, match="DirectionModel or a FaultClassifier"):
+        BatchedIsolator(object(), 2)
+    iso = BatchedIsolator(model, 3, cfg)
+    with pytest.raises(ValueError, match=r"residual \(3, 4\)"):
+        iso.push_arrays(np.zeros(3), np.zeros((2, 4)), np.zeros(3), np.ones(3))

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from gt_fdi import NONE, UNKNOWN
-from gt_fdi.fleet.isolator import BatchedIsolator
+from gt_fdi.fleet.isolator import BatchedIsolator, decision
+from gt_fdi.fleet.isolator_model import load_isolator_model
 from gt_fdi.isolate import Isolator, IsolatorConfig, load_classifier
 from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.isolate.episode import DirectionIsolator, EpisodeConfig
@@ -115,7 +116,7 @@ def assert_equal_to_single(batch: list, x: dict[str, np.ndarray], make) -> dict[
             assert b.valid[i] == (d is not None), (i, t)
             if d is None:
                 continue
-            assert_same(b.decision(i), d, f"turbine {i} row {t}")
+            assert_same(decision(b, i), d, f"turbine {i} row {t}")
             published[d.fault] = published.get(d.fault, 0) + 1
     return published
 
@@ -196,7 +197,7 @@ def test_new_settings_restart_every_turbine_and_keep_the_order(streams, directio
         for i, s in enumerate(singles):
             d = s.push(x["residual"][t, i], bool(x["detected"][t, i]), bool(x["ready"][t, i]),
                        sample=int(x["sample"][t, i]))
-            assert_same(b.decision(i), d, f"turbine {i} row {t}")
+            assert_same(decision(b, i), d, f"turbine {i} row {t}")
             named_after += int(t > 300 and d.fault in (1, 2, 3, 4))
     assert named_after > 0
 
@@ -237,3 +238,42 @@ def test_bad_construction_and_shapes_are_clear_errors(direction, classifier):
     iso = BatchedIsolator(model, 3, cfg)
     with pytest.raises(ValueError, match=r"residual \(3, 4\)"):
         iso.push_arrays(np.zeros(3), np.zeros((2, 4)), np.zeros(3), np.ones(3))
+
+
+@pytest.mark.parametrize("kind", ["default", "paper"])
+def test_built_from_the_nodes_isolator_model(streams, kind):
+    """From an IsolatorModel (the classifier node's models and settings): equal to its
+    ``single()`` isolator, with its output width and size units."""
+    im = load_isolator_model(None, kind)
+    x = perturb(fleet_inputs(streams, 6, seed=20), 1)
+    iso = BatchedIsolator(im, 6)
+    assert iso.config == (im.paper if kind == "paper" else im.episode)
+    batch = run_batched(iso, x)
+    assert batch[0].output.shape == (6, im.width) and batch[0].units == im.units
+    pub = assert_equal_to_single(batch, x, im.single)
+    assert set(pub) & {1, 2, 3, 4}
+
+
+@pytest.mark.parametrize("kind", ["default", "paper"])
+def test_fed_by_the_reference_monitors_steps_it_gives_its_decisions(kind):
+    """Wired as in the fleet monitor: BatchStep in (one turbine with a gap, NaN, implausible,
+    late, duplicate and restarted samples), every decision field equal to the reference
+    monitor's loop over single isolators."""
+    from fleet_streams import mishaps, site_runs
+
+    from gt_fdi.fleet.monitor import ReferenceFleetMonitor
+
+    im = load_isolator_model(None, kind)
+    values = site_runs(3, 700)
+    k, v, p = mishaps(values, turbine=1)
+    ref = ReferenceFleetMonitor(load_scheme(), im, ["a", "b", "c"])
+    iso = BatchedIsolator(im, 3)
+    named = 0
+    for t in range(k.shape[0]):
+        step, want, _ = ref.push(k[t], v[t], p[t])
+        got = iso.push(step)
+        for f in FIELDS + ("valid", "output"):
+            np.testing.assert_array_equal(getattr(got, f), getattr(want, f), err_msg=f"{t} {f}")
+        assert got.labels == want.labels and got.size_units == want.size_units
+        named += int(np.isin(got.fault, (1, 2, 3, 4)).sum())
+    assert named > 0

@@ -20,20 +20,18 @@ Per pushed batch:
 
 Turbine ``i`` of :meth:`BatchedIsolator.push` sees exactly the residuals, flags and sample
 index the single isolator would get from the residual message of that turbine, and the
-arrays of :class:`BatchDecision` equal the single isolator's :class:`~gt_fdi.isolate.Decision`
-field by field (tests/core/test_fleet_isolator.py).
+arrays of :class:`gt_fdi.fleet.batch.BatchDecision` equal the single isolator's
+:class:`~gt_fdi.isolate.Decision` field by field (tests/core/test_fleet_isolator.py).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Protocol
-
 import numpy as np
 from scipy.special import expit
 
-from gt_fdi import FAULT_LABELS, NONE, UNKNOWN
+from gt_fdi import FAULT_LABELS, UNKNOWN
+from gt_fdi.fleet.batch import BatchDecision, BatchStep
+from gt_fdi.fleet.isolator_model import IsolatorModel
 from gt_fdi.ingest import RESTART_BACK, OrderCounts
 from gt_fdi.isolate.classifier import FaultClassifier
 from gt_fdi.isolate.codes import decode
@@ -42,52 +40,18 @@ from gt_fdi.isolate.episode import EpisodeConfig, EpisodeState
 from gt_fdi.isolate.online import Decision, IsolatorConfig, _check, _distance_to, _Vote
 from gt_fdi.isolate.symptoms import SymptomConfig
 
-__all__ = ["BatchDecision", "BatchedIsolator", "ResidualBatch"]
+__all__ = ["BatchedIsolator", "decision"]
 
 
-class ResidualBatch(Protocol):
-    """What the isolator reads of a :class:`gt_fdi.fleet.generator.BatchStep`."""
-
-    sample: np.ndarray  #: (N,) int
-    residual: np.ndarray  #: (N, 4)
-    detected: np.ndarray  #: (N,) bool
-    ready: np.ndarray  #: (N,) bool
-    valid: np.ndarray  #: (N,) bool: the single generator returned a step (a message)
-
-
-@dataclass
-class BatchDecision:
-    """One isolator answer per turbine; row ``i`` is turbine ``i``'s
-    :class:`~gt_fdi.isolate.Decision` where ``valid[i]`` (no decision elsewhere)."""
-
-    fault: np.ndarray  #: (N,) uint8 fault code (NONE, f1..f4, UNKNOWN)
-    confidence: np.ndarray  #: (N,) calibrated probability of the published class
-    size: np.ndarray  #: (N,) size estimate in the class's unit (NaN before naming)
-    size_sd: np.ndarray  #: (N,) 1-sigma uncertainty of size
-    distance: np.ndarray  #: (N,)
-    detected: np.ndarray  #: (N,) bool
-    valid: np.ndarray  #: (N,) bool: a decision exists (else duplicate/late/absent)
-    output: np.ndarray  #: (N, k) class probabilities (default) or raw MLP outputs (paper)
-    units: Mapping[int, str]  #: size unit per fault class ("" for others)
-
-    @property
-    def labels(self) -> tuple[str, ...]:
-        """Fault label per turbine (``FAULT_LABELS``)."""
-        return tuple(FAULT_LABELS.get(int(f), "unknown") for f in self.fault)
-
-    def unit(self, i: int) -> str:
-        """Size unit of turbine ``i``'s published class."""
-        return self.units.get(int(self.fault[i]), "")
-
-    def decision(self, i: int) -> Decision | None:
-        """Turbine ``i``'s answer as the single isolator's :class:`Decision` (None if none)."""
-        if not self.valid[i]:
-            return None
-        f = int(self.fault[i])
-        return Decision(f, FAULT_LABELS.get(f, "unknown"), self.output[i].copy(),
-                        float(self.distance[i]), bool(self.detected[i]),
-                        confidence=float(self.confidence[i]), size=float(self.size[i]),
-                        size_sd=float(self.size_sd[i]), size_unit=self.unit(i))
+def decision(dec: BatchDecision, i: int) -> Decision | None:
+    """Turbine ``i``'s row as the single isolator's :class:`Decision` (None without one)."""
+    if not dec.valid[i]:
+        return None
+    f = int(dec.fault[i])
+    return Decision(f, FAULT_LABELS.get(f, "unknown"), dec.output[i].copy(),
+                    float(dec.distance[i]), bool(dec.detected[i]),
+                    confidence=float(dec.confidence[i]), size=float(dec.size[i]),
+                    size_sd=float(dec.size_sd[i]), size_unit=dec.units.get(f, ""))
 
 
 class _Order:
@@ -134,8 +98,8 @@ class BatchedIsolator:
 
     Args:
         model: a :class:`DirectionModel` (the default isolator), a :class:`FaultClassifier`
-            with its residual statistics (the paper preset), or an ``IsolatorModel``
-            (:mod:`gt_fdi.fleet.isolator_model`: either, with the node's settings).
+            with its residual statistics (the paper preset), or an :class:`IsolatorModel`
+            (either, with the classifier node's settings).
         n: number of turbines.
         config: :class:`EpisodeConfig` for a direction model, :class:`IsolatorConfig` for a
             classifier (default: the IsolatorModel's, else ``EpisodeConfig()`` /
@@ -143,12 +107,12 @@ class BatchedIsolator:
         restart_back: backward jump [samples] beyond which a sample is a restart, not late.
     """
 
-    def __init__(self, model: DirectionModel | FaultClassifier, n: int,
+    def __init__(self, model: IsolatorModel | DirectionModel | FaultClassifier, n: int,
                  config: EpisodeConfig | IsolatorConfig | None = None,
                  restart_back: int = RESTART_BACK) -> None:
         if n < 1:
             raise ValueError(f"n must be >= 1, got {n}")
-        if hasattr(model, "kind"):  # an IsolatorModel: the node's models and settings
+        if isinstance(model, IsolatorModel):  # the node's models and settings
             paper = model.kind == "paper"
             if config is None:
                 config = model.paper if paper else model.episode
@@ -237,8 +201,8 @@ class BatchedIsolator:
 
     # ------------------------------------------------------------------ push
 
-    def push(self, step: ResidualBatch) -> BatchDecision:
-        """One residual batch (a :class:`gt_fdi.fleet.generator.BatchStep`): turbine ``i`` is
+    def push(self, step: BatchStep) -> BatchDecision:
+        """One residual batch (a :class:`BatchStep`): turbine ``i`` is
         pushed when ``step.valid[i]`` with ``detected & ready`` as the classifier node does."""
         return self.push_arrays(step.sample, step.residual, step.detected, step.ready,
                                 step.valid)
@@ -264,7 +228,7 @@ class BatchedIsolator:
         with np.errstate(invalid="ignore"):
             good = admitted & rd & np.all(np.isfinite(R), axis=1)
         self.reset((admitted & restart) | (admitted & ~good))
-        out = self._blank(k, admitted)
+        out = self._blank(admitted)
         g = np.flatnonzero(good)
         if g.size:
             S = self._filter(g, R[g])
@@ -275,17 +239,13 @@ class BatchedIsolator:
                 self._direction(out, g, S, det)
         return out
 
-    def _blank(self, k: np.ndarray, admitted: np.ndarray) -> BatchDecision:
+    def _blank(self, admitted: np.ndarray) -> BatchDecision:
         """Every turbine's answer as for a not-ready residual (NaN where no decision)."""
-        n = self.n
-        conf = np.full(n, np.nan)
+        out = BatchDecision.empty(self.n, self.n_out, self.units)
+        out.valid = admitted
         if not self.paper:
-            conf[admitted] = 0.0
-        return BatchDecision(fault=np.full(n, NONE, np.uint8), confidence=conf,
-                             size=np.full(n, np.nan), size_sd=np.full(n, np.nan),
-                             distance=np.full(n, np.nan), detected=np.zeros(n, bool),
-                             valid=admitted, output=np.full((n, self.n_out), np.nan),
-                             units=self.units)
+            out.confidence[admitted] = 0.0
+        return out
 
     def _filter(self, g: np.ndarray, R: np.ndarray) -> np.ndarray:
         """The symptom filters of turbines ``g`` (as ``SymptomFilter.push``)."""

@@ -160,3 +160,19 @@ def test_fleet_monitor_equals_reference(scheme, model, streams) -> None:
             np.testing.assert_allclose(getattr(d1, f), getattr(d0, f), rtol=1e-9, atol=1e-9)
         named += int(np.isin(d0.fault, (1, 2, 3, 4)).sum())
     assert named > 50
+
+
+def test_live_isolator_change_keeps_equality(scheme, streams) -> None:
+    ref = ReferenceFleetMonitor(scheme, load_isolator_model(None, "default"), ["a", "b", "c"])
+    fast = FleetMonitor(scheme, load_isolator_model(None, "default"), ["a", "b", "c"])
+    changes = {300: load_isolator_model(None, "default", window=20, commit=0.8),
+               500: load_isolator_model(None, "paper", vote_window=5)}
+    for t in range(T):
+        if t in changes:
+            ref.set_isolator(changes[t])
+            fast.set_isolator(changes[t])
+        _, d0, st0 = ref.push(t, streams[t])
+        _, d1, st1 = fast.push(t, streams[t])
+        assert np.array_equal(d0.fault, d1.fault) and np.array_equal(st0, st1), t
+        assert np.array_equal(d0.valid, d1.valid)
+    assert d1.output.shape == (3, changes[500].width)

@@ -18,11 +18,12 @@ import numpy as np
 from gt_fdi import OUTPUTS
 from gt_fdi.fleet.batch import DROPPED_REASON, BatchDecision, BatchStep
 from gt_fdi.fleet.generator import BatchedResidualGenerator
+from gt_fdi.fleet.isolator import BatchedIsolator
 from gt_fdi.fleet.isolator_model import IsolatorModel
 from gt_fdi.fleet.status import NO_DATA, operator_states
 from gt_fdi.scheme import ResidualScheme
 
-__all__ = ["ReferenceFleetMonitor", "FleetMonitor", "LoopIsolator", "as_inputs"]
+__all__ = ["ReferenceFleetMonitor", "FleetMonitor", "as_inputs"]
 
 N_VALUES = 6  # av, ff, qoc, toc, pocc, pccb: what the residual generator reads
 
@@ -95,6 +96,15 @@ class ReferenceFleetMonitor(_Monitor):
         self.scheme = self.scheme.with_budget(false_alarms_per_day)
         self._thresholds()
 
+    def set_isolator(self, isolator_model: IsolatorModel) -> None:
+        """Live isolator settings, as the classifier node applies them: fresh isolators that
+        keep each turbine's last sample and order counts."""
+        self.isolator_model = isolator_model
+        fresh = [isolator_model.single() for _ in self.ids]
+        for new, old in zip(fresh, self.isolators, strict=True):
+            new.order = old.order
+        self.isolators = fresh
+
     def _thresholds(self) -> None:
         for g in self.generators:
             if g.sequential is not None:
@@ -133,33 +143,10 @@ class ReferenceFleetMonitor(_Monitor):
         return step, dec, self._states(p, step, dec)
 
 
-class LoopIsolator:
-    """One single-turbine isolator per turbine behind the batched interface:
-    ``push(step: BatchStep) -> BatchDecision`` (what ``fdi_classifier_node`` does with each
-    published residual message)."""
-
-    def __init__(self, model: IsolatorModel, n: int) -> None:
-        self.model = model
-        self.isolators = [model.single() for _ in range(n)]
-
-    def push(self, step: BatchStep) -> BatchDecision:
-        model = self.model
-        dec = BatchDecision.empty(len(self.isolators), model.width, model.units)
-        for i in np.flatnonzero(step.valid):
-            rd = bool(step.ready[i])
-            d = self.isolators[i].push(step.residual[i], bool(step.detected[i]) and rd, rd,
-                                       sample=int(step.sample[i]))
-            if d is None:
-                continue
-            dec.fault[i], dec.confidence[i], dec.size[i] = d.fault, d.confidence, d.size
-            dec.size_sd[i], dec.distance[i], dec.detected[i] = d.size_sd, d.distance, d.detected
-            dec.output[i], dec.valid[i] = d.output, True
-        return dec
-
-
 class FleetMonitor(_Monitor):
     """The fleet monitor the nodes run: the vectorised residual generator
-    (:class:`gt_fdi.fleet.generator.BatchedResidualGenerator`) and a batched isolator; same
+    (:class:`gt_fdi.fleet.generator.BatchedResidualGenerator`) and the vectorised isolator
+    (:class:`gt_fdi.fleet.isolator.BatchedIsolator`); same
     interface and, turbine by turbine, the same results as :class:`ReferenceFleetMonitor`
     (residuals and statistics to rounding of the predictor products, every flag, reason and
     decision identical)."""
@@ -168,7 +155,7 @@ class FleetMonitor(_Monitor):
                  ids: Sequence[str]) -> None:
         super().__init__(scheme, isolator_model, ids)
         self.generator = BatchedResidualGenerator(scheme, len(self.ids))
-        self.isolator = LoopIsolator(isolator_model, len(self.ids))
+        self.isolator = BatchedIsolator(isolator_model, len(self.ids))
 
     def set_beta(self, beta: float) -> None:
         """Live threshold width (the statistic's state is kept)."""
@@ -179,6 +166,13 @@ class FleetMonitor(_Monitor):
         """Live false-alarm budget of the sequential detector (its state is kept)."""
         self.generator.set_budget(false_alarms_per_day)
         self.scheme = self.generator.scheme
+
+    def set_isolator(self, isolator_model: IsolatorModel) -> None:
+        """Live isolator settings (as :meth:`ReferenceFleetMonitor.set_isolator`)."""
+        order = self.isolator.order
+        self.isolator = BatchedIsolator(isolator_model, len(self.ids))
+        self.isolator.order = order
+        self.isolator_model = isolator_model
 
     def push(self, sample: int | np.ndarray, values: np.ndarray,
              present: np.ndarray | None = None

@@ -51,3 +51,13 @@ def test_repeated_ids_rejected() -> None:
     t = _turbines()[0]
     with pytest.raises(ValueError, match="unique"):
         FleetSimulator([t, t])
+
+
+def test_noise_across_the_single_simulators_chunk() -> None:
+    """The fleet draws noise block by block; the single Simulator in 4096-sample chunks."""
+    doc = {"name": "t", "seed": 9, "sites": [{"name": "a", "turbines": 1, "duration": 4400}]}
+    t = fleet_from_dict(doc).turbines
+    r = simulate(t[0].scenario)
+    sim = FleetSimulator(t, block=125)
+    got = np.array([sim.step().values[0] for _ in range(4400)])
+    np.testing.assert_array_equal(got, np.column_stack([r[c] for c in FIELDS]))

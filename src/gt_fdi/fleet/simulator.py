@@ -6,6 +6,12 @@ one row per turbine. Block-wise runs continue a run exactly, so turbine i's rows
 ``simulate(scenario_i)`` sample by sample. A turbine is absent (``present`` False, values NaN)
 once its scenario has ended or its plant left the envelope (the samples before the violation
 are still published).
+
+Memory: a single Simulator draws its sensor noise in chunks of 4096 samples (512 KiB per
+turbine); here each turbine draws exactly the block it simulates instead. numpy's Generator
+gives the same normal sequence however it is split, so the samples are unchanged (tested
+across a chunk boundary), and a turbine holds its two precomputed profiles (16 bytes per
+scenario sample) plus one block.
 """
 
 from __future__ import annotations
@@ -16,12 +22,25 @@ from dataclasses import dataclass
 import numpy as np
 
 from gt_fdi.fleet.spec import TurbineSpec
+from gt_fdi.plant import kernel as K
 from gt_fdi.plant.runner import MEASURED, PlantEnvelopeError, Simulator
 
 __all__ = ["FIELDS", "SiteSample", "FleetSimulator"]
 
 #: columns of ``SiteSample.values`` (the GasTurbineMeasurement order)
 FIELDS = MEASURED
+
+
+class _ExactNoise:
+    """Sensor noise drawn exactly as needed (the same rows as the chunked stream it replaces)."""
+
+    def __init__(self, rng: np.random.Generator | None) -> None:
+        self.rng = rng
+
+    def take(self, n: int) -> np.ndarray:
+        if self.rng is None:
+            return np.zeros((n, 2 * K.NCH))
+        return self.rng.standard_normal((n, 2 * K.NCH))
 
 
 @dataclass
@@ -58,10 +77,14 @@ class FleetSimulator:
         self.sims: list[Simulator | None] = []
         for t in turbines:
             try:
-                self.sims.append(Simulator(t.scenario))
+                sim = Simulator(t.scenario)
             except PlantEnvelopeError as exc:  # no steady state to start from: never present
                 self.errors[t.id] = exc
                 self.sims.append(None)
+                continue
+            if len(sim._noise.buf) == 0:  # nothing drawn yet: same stream, no 4096-row chunk
+                sim._noise = _ExactNoise(sim._noise.rng)
+            self.sims.append(sim)
         self._values = np.full((0, n, len(FIELDS)), np.nan)
         self._fault = np.zeros((0, n), np.uint8)
         self._size = np.zeros((0, n))

@@ -10,7 +10,7 @@ from gt_fdi import OUTPUTS
 from gt_fdi.fleet import status
 from gt_fdi.fleet.batch import ABSENT, DROPPED_REASON
 from gt_fdi.fleet.isolator_model import load_isolator_model
-from gt_fdi.fleet.monitor import FleetMonitor, ReferenceFleetMonitor
+from gt_fdi.fleet.monitor import COUNTERS, FleetMonitor, ReferenceFleetMonitor
 from gt_fdi.scheme import load_scheme
 
 STEP_FIELDS = ("residual", "alarm", "detected", "ready", "statistic", "threshold", "restarted",
@@ -160,6 +160,10 @@ def test_fleet_monitor_equals_reference(scheme, model, streams) -> None:
             np.testing.assert_allclose(getattr(d1, f), getattr(d0, f), rtol=1e-9, atol=1e-9)
         named += int(np.isin(d0.fault, (1, 2, 3, 4)).sum())
     assert named > 50
+    c0, c1 = ref.counts(), fast.counts()
+    assert set(c0) == set(COUNTERS) and all(np.array_equal(c0[k], c1[k]) for k in COUNTERS)
+    assert c0["rejected"].tolist() == [0, 0, 2] and c0["late"].tolist() == [0, 0, 1]
+    assert c0["duplicates"].tolist() == [0, 0, 1] and c0["restarts"].tolist() == [0, 0, 1]
 
 
 def test_live_isolator_change_keeps_equality(scheme, streams) -> None:

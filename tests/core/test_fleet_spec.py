@@ -82,3 +82,22 @@ def test_missing_and_broken_files(tmp_path) -> None:
     bad.write_text("name = \n")
     with pytest.raises(FleetError, match="not valid TOML"):
         load_fleet(bad)
+
+
+def test_fleets_readme_numbers_come_from_the_fleet_files() -> None:
+    import tomllib
+
+    from test_doc_numbers import _unchecked, _values
+
+    from gt_fdi import SAMPLE_TIME
+    from gt_fdi.fleet import spec
+
+    root = project_root() / "fleets"
+    docs = [tomllib.loads(p.read_text()) for p in sorted(root.glob("*.toml"))]
+    big = load_fleet("fleets/fleet_1000.toml")
+    durations = {t.scenario.duration for t in big.turbines}
+    assert durations == {15000}
+    values = _values(docs) + [spec.DEFAULT_DURATION, 1 / SAMPLE_TIME,
+                              15000 * SAMPLE_TIME / 60, len(big.sites[0].turbines)]
+    bad = _unchecked((root / "README.md").read_text(), values)
+    assert not bad, f"fleets/README.md numbers not in the fleet files: {bad}"

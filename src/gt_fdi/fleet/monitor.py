@@ -23,9 +23,12 @@ from gt_fdi.fleet.isolator_model import IsolatorModel
 from gt_fdi.fleet.status import NO_DATA, operator_states
 from gt_fdi.scheme import ResidualScheme
 
-__all__ = ["ReferenceFleetMonitor", "FleetMonitor", "as_inputs"]
+__all__ = ["COUNTERS", "ReferenceFleetMonitor", "FleetMonitor", "as_inputs"]
 
 N_VALUES = 6  # av, ff, qoc, toc, pocc, pccb: what the residual generator reads
+#: names of the per-turbine counters of :meth:`ReferenceFleetMonitor.counts`
+COUNTERS = ("processed", "rejected", "gaps", "alarms", "detections", "duplicates", "late",
+            "order_gaps", "restarts", "skipped_samples")
 
 
 def as_inputs(n: int, sample: int | np.ndarray, values: np.ndarray, present: np.ndarray | None
@@ -95,6 +98,21 @@ class ReferenceFleetMonitor(_Monitor):
         """Live false-alarm budget of the sequential detector (its state is kept)."""
         self.scheme = self.scheme.with_budget(false_alarms_per_day)
         self._thresholds()
+
+    def counts(self) -> dict[str, np.ndarray]:
+        """Per turbine ``(N,)`` counters: the residual generator's (processed, rejected, gaps,
+        alarms, detections) and its sample-order counts (duplicates, late, gaps, restarts,
+        skipped_samples; ``order_gaps`` for the order's gap count)."""
+        rows = []
+        for g in self.generators:
+            c = g.count
+            o = g.order.count.as_dict()
+            rows.append({"processed": c.processed, "rejected": c.rejected, "gaps": c.gaps,
+                         "alarms": c.alarms, "detections": c.detections,
+                         "duplicates": o["duplicates"], "late": o["late"],
+                         "order_gaps": o["gaps"], "restarts": o["restarts"],
+                         "skipped_samples": o["skipped_samples"]})
+        return {k: np.array([r[k] for r in rows], np.int64) for k in COUNTERS}
 
     def set_isolator(self, isolator_model: IsolatorModel) -> None:
         """Live isolator settings, as the classifier node applies them: fresh isolators that
@@ -166,6 +184,17 @@ class FleetMonitor(_Monitor):
         """Live false-alarm budget of the sequential detector (its state is kept)."""
         self.generator.set_budget(false_alarms_per_day)
         self.scheme = self.generator.scheme
+
+    def counts(self) -> dict[str, np.ndarray]:
+        """Per turbine counters (as :meth:`ReferenceFleetMonitor.counts`)."""
+        g = self.generator
+        o = g.order.counts
+        out = {k: g.counts[k].copy() for k in ("processed", "rejected", "gaps", "alarms",
+                                               "detections")}
+        out.update(duplicates=o["duplicates"].copy(), late=o["late"].copy(),
+                   order_gaps=o["gaps"].copy(), restarts=o["restarts"].copy(),
+                   skipped_samples=o["skipped_samples"].copy())
+        return out
 
     def set_isolator(self, isolator_model: IsolatorModel) -> None:
         """Live isolator settings (as :meth:`ReferenceFleetMonitor.set_isolator`)."""

@@ -47,6 +47,7 @@ _TOP = ("name", "description", "seed", "sites")
 _SITE = ("name", "scenarios", "turbines", "id_prefix", "duration", "profile", "faults")
 _FAULTS = ("fraction", "kinds", "size", "inception", "ramp")
 MAX_TURBINES = 100_000
+DEFAULT_DURATION = 3000  #: samples of a generated turbine's run unless the site says
 
 
 class FleetError(ValueError):
@@ -192,7 +193,7 @@ def _profile(kind: str, rng: np.random.Generator) -> dict[str, Any]:
 def _generated(t: dict[str, Any], pre: str, site_name: str, seed: int,
                index: int) -> list[TurbineSpec]:
     n = _int(t["turbines"], pre + "turbines", 0, MAX_TURBINES)
-    duration = _int(t.get("duration", 3000), pre + "duration", 1, MAX_DURATION)
+    duration = _int(t.get("duration", DEFAULT_DURATION), pre + "duration", 1, MAX_DURATION)
     kind = t.get("profile", "random")
     if kind not in GENERATED_PROFILES:
         raise FleetError(pre + "profile", f"{kind!r} unknown; allowed {list(GENERATED_PROFILES)}")

@@ -7,9 +7,12 @@ shipped 1000-turbine fleet, one turbine in ten faulty; the first ``--skip`` samp
 delay lines and are not timed). Both monitors are pushed the same sample one after the other
 (alternating, so the machine's load hits both alike); the figures are medians over samples of
 the per-push wall time divided by N, and their ratio. The reference at N = 1000 is timed on
-``--ref-samples`` samples only (it is ~100x slower). Also: the FleetSimulator's cost per
-turbine-sample (block-wise refills included) against one turbine's ``Simulator.run`` over the
-same samples, and memory per turbine (tracemalloc: what the monitor and the simulator hold).
+``--ref-samples`` samples only (it is ~100x slower). A second case at the largest N runs the
+same fleet with its faults' inceptions moved to samples 0-100 (``--no-episodes`` skips it), so
+that the faulty turbines are inside detected episodes while timed (the share of turbine-samples
+not ok is printed). Also: the FleetSimulator's cost per turbine-sample (block-wise refills
+included) against one turbine's ``Simulator.run`` over the same samples, and memory per
+turbine (tracemalloc: what the monitor and the simulator hold).
 Target: FleetMonitor ≤ 15 µs per turbine-sample at N = 1000.
 
 Usage: ``python bench/bench_fleet_core.py [--fleet FILE] [--samples 900] [--skip 300]
@@ -19,18 +22,21 @@ Usage: ``python bench/bench_fleet_core.py [--fleet FILE] [--samples 900] [--skip
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import statistics
 import time
+import tomllib
 import tracemalloc
 from pathlib import Path
 
 import numpy as np
 
+from gt_fdi.fleet.generator import BatchedResidualGenerator
 from gt_fdi.fleet.isolator_model import load_isolator_model
 from gt_fdi.fleet.monitor import FleetMonitor, ReferenceFleetMonitor
 from gt_fdi.fleet.simulator import FleetSimulator
-from gt_fdi.fleet.spec import load_fleet
+from gt_fdi.fleet.spec import fleet_from_dict, load_fleet
 from gt_fdi.fleet.status import NO_DATA, OK
 from gt_fdi.plant.runner import Simulator
 from gt_fdi.scheme import load_scheme
@@ -87,7 +93,8 @@ def time_monitors(scheme, model, ids, V, P, skip: int, ref_samples: int | None) 
     """Medians of µs per turbine-sample of both monitors on the same samples."""
     n = len(ids)
     fast, ref = FleetMonitor(scheme, model, ids), ReferenceFleetMonitor(scheme, model, ids)
-    t_fast, t_ref = [], []
+    gen = BatchedResidualGenerator(scheme, n)  # the generator alone: the monitor's first part
+    t_fast, t_ref, t_gen = [], [], []
     T = len(V)
     last_ref = T if ref_samples is None else min(T, skip + ref_samples)
     states = []
@@ -98,6 +105,11 @@ def time_monitors(scheme, model, ids, V, P, skip: int, ref_samples: int | None) 
         if t >= skip:
             t_fast.append(dt)
             states.append(st)
+        k = np.full(n, t, np.int64)
+        t0 = time.perf_counter()
+        gen.push(k, V[t], P[t])
+        if t >= skip:
+            t_gen.append(time.perf_counter() - t0)
         if t < last_ref:
             t0 = time.perf_counter()
             _, d0, st0 = ref.push(t, V[t], P[t])
@@ -109,11 +121,24 @@ def time_monitors(scheme, model, ids, V, P, skip: int, ref_samples: int | None) 
     S = np.array(states)
     fast_us = statistics.median(t_fast) / n * 1e6
     ref_us = statistics.median(t_ref) / n * 1e6
+    gen_us = statistics.median(t_gen) / n * 1e6
     return {"turbines": n, "samples_timed": len(t_fast), "reference_samples_timed": len(t_ref),
             "fleet_monitor_us_per_turbine_sample": fast_us,
-            "reference_us_per_turbine_sample": ref_us, "ratio_reference_to_fleet": ref_us / fast_us,
+            "reference_us_per_turbine_sample": ref_us, "generator_us_per_turbine_sample": gen_us,
+            "ratio_reference_to_fleet": ref_us / fast_us,
             "share_ok": float(np.mean(S == OK)), "share_no_data": float(np.mean(S == NO_DATA)),
             "share_not_ok": float(np.mean((S != OK) & (S != NO_DATA)))}
+
+
+def early_faults(path: str):
+    """The fleet file's turbines with every site's fault inceptions in samples 0-100."""
+    p = Path(path)
+    doc = tomllib.loads(p.read_text())
+    doc = copy.deepcopy(doc)
+    for site in doc["sites"]:
+        if "faults" in site:
+            site["faults"]["inception"] = [0, 100]
+    return fleet_from_dict(doc, base=p.parent).turbines
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -124,6 +149,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ref-samples", type=int, default=60,
                     help="timed samples of the reference at the largest N")
     ap.add_argument("--sizes", default="1,100,1000")
+    ap.add_argument("--no-episodes", action="store_true",
+                    help="skip the case with faults from the start")
     ap.add_argument("--json", default="", help="write the figures to this file")
     a = ap.parse_args(argv)
     turbines = load_fleet(a.fleet).turbines
@@ -144,17 +171,32 @@ def main(argv: list[str] | None = None) -> int:
         r = time_monitors(scheme, model, [t.id for t in turbines[:n]], V[:, :n], P[:, :n],
                           a.skip, a.ref_samples if n == max(sizes) else None)
         out["monitor"].append(r)
-        print(f"N = {n:5d}: FleetMonitor {r['fleet_monitor_us_per_turbine_sample']:8.2f} µs, "
+        print(f"N = {n:5d}: FleetMonitor {r['fleet_monitor_us_per_turbine_sample']:8.2f} µs "
+              f"(its generator alone {r['generator_us_per_turbine_sample']:.2f} µs), "
               f"reference {r['reference_us_per_turbine_sample']:8.2f} µs per turbine-sample "
               f"(ratio {r['ratio_reference_to_fleet']:.1f}, medians of "
               f"{r['samples_timed']} / {r['reference_samples_timed']} samples; "
               f"{100 * r['share_not_ok']:.2f} % of turbine-samples not ok)", flush=True)
+    if not a.no_episodes:
+        early = early_faults(a.fleet)[: max(sizes)]
+        print("simulating the same fleet with faults from samples 0-100 ...", flush=True)
+        Ve, Pe, _ = simulate_stream(early, a.samples)
+        r = time_monitors(scheme, model, [t.id for t in early], Ve, Pe, a.skip, a.ref_samples)
+        r["faults_from"] = [0, 100]
+        out["episodes"] = r
+        print(f"N = {len(early):5d}, faults early: FleetMonitor "
+              f"{r['fleet_monitor_us_per_turbine_sample']:8.2f} µs, reference "
+              f"{r['reference_us_per_turbine_sample']:8.2f} µs per turbine-sample (ratio "
+              f"{r['ratio_reference_to_fleet']:.1f}; {100 * r['share_not_ok']:.2f} % of "
+              f"turbine-samples not ok)", flush=True)
     mem = memory_per_turbine(turbines, scheme, model, V)
     out["memory"] = mem
     print(f"memory per turbine: monitor {mem['monitor_bytes_per_turbine'] / 1024:.1f} KiB, "
           f"simulator {mem['simulator_bytes_per_turbine'] / 1024:.1f} KiB "
           f"({mem['scenario_samples']}-sample scenarios)")
-    big = out["monitor"][-1]["fleet_monitor_us_per_turbine_sample"]
+    big = max([out["monitor"][-1]["fleet_monitor_us_per_turbine_sample"]]
+              + ([out["episodes"]["fleet_monitor_us_per_turbine_sample"]]
+                 if "episodes" in out else []))
     print(f"target ≤ {TARGET_US:g} µs per turbine-sample at N = {max(sizes)}: "
           f"{'met' if big <= TARGET_US else 'NOT met'} ({big:.2f} µs)")
     if a.json:

@@ -164,10 +164,9 @@ class ReferenceFleetMonitor(_Monitor):
 class FleetMonitor(_Monitor):
     """The fleet monitor the nodes run: the vectorised residual generator
     (:class:`gt_fdi.fleet.generator.BatchedResidualGenerator`) and the vectorised isolator
-    (:class:`gt_fdi.fleet.isolator.BatchedIsolator`); same
-    interface and, turbine by turbine, the same results as :class:`ReferenceFleetMonitor`
-    (residuals and statistics to rounding of the predictor products, every flag, reason and
-    decision identical)."""
+    (:class:`gt_fdi.fleet.isolator.BatchedIsolator`); same interface and, turbine by turbine,
+    the same results as :class:`ReferenceFleetMonitor` (residuals and statistics to rounding
+    of the predictor products; every flag, reason, fault code and state identical)."""
 
     def __init__(self, scheme: ResidualScheme, isolator_model: IsolatorModel,
                  ids: Sequence[str]) -> None:

@@ -164,11 +164,14 @@ class BatchedResidualGenerator:
         c["detections"] += detected
         threshold[~act] = np.nan
         step = BatchStep(k.copy(), R, alarm, detected, rdy, stat, threshold, restarted & ~rdy,
-                         ff_res, ff_alarm, ff_ready, act, self._reasons(k, v, p, act, bad, jump,
+                         ff_res, ff_alarm, ff_ready, act, self._reasons(v, p, act, bad, jump,
                                                                          verdict, good, bready))
         return step
 
-    def _reasons(self, k, v, p, act, bad, jump, verdict, good, bready) -> tuple[str, ...]:
+    def _reasons(self, v: np.ndarray, p: np.ndarray, act: np.ndarray, bad: np.ndarray,
+                 jump: np.ndarray, verdict: np.ndarray, good: np.ndarray,
+                 bready: np.ndarray) -> tuple[str, ...]:
+        """Every row's ``reason`` (the single generator's text; ``absent`` / ``dropped``)."""
         if act.all() and not (bad.any() or jump.any()) and bready.all():
             return ("",) * self.n
         out = np.full(self.n, "", object)

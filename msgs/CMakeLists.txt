@@ -10,6 +10,11 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FaultTruth.msg"
   "msg/Residuals.msg"
   "msg/FaultIsolation.msg"
+  "msg/GasTurbineMeasurementArray.msg"
+  "msg/FaultTruthArray.msg"
+  "msg/ResidualsArray.msg"
+  "msg/FaultIsolationArray.msg"
+  "msg/FleetStatus.msg"
   DEPENDENCIES std_msgs
 )
 

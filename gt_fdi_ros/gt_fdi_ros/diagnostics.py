@@ -38,6 +38,7 @@ class Diagnostics:
         self._status = status
         self._hardware_id = hardware_id
         self._sources: list[Callable[[], dict[str, Any]]] = []
+        self._statuses: Callable[[], list[DiagnosticStatus]] | None = None
         self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._timer = node.create_timer(period, self.publish, clock=STEADY)
         self.last_problem = ""
@@ -47,6 +48,11 @@ class Diagnostics:
     def add_values(self, source: Callable[[], dict[str, Any]]) -> None:
         """Add ``source()``'s key/values to every status from now on."""
         self._sources.append(source)
+
+    def add_statuses(self, source: Callable[[], list[DiagnosticStatus]]) -> None:
+        """Publish ``source()``'s statuses (e.g. one per monitored turbine) after the node's
+        own in every array from now on."""
+        self._statuses = source
 
     def problem(self, text: str) -> None:
         """Log a problem with an input (bad message, bad parameter) and count it."""
@@ -100,5 +106,10 @@ class Diagnostics:
             values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()],
         )
         arr = DiagnosticArray(status=[st])
+        if self._statuses is not None:
+            try:
+                arr.status.extend(self._statuses())
+            except Exception as exc:  # a status bug must not kill the node
+                st.level, st.message = ERROR, f"component statuses failed: {exc}"
         arr.header.stamp = self._node.get_clock().now().to_msg()
         self._pub.publish(arr)

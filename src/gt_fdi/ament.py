@@ -17,6 +17,7 @@ PACKAGES: dict[str, tuple[str, ...]] = {
     "gt_sim_node": ("gt_sim_node",),
     "fdi_residual_node": ("fdi_residual_node",),
     "fdi_classifier_node": ("fdi_classifier_node",),
+    "gt_fleet": ("fleet_fdi_node", "fleet_sim_node"),
     "gt_fdi_bringup": ("graph",),
 }
 

@@ -13,7 +13,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = {"msgs": "gt_fdi_msgs", "gt_fdi_ros": "gt_fdi_ros", "gt_sim_node": "gt_sim_node",
             "fdi_residual_node": "fdi_residual_node",
-            "fdi_classifier_node": "fdi_classifier_node", "gt_fdi_bringup": "gt_fdi_bringup"}
+            "fdi_classifier_node": "fdi_classifier_node", "gt_fleet": "gt_fleet",
+            "gt_fdi_bringup": "gt_fdi_bringup"}
 
 
 @pytest.mark.slow

@@ -17,10 +17,14 @@ def node_params() -> dict[str, dict]:
     from fdi_classifier_node.node import PARAMS as CLASSIFIER
     from fdi_residual_node.node import PARAMS as RESIDUAL
     from gt_fdi_ros.managed import AUTO_ACTIVATE
+    from gt_fleet.fdi_node import PARAMS as FLEET_FDI
+    from gt_fleet.sim_node import PARAMS as FLEET_SIM
     from gt_sim_node.node import PARAMS as SIM
 
     return {"gt_sim_node": SIM, "fdi_residual_node": {**RESIDUAL, "auto_activate": AUTO_ACTIVATE},
-            "fdi_classifier_node": {**CLASSIFIER, "auto_activate": AUTO_ACTIVATE}}
+            "fdi_classifier_node": {**CLASSIFIER, "auto_activate": AUTO_ACTIVATE},
+            "fleet_sim_node": FLEET_SIM,
+            "fleet_fdi_node": {**FLEET_FDI, "auto_activate": AUTO_ACTIVATE}}
 
 
 def message_table(path: Path) -> str:

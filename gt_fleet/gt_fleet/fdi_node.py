@@ -85,6 +85,8 @@ class FleetFdiNode(ManagedFdiNode):
         self.pubs: dict[str, object] = {}
         self.bad_messages = self.unknown_entries = self.repeated_entries = 0
         self.problems_seen = 0
+        self._last_ids: list[str] | None = None
+        self._last_rows = (np.zeros(0, np.int64), np.zeros(0, np.int64))
         super().__init__("fleet_fdi_node", PARAMS, **kwargs)
 
     # -- configure / activate ------------------------------------------------------------
@@ -214,7 +216,10 @@ class FleetFdiNode(ManagedFdiNode):
 
     def _rows(self, ids: list[str]) -> tuple[np.ndarray, np.ndarray]:
         """Site rows of the message's entries and the entries' positions (unknown and
-        repeated ids left out, reported)."""
+        repeated ids left out, reported); a message listing the same ids as the last clean
+        one reuses its rows."""
+        if ids == self._last_ids:
+            return self._last_rows
         rows, picked, seen = [], [], set()
         for j, tid in enumerate(ids):
             i = self.index.get(tid)
@@ -230,7 +235,10 @@ class FleetFdiNode(ManagedFdiNode):
                 seen.add(i)
                 rows.append(i)
                 picked.append(j)
-        return np.asarray(rows, np.int64), np.asarray(picked, np.int64)
+        out = np.asarray(rows, np.int64), np.asarray(picked, np.int64)
+        if len(rows) == len(ids):
+            self._last_ids, self._last_rows = list(ids), out
+        return out
 
     def _publish_status(self) -> None:
         if self.state != "active" or self.monitor is None:

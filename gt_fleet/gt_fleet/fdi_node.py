@@ -182,6 +182,9 @@ class FleetFdiNode(ManagedFdiNode):
             self.diag.problem(f"measurement array at {_stamp(msg)}: {exc}")
             return
         rows, picked = self._rows(m.ids)
+        if len(m.ids) and not len(picked):  # only unknown turbines: not a sample of the site
+            self.ingest.message_info(t, info)
+            return
         n = len(self.ids)
         sample = np.zeros(n, np.int64)
         values = np.full((n, m.values.shape[1]), np.nan)

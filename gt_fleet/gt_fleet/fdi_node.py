@@ -51,6 +51,7 @@ from gt_fleet.convert import (
     residuals_array,
 )
 from gt_fleet.fleet_param import FLEET, SITE_NAME, fleet_path
+from gt_fleet.site_rows import SiteRows
 from gt_fleet.tally import SiteTally
 
 MEASUREMENT_ARRAY = "gt/measurement_array"
@@ -85,8 +86,6 @@ class FleetFdiNode(ManagedFdiNode):
         self.pubs: dict[str, object] = {}
         self.bad_messages = self.unknown_entries = self.repeated_entries = 0
         self.problems_seen = 0
-        self._last_ids: list[str] | None = None
-        self._last_rows = (np.zeros(0, np.int64), np.zeros(0, np.int64))
         super().__init__("fleet_fdi_node", PARAMS, **kwargs)
 
     # -- configure / activate ------------------------------------------------------------
@@ -105,7 +104,7 @@ class FleetFdiNode(ManagedFdiNode):
         except KeyError as exc:
             raise ValueError(exc.args[0]) from None
         self.ids = spec.ids
-        self.index = {tid: i for i, tid in enumerate(self.ids)}
+        self.rows = SiteRows(self.ids)
         model_dir = p["model_dir"] or models_dir()
         self.scheme = load_scheme(model_dir, bank=p["bank"], mode=p["mode"] or None,
                                   beta=p["beta"], rule=DetectionRule(p["detect_k"],
@@ -181,23 +180,18 @@ class FleetFdiNode(ManagedFdiNode):
             self.ingest.message_info(t, info)
             self.diag.problem(f"measurement array at {_stamp(msg)}: {exc}")
             return
-        rows, picked = self._rows(m.ids)
-        if len(m.ids) and not len(picked):  # only unknown turbines: not a sample of the site
+        placed = self.rows.place(m.ids, m.sample, m.values)
+        self._report_left_out(placed)
+        if len(m.ids) and placed.site_sample is None:  # only unknown turbines: no site sample
             self.ingest.message_info(t, info)
             return
-        n = len(self.ids)
-        sample = np.zeros(n, np.int64)
-        values = np.full((n, m.values.shape[1]), np.nan)
-        present = np.zeros(n, bool)
-        sample[rows], values[rows], present[rows] = m.sample[picked], m.values[picked], True
-        site_sample = int(m.sample[picked].max()) if len(picked) else None
         jump = 0
-        if site_sample is not None and self.order.check(site_sample) not in ("duplicate",
-                                                                             "late"):
+        if placed.site_sample is not None and self.order.check(placed.site_sample) not in (
+                "duplicate", "late"):
             jump = self.order.jump
         self.ingest.message_info(t, info, jump)
-        sample[~present] = site_sample if site_sample is not None else 0
-        step, dec, states = self.monitor.push(sample, values, present)
+        sample, present = placed.sample, placed.present
+        step, dec, states = self.monitor.push(sample, placed.values, present)
         self.tally.update(sample, present, step, dec, states)
         r_rows, d_rows = np.flatnonzero(step.valid), np.flatnonzero(dec.valid)
         for i in r_rows:
@@ -217,31 +211,15 @@ class FleetFdiNode(ManagedFdiNode):
             self._publish_status()
         self.ingest.done(now_ns())
 
-    def _rows(self, ids: list[str]) -> tuple[np.ndarray, np.ndarray]:
-        """Site rows of the message's entries and the entries' positions (unknown and
-        repeated ids left out, reported); a message listing the same ids as the last clean
-        one reuses its rows."""
-        if ids == self._last_ids:
-            return self._last_rows
-        rows, picked, seen = [], [], set()
-        for j, tid in enumerate(ids):
-            i = self.index.get(tid)
-            if i is None:
-                self.unknown_entries += 1
-                self.diag.problem(f"unknown turbine id {tid!r} (site {self.site} has "
-                                  f"{len(self.ids)} turbines); entry ignored")
-            elif i in seen:
-                self.repeated_entries += 1
-                self.diag.problem(f"turbine {tid!r} listed twice in one message; the first "
-                                  "entry is used")
-            else:
-                seen.add(i)
-                rows.append(i)
-                picked.append(j)
-        out = np.asarray(rows, np.int64), np.asarray(picked, np.int64)
-        if len(rows) == len(ids):
-            self._last_ids, self._last_rows = list(ids), out
-        return out
+    def _report_left_out(self, placed) -> None:
+        for tid in placed.unknown:
+            self.unknown_entries += 1
+            self.diag.problem(f"unknown turbine id {tid!r} (site {self.site} has "
+                              f"{len(self.ids)} turbines); entry ignored")
+        for tid in placed.repeated:
+            self.repeated_entries += 1
+            self.diag.problem(f"turbine {tid!r} listed twice in one message; the first entry "
+                              "is used")
 
     def _publish_status(self) -> None:
         if self.state != "active" or self.monitor is None:

@@ -10,7 +10,7 @@ from gt_fdi import OUTPUTS
 from gt_fdi.fleet import status
 from gt_fdi.fleet.batch import ABSENT, DROPPED_REASON
 from gt_fdi.fleet.isolator_model import load_isolator_model
-from gt_fdi.fleet.monitor import FleetMonitor, ReferenceFleetMonitor
+from gt_fdi.fleet.monitor import COUNTERS, FleetMonitor, ReferenceFleetMonitor
 from gt_fdi.scheme import load_scheme
 
 STEP_FIELDS = ("residual", "alarm", "detected", "ready", "statistic", "threshold", "restarted",
@@ -137,3 +137,46 @@ def test_state_names() -> None:
     assert status.state_name(status.NO_DATA) == "no_data"
     with pytest.raises(ValueError, match="unknown operator state"):
         status.state_name(99)
+
+
+def test_fleet_monitor_equals_reference(scheme, model, streams) -> None:
+    """The vectorised monitor: every flag, reason, fault and state identical; floats to the
+    rounding of the predictor products."""
+    k, v, p = mishaps(streams, turbine=2)
+    ref = ReferenceFleetMonitor(scheme, model, ["a", "b", "c"])
+    fast = FleetMonitor(scheme, model, ["a", "b", "c"])
+    named = 0
+    for t in range(T):
+        s0, d0, st0 = ref.push(k[t], v[t], p[t])
+        s1, d1, st1 = fast.push(k[t], v[t], p[t])
+        assert s0.reason == s1.reason and np.array_equal(st0, st1), t
+        for f in ("alarm", "detected", "ready", "restarted", "ff_alarm", "ff_ready", "valid"):
+            assert np.array_equal(getattr(s0, f), getattr(s1, f)), (t, f)
+        for f in ("residual", "statistic", "threshold", "ff_residual"):
+            np.testing.assert_allclose(getattr(s1, f), getattr(s0, f), rtol=1e-12, atol=1e-8)
+        for f in ("fault", "detected", "valid"):
+            assert np.array_equal(getattr(d0, f), getattr(d1, f)), (t, f)
+        for f in ("confidence", "size", "size_sd", "distance", "output"):
+            np.testing.assert_allclose(getattr(d1, f), getattr(d0, f), rtol=1e-9, atol=1e-9)
+        named += int(np.isin(d0.fault, (1, 2, 3, 4)).sum())
+    assert named > 50
+    c0, c1 = ref.counts(), fast.counts()
+    assert set(c0) == set(COUNTERS) and all(np.array_equal(c0[k], c1[k]) for k in COUNTERS)
+    assert c0["rejected"].tolist() == [0, 0, 2] and c0["late"].tolist() == [0, 0, 1]
+    assert c0["duplicates"].tolist() == [0, 0, 1] and c0["restarts"].tolist() == [0, 0, 1]
+
+
+def test_live_isolator_change_keeps_equality(scheme, streams) -> None:
+    ref = ReferenceFleetMonitor(scheme, load_isolator_model(None, "default"), ["a", "b", "c"])
+    fast = FleetMonitor(scheme, load_isolator_model(None, "default"), ["a", "b", "c"])
+    changes = {300: load_isolator_model(None, "default", window=20, commit=0.8),
+               500: load_isolator_model(None, "paper", vote_window=5)}
+    for t in range(T):
+        if t in changes:
+            ref.set_isolator(changes[t])
+            fast.set_isolator(changes[t])
+        _, d0, st0 = ref.push(t, streams[t])
+        _, d1, st1 = fast.push(t, streams[t])
+        assert np.array_equal(d0.fault, d1.fault) and np.array_equal(st0, st1), t
+        assert np.array_equal(d0.valid, d1.valid)
+    assert d1.output.shape == (3, changes[500].width)

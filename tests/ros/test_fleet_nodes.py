@@ -1,7 +1,9 @@
 """The fleet nodes in one executor: every turbine's residuals and decisions in the site arrays
 equal what the single-turbine residual and classifier nodes publish for the same measurements
-(one turbine with a rejected sample, a gap and a duplicate); bad array messages stay local; the
-fleet simulator publishes what FleetSimulator computes; simulator -> FDI end to end."""
+(one turbine with a rejected sample, a gap and a duplicate): flags, fault codes, labels and
+samples identical, floats to the rounding of the batched products; bad array messages stay
+local; the fleet simulator publishes what FleetSimulator computes; simulator -> FDI end to end.
+"""
 
 from __future__ import annotations
 
@@ -89,9 +91,20 @@ def _rows(arrays, width: dict[str, int]) -> dict[str, list[dict]]:
     return out
 
 
-def _same(a, b) -> bool:
-    return bool(np.array_equal(np.asarray(a), np.asarray(b), equal_nan=True)) \
-        if not isinstance(a, str) else a == b
+#: floats agree to the rounding of the batched products (matrix-matrix in the fleet monitor,
+#: matrix-vector per turbine: a few ulp, far below any band); everything else is identical
+ATOL = {"residual": 1e-8, "statistic": 1e-9, "ff_residual": 1e-12, "distance": 1e-9,
+        "confidence": 1e-9, "size": 1e-9, "size_uncertainty": 1e-9, "output": 1e-9}
+
+
+def _same(a, b, field: str = "") -> bool:
+    if isinstance(a, str):
+        return a == b
+    a, b = np.asarray(a), np.asarray(b)
+    if field not in ATOL:
+        return bool(np.array_equal(a, b, equal_nan=True))
+    return bool(np.array_equal(np.isnan(a), np.isnan(b))
+                and np.allclose(a, b, rtol=1e-9, atol=ATOL[field], equal_nan=True))
 
 
 def test_each_turbine_equals_the_single_turbine_nodes(ros, tmp_path):
@@ -164,14 +177,15 @@ def test_each_turbine_equals_the_single_turbine_nodes(ros, tmp_path):
             assert got["sample"] == want.sample and got["stamp"][0] == want.header.stamp.sec
             for f in RES_FIELDS:
                 w = getattr(want, "fault_detected" if f == "fault_detected" else f)
-                assert _same(got[f], w), (tid, want.sample, f, got[f], w)
+                assert _same(got[f], w, f), (tid, want.sample, f, got[f], w)
             for f in RES_SITE:
                 assert _same(got[f], getattr(want, f)), (tid, f)
         for got, want in zip(iso[tid], one_iso, strict=True):
             assert got["sample"] == want.sample
             for f in ISO_FIELDS:
-                assert _same(got[f], getattr(want, f)), (tid, want.sample, f)
-            assert _same(got["output"], want.output) and got["isolator"] == want.isolator
+                assert _same(got[f], getattr(want, f), f), (tid, want.sample, f)
+            assert _same(got["output"], want.output, "output")
+            assert got["isolator"] == want.isolator
     # the run is not trivial: both faults named, the healthy turbine never; t1's rejected
     # sample and gap show as not ready in its own rows only
     final = {tid: iso[tid][-1]["fault"] for tid in ids}

@@ -35,8 +35,6 @@ from gt_fdi_msgs.msg import (
     GasTurbineMeasurement,
     GasTurbineMeasurementArray,
 )
-from gt_fleet.convert import FIELDS, measurement_array
-from gt_fleet.fdi_node import FleetFdiNode
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -48,6 +46,8 @@ from gt_fdi.fleet.monitor import FleetMonitor
 from gt_fdi.fleet.simulator import FleetSimulator
 from gt_fdi.fleet.spec import load_fleet
 from gt_fdi.scheme import load_scheme
+from gt_fleet.convert import FIELDS, measurement_array
+from gt_fleet.fdi_node import FleetFdiNode
 
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 SITE = "bench"

@@ -59,7 +59,8 @@ RESIDUAL_ARRAY = "fdi/residual_array"
 FAULT_ARRAY = "fdi/fault_array"
 STATUS = "fleet/status"
 
-_LIVE = ("beta", "false_alarms_per_day")
+_LIVE = ("beta", "false_alarms_per_day")  #: residual settings kept live; isolator ones all are
+_ISOLATOR = ("isolator", "window", "commit", "vote_window", "release")
 
 
 def _fixed(p: Param) -> Param:
@@ -75,8 +76,7 @@ PARAMS = {
     **{k: (RESIDUAL[k] if k in _LIVE else _fixed(RESIDUAL[k])) for k in (
         "model_dir", "bank", "mode", "beta", "detect_k", "detect_n", "detector",
         "false_alarms_per_day")},
-    **{k: _fixed(CLASSIFIER[k]) for k in ("isolator", "window", "commit", "vote_window",
-                                          "release")},
+    **{k: CLASSIFIER[k] for k in _ISOLATOR},
 }
 
 
@@ -110,9 +110,7 @@ class FleetFdiNode(ManagedFdiNode):
                                   beta=p["beta"], rule=DetectionRule(p["detect_k"],
                                                                      p["detect_n"]),
                                   detector=p["detector"], budget=p["false_alarms_per_day"])
-        iso = load_isolator_model(model_dir, p["isolator"], window=p["window"],
-                                  commit=p["commit"], vote_window=p["vote_window"],
-                                  release=p["release"])
+        iso = self._isolator_model(p)
         self.monitor = FleetMonitor(self.scheme, iso, self.ids)
         self.tally = SiteTally(self.ids)
         self.order = SampleOrder()
@@ -145,9 +143,20 @@ class FleetFdiNode(ManagedFdiNode):
             self.destroy_timer(self.status_timer)
             self.status_timer = None
 
+    def _isolator_model(self, p: dict):
+        return load_isolator_model(p["model_dir"] or models_dir(), p["isolator"],
+                                   window=p["window"], commit=p["commit"],
+                                   vote_window=p["vote_window"], release=p["release"])
+
     def on_parameters(self, new: dict) -> str | None:
+        if self.monitor is not None and set(new) & set(_ISOLATOR):
+            # as the classifier node: fresh isolators keeping each turbine's last sample
+            try:
+                self.monitor.set_isolator(self._isolator_model(dict(self.p, **new)))
+            except ValueError as exc:
+                return str(exc)
         self.p.update(new)
-        if self.monitor is not None:
+        if self.monitor is not None and set(new) & set(_LIVE):
             if "beta" in new:
                 self.monitor.set_beta(new["beta"])
             if "false_alarms_per_day" in new:
@@ -192,12 +201,10 @@ class FleetFdiNode(ManagedFdiNode):
         self.ingest.message_info(t, info, jump)
         sample, present = placed.sample, placed.present
         step, dec, states = self.monitor.push(sample, placed.values, present)
-        self.tally.update(sample, present, step, dec, states)
+        for i in self.tally.update(sample, present, step, dec, states):
+            self.diag.problem(f"turbine {self.ids[i]} sample {step.sample[i]}: "
+                              f"{step.reason[i]}")
         r_rows, d_rows = np.flatnonzero(step.valid), np.flatnonzero(dec.valid)
-        for i in r_rows:
-            if step.reason[i].startswith("rejected"):
-                self.diag.problem(f"turbine {self.ids[i]} sample {step.sample[i]}: "
-                                  f"{step.reason[i]}")
         if len(r_rows):
             out = residuals_array(self.ids, r_rows, step, self.site_fields)
             out.header = msg.header
@@ -238,10 +245,11 @@ class FleetFdiNode(ManagedFdiNode):
         if self.monitor is None or self.state != "active":
             return []
         name = self.get_fully_qualified_name()
+        counts = self.monitor.counts()
         return [DiagnosticStatus(level=bytes([level]), name=f"{name}/{tid}", message=msg,
                                  hardware_id=tid,
                                  values=[KeyValue(key=k, value=str(v)) for k, v in vals.items()])
-                for tid, (level, msg, vals) in zip(self.ids, self.tally.turbine_statuses(),
+                for tid, (level, msg, vals) in zip(self.ids, self.tally.turbine_statuses(counts),
                                                    strict=True)]
 
     def node_status(self):
@@ -251,7 +259,7 @@ class FleetFdiNode(ManagedFdiNode):
                   "arrays_processed": int(self.ingest.received_total - self.bad_messages),
                   "bad_messages": self.bad_messages, "unknown_entries": self.unknown_entries,
                   "repeated_entries": self.repeated_entries,
-                  "rejected_measurements": int(self.tally.count["rejected"].sum()),
+                  "rejected_measurements": int(self.monitor.counts()["rejected"].sum()),
                   "detector": self.scheme.detector, "threshold": float(self.scheme.threshold)
                   if self.scheme.sequential is not None else float(self.scheme.beta),
                   "false_alarms_per_day": self.site_fields.false_alarms_per_day,

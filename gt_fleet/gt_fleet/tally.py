@@ -1,9 +1,10 @@
-"""Per-turbine accounting of a site FDI node (no ROS): counts, the operator state and since
-when it holds, the latest decision's confidence and size, and a health level per turbine.
+"""Per-turbine accounting of a site FDI node (no ROS): the operator state and since when it
+holds, the latest decision's confidence and size, absent samples, and a health level per
+turbine.
 
 :meth:`SiteTally.update` takes one sample's arrays from the fleet monitor; the node turns
-:meth:`SiteTally.turbine_statuses` into ``/diagnostics`` statuses and the state arrays into
-``fleet/status``.
+:meth:`SiteTally.turbine_statuses` (with the monitor's per-turbine counters) into
+``/diagnostics`` statuses and the state arrays into ``fleet/status``.
 """
 
 from __future__ import annotations
@@ -18,18 +19,14 @@ from gt_fdi.fleet.status import DETECTING, FAULTS, NO_DATA, OK, STATE_NAMES, UNK
 #: levels): a named or unknown fault is an error of that turbine, no data is stale
 STATE_LEVEL = {OK: 0, DETECTING: 1, UNKNOWN: 2, NO_DATA: 3, **{f: 2 for f in FAULTS}}
 
-#: per-turbine counters, in the order shown on /diagnostics
-COUNTERS = ("processed", "rejected", "gaps", "restarts", "dropped", "absent",
-            "detected_samples")
-
 
 class SiteTally:
-    """Counts and state history of the turbines ``ids`` of one site."""
+    """State history and absent counts of the turbines ``ids`` of one site."""
 
     def __init__(self, ids: Sequence[str]) -> None:
         self.ids = tuple(ids)
         n = len(self.ids)
-        self.count = {c: np.zeros(n, np.int64) for c in COUNTERS}
+        self.absent = np.zeros(n, np.int64)  #: samples the turbine was not listed in
         self.state = np.full(n, NO_DATA, np.uint8)
         self.since = np.zeros(n, np.uint64)
         self.last_sample = np.zeros(n, np.uint64)
@@ -41,21 +38,13 @@ class SiteTally:
         self._recent_rejects = np.zeros(n, np.int64)
 
     def update(self, sample: np.ndarray, present: np.ndarray, step, dec,
-               states: np.ndarray) -> None:
-        """Account one sample: ``step``/``dec`` are the monitor's BatchStep/BatchDecision."""
-        c = self.count
-        valid = step.valid
-        rejected = np.fromiter((r.startswith("rejected") for r in step.reason), bool,
-                               len(step.reason))
-        reason = np.asarray(step.reason, dtype=object)
-        c["processed"] += valid & ~rejected
-        c["rejected"] += valid & rejected
-        self._recent_rejects += valid & rejected
-        c["gaps"] += valid & (reason == "gap")
-        c["restarts"] += valid & (reason == "restart")
-        c["dropped"] += present & ~valid
-        c["absent"] += ~present
-        c["detected_samples"] += valid & step.detected & step.ready
+               states: np.ndarray) -> np.ndarray:
+        """Account one sample (``step``/``dec``: the monitor's BatchStep/BatchDecision);
+        returns the rows whose measurement was rejected."""
+        rejected = step.valid & np.fromiter((r.startswith("rejected") for r in step.reason),
+                                            bool, len(step.reason))
+        self._recent_rejects += rejected
+        self.absent += ~present
         self.last_sample[present] = sample[present]
         self.seen |= present
         moved = states != self.state
@@ -73,6 +62,7 @@ class SiteTally:
                 self.unit[i] = units[i]
         for i in np.flatnonzero(moved & ~named):
             self.unit[i] = ""
+        return np.flatnonzero(rejected)
 
     def take_changed(self) -> bool:
         """Whether a state changed since the last call (then forgets it)."""
@@ -91,9 +81,11 @@ class SiteTally:
                 "n_fault": int(np.sum(named)), "n_unknown": int(np.sum(s == UNKNOWN)),
                 "n_no_data": int(np.sum(s == NO_DATA))}
 
-    def turbine_statuses(self) -> list[tuple[int, str, dict[str, object]]]:
-        """``(level, message, values)`` of every turbine (then starts a new period for the
-        recent-rejects count, which raises an ok turbine to warn)."""
+    def turbine_statuses(self, counts: dict[str, np.ndarray]
+                         ) -> list[tuple[int, str, dict[str, object]]]:
+        """``(level, message, values)`` of every turbine, with its ``counts`` (the monitor's
+        per-turbine counters); then starts a new period for the recent-rejects count, which
+        raises an ok turbine to warn."""
         out = []
         for i in range(len(self.ids)):
             s = int(self.state[i])
@@ -106,7 +98,7 @@ class SiteTally:
                 level = max(level, 1)
             values: dict[str, object] = {"state": name, "since_sample": int(self.since[i]),
                                          "last_sample": int(self.last_sample[i])}
-            values.update({k: int(v[i]) for k, v in self.count.items()})
+            values.update({k: int(v[i]) for k, v in counts.items()}, absent=int(self.absent[i]))
             if s in FAULTS:
                 values.update(confidence=f"{self.confidence[i]:.3f}",
                               size=f"{self.size[i]:.4g}", size_unit=self.unit[i])

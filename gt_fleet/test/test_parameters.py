@@ -19,5 +19,7 @@ def test_site_and_fleet_checks():
     assert "does not exist" in SIM["fleet"].validate("fleet", "/nonexistent/fleet.toml")
 
 
-def test_only_the_threshold_settings_are_live():
-    assert [n for n, p in FDI.items() if not p.read_only] == ["beta", "false_alarms_per_day"]
+def test_thresholds_and_isolator_settings_are_live():
+    assert [n for n, p in FDI.items() if not p.read_only] == [
+        "beta", "false_alarms_per_day", "isolator", "window", "commit", "vote_window",
+        "release"]

@@ -16,10 +16,10 @@ from gt_fdi_msgs.msg import (
     GasTurbineMeasurementArray,
     ResidualsArray,
 )
-from gt_fleet.fleet_param import fleet_path
 
 from gt_fdi.fleet.spec import load_fleet
 from gt_fleet import fdi_node, sim_node
+from gt_fleet.fleet_param import fleet_path
 
 LAYOUT = Path(__file__).resolve().parents[2] / "docs" / "foxglove" / "fleet-layout.json"
 PATH = re.compile(r"^/(\w+)/([\w/]+?)(?:\.(\w+)(?:\[(\d+)\])?)?$")

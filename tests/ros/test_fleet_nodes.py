@@ -20,9 +20,6 @@ from gt_fdi_msgs.msg import (
     Residuals,
     ResidualsArray,
 )
-from gt_fleet.convert import FIELDS, measurement_array
-from gt_fleet.fdi_node import FleetFdiNode
-from gt_fleet.sim_node import FleetSimNode
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -33,6 +30,9 @@ from gt_fdi import ament
 from gt_fdi.fleet import status
 from gt_fdi.fleet.simulator import FleetSimulator
 from gt_fdi.fleet.spec import load_fleet
+from gt_fleet.convert import FIELDS, measurement_array
+from gt_fleet.fdi_node import FleetFdiNode
+from gt_fleet.sim_node import FleetSimNode
 
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
 SITE = "plant"
@@ -256,6 +256,16 @@ def test_bad_array_messages_stay_local_and_live_budget(ros, tmp_path):
     assert after.false_alarms_per_day == 0.25
     assert after.threshold[0] == pytest.approx(node.scheme.with_budget(0.25).threshold)
     assert after.threshold[0] != before
+    # live isolator switch, as on the classifier node: the next decisions are the paper's
+    iso = []
+    io.create_subscription(FaultIsolationArray, f"{SITE}/fdi/fault_array", iso.append, QOS)
+    assert ros.spin_until(lambda: node.count_subscribers("fdi/fault_array") >= 1)
+    ok = node.set_parameters([Parameter("isolator", value="paper")])[0]
+    assert ok.successful, ok.reason
+    send(measurement_array(ids, np.full(3, 61), sim.step().values))
+    assert ros.spin_until(lambda: len(iso) >= 1, timeout=20)
+    assert iso[-1].isolator == "paper" and iso[-1].output_width == 2
+    assert len(iso[-1].output) == 6 and np.isnan(iso[-1].confidence).all()
     # diagnostics: the node's status counts each bad input; one status per turbine beside it
     name = node.get_fully_qualified_name()
 
@@ -348,7 +358,7 @@ def test_simulator_to_fleet_fdi_isolates_and_reports_status(ros, tmp_path):
     named = list(last.state).index(1)
     assert 80 < last.since[named] < 259 and 0 < last.confidence[named] <= 1
     assert np.isnan(last.confidence[2]) and last.size_unit[2] == ""
-    assert fdi.tally.count["processed"].tolist() == [260, 260, 260]
+    assert fdi.monitor.counts()["processed"].tolist() == [260, 260, 260]
 
 
 def test_executables_refuse_to_start_naming_the_reason(tmp_path, procs):

@@ -1,5 +1,5 @@
 """Cost per turbine-sample of fleet_fdi_node against the single-turbine FDI nodes, in one
-executor, and the share of it spent outside the fleet monitor (the ROS adapter).
+executor, and the share of it spent outside the fleet monitor (the ROS side).
 
 Three variants handle the same simulated turbines (a generated site, one in four faulty):
 
@@ -9,7 +9,8 @@ Three variants handle the same simulated turbines (a generated site, one in four
 * ``fleet``: one fleet_fdi_node fed one GasTurbineMeasurementArray per sample for the site's
   N turbines; a sink takes its residual and fault arrays;
 * ``monitor``: FleetMonitor.push alone on the same arrays (no ROS): what the node costs at
-  least.
+  least; the difference to ``fleet`` is the ROS side (publishing, taking and converting the
+  messages in and out, in the source and sink too, and the node's own accounting).
 
 Cost = wall time of a pass / (samples x turbines), median over repeats, alternating variants so
 load drifts hit all. Prints a table and, with ``--json PATH``, writes the figures.
@@ -206,9 +207,9 @@ def main() -> None:
         fleet = statistics.median(times[n]["fleet"]) * 1e6
         mon = statistics.median(times[n]["monitor"]) * 1e6
         print(f"  N = {n:4d}: fleet_fdi_node {fleet:8.1f}   FleetMonitor alone {mon:8.1f}   "
-              f"adapter {fleet - mon:6.1f}   single/fleet {base / fleet:6.1f}x")
+              f"ROS side {fleet - mon:6.1f}   single/fleet {base / fleet:6.1f}x")
         result["sizes"][str(n)] = {"fleet_us": fleet, "monitor_us": mon,
-                                   "adapter_us": fleet - mon, "speedup": base / fleet}
+                                   "ros_side_us": fleet - mon, "speedup": base / fleet}
     if a.json:
         a.json.write_text(json.dumps(result, indent=2) + "\n")
         print(f"wrote {a.json}")

@@ -44,6 +44,11 @@ def u8(x: np.ndarray) -> array.array:
     return array.array("B", np.ascontiguousarray(x, np.uint8).tobytes())
 
 
+def _pick(ids: Sequence[str], rows: np.ndarray) -> list[str]:
+    """``ids`` at ``rows`` (sorted row indices; all of them: every id)."""
+    return list(ids) if len(rows) == len(ids) else [ids[i] for i in rows.tolist()]
+
+
 def bools(x: np.ndarray) -> list[bool]:
     return np.asarray(x, bool).ravel().tolist()
 
@@ -108,7 +113,7 @@ def residuals_array(ids: Sequence[str], rows: np.ndarray, step, site: SiteSettin
     ``step``), with the site-wide ``site`` fields."""
     r = rows
     return ResidualsArray(
-        ids=[ids[i] for i in r], sample=u64(step.sample[r]), residual=f64(step.residual[r]),
+        ids=_pick(ids, r), sample=u64(step.sample[r]), residual=f64(step.residual[r]),
         alarm=bools(step.alarm[r]), fault_detected=bools(step.detected[r]),
         ready=bools(step.ready[r]), ff_residual=f64(step.ff_residual[r]),
         ff_alarm=bools(step.ff_alarm[r]), ff_ready=bools(step.ff_ready[r]),
@@ -126,7 +131,7 @@ def isolation_array(ids: Sequence[str], rows: np.ndarray, sample: np.ndarray, de
     fault = dec.fault[r]
     labels, units = _code_table(FAULT_LABELS, "unknown"), _code_table(dec.units, "")
     return FaultIsolationArray(
-        ids=[ids[i] for i in r], sample=u64(sample[r]), fault=u8(fault),
+        ids=_pick(ids, r), sample=u64(sample[r]), fault=u8(fault),
         label=labels[fault].tolist(), output_width=int(dec.output.shape[1]),
         output=f64(dec.output[r]), distance=f64(dec.distance[r]),
         detected=bools(dec.detected[r]), confidence=f64(dec.confidence[r]),

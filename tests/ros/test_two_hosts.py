@@ -1,0 +1,145 @@
+"""The graph split across two hosts: the simulator in one network namespace, the FDI nodes in
+another, joined by a veth pair (private addresses, UDP multicast discovery with
+``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET``, UDP transport only). Every decision arrives, equal
+to the offline computation for the same measurements, and the namespaces, the veth pair and
+every process are gone afterwards, also when the test fails. Needs root (CI runs as root).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gt_fdi import ament
+from gt_fdi.plant import simulate
+from gt_fdi.scenario import load_scenario
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from netns import PREFIX, TwoHosts, clean_stale, namespaces  # noqa: E402
+
+COLLECTOR = HERE / "topic_collector.py"
+
+pytestmark = [pytest.mark.ros, pytest.mark.skipif(
+    os.geteuid() != 0 or shutil.which("ip") is None,
+    reason="creating network namespaces needs root and iproute2 (ip)")]
+
+SHORT_F2 = ('name = "two_hosts"\nseed = 4\nduration = {n}\n[profile]\ntype = "constant"\n'
+            'value = 1.1\n[fault]\ntype = "f2"\ninception = 60\nramp = 20\n')
+
+
+def _wait_log(log: Path, text: str, timeout: float, procs) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if log.exists() and text in log.read_text(errors="replace"):
+            return True
+        if any(p.poll() is not None for p in procs):
+            return False
+        time.sleep(0.1)
+    return False
+
+
+def _rows(path: Path) -> list[dict]:
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def _tails(hosts: TwoHosts) -> str:
+    return "\n".join(f"--- {name} (exit {p.poll()}):\n" + log.read_text(errors="replace")[-1500:]
+                     for name, p, log in hosts.procs)
+
+
+def _offline_decisions(measurements: np.ndarray):
+    """What the residual and classifier nodes decide for these samples with their default
+    parameters (the sequential detector, the default isolator)."""
+    from fdi_residual_node.node import PARAMS
+    from gt_fdi.isolate.direction import load_direction_model
+    from gt_fdi.isolate.episode import EpisodeConfig, isolate_episodes
+    from gt_fdi.paths import models_dir
+    from gt_fdi.scheme import load_scheme, residuals_for_run
+
+    scheme = load_scheme(models_dir(), detector=PARAMS["detector"].default,
+                         budget=PARAMS["false_alarms_per_day"].default)
+    res = residuals_for_run(scheme, measurements)
+    model, meta = load_direction_model(models_dir() / "isolator.json")
+    ep = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
+    return res, isolate_episodes(model, res["residual"], res["detected"], res["ready"], ep)
+
+
+def test_single_turbine_graph_across_two_hosts(tmp_path):
+    clean_stale()
+    n = 400
+    scenario = tmp_path / "two_hosts.toml"
+    scenario.write_text(SHORT_F2.format(n=n))
+    res, off = _offline_decisions(simulate(load_scenario(scenario)).measurements)
+    assert off.fault[-1] == 2, "the scenario isolates f2 offline (its choice)"
+    env = dict(os.environ)
+    py = sys.executable
+    with TwoHosts(log_dir=tmp_path) as hosts:
+        mine = set(hosts.names.values())
+        assert mine <= set(namespaces())
+        outs = {t: tmp_path / f"{t.replace('/', '_')}.jsonl" for t in ("fdi/fault",
+                                                                       "fdi/residuals")}
+        cols = [hosts.start("b", "fault_collector", [py, COLLECTOR, "fdi/fault",
+                            "gt_fdi_msgs/msg/FaultIsolation", outs["fdi/fault"],
+                            "sample,fault,detected", "--count", n], env),
+                hosts.start("b", "residual_collector", [py, COLLECTOR, "fdi/residuals",
+                            "gt_fdi_msgs/msg/Residuals", outs["fdi/residuals"],
+                            "sample,fault_detected,ready", "--count", n], env)]
+        fdi = [hosts.start("b", pkg, [ament.resolve_executable(pkg, pkg)], env)
+               for pkg in ("fdi_classifier_node", "fdi_residual_node")]
+        for name in ("fault_collector", "residual_collector"):
+            assert _wait_log(tmp_path / f"{name}.log", "publisher matched", 120, cols + fdi), \
+                _tails(hosts)
+        time.sleep(2.0)  # the classifier's subscription to fdi/residuals matches too
+        sim_exe = ament.resolve_executable("gt_sim_node", "gt_sim_node")
+        sim = hosts.start("a", "gt_sim_node", [sim_exe, "--ros-args", "-p",
+                          f"scenario:={scenario}", "-p", "speed:=10.0", "-p",
+                          "exit_on_end:=true", "-p", "wait_for_subscribers:=1"], env)
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline and any(c.poll() is None for c in cols):
+            time.sleep(0.2)
+        got = _rows(outs["fdi/fault"])
+        assert [r["sample"] for r in got] == list(range(n)), \
+            f"{len(got)} of {n} decisions arrived\n" + _tails(hosts)
+        np.testing.assert_array_equal([r["fault"] for r in got], off.fault)
+        det = _rows(outs["fdi/residuals"])
+        assert [r["fault_detected"] for r in det] == [bool(x) for x in res["detected"]]
+        assert hosts.rx_bytes("b") > 100 * n, "the measurements crossed the veth pair"
+        assert sim.wait(timeout=30) == 0, _tails(hosts)
+        procs = [p for _, p, _ in hosts.procs]
+    assert all(p.poll() is not None for p in procs)
+    assert not mine & set(namespaces()), "the test's namespaces are deleted"
+    assert not [ns for ns in namespaces() if ns.startswith(f"{PREFIX}-{os.getpid()}-")]
+
+
+def test_a_crashed_runs_namespaces_and_processes_are_cleaned(tmp_path):
+    dead = subprocess.Popen(["true"])
+    dead.wait()  # a pid that no longer runs: the "crashed" test run
+    name = f"{PREFIX}-{dead.pid}-a"
+    subprocess.run(["ip", "netns", "add", name], check=True)
+    left = subprocess.Popen(["ip", "netns", "exec", name, "sleep", "300"],
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and not subprocess.run(
+                ["ip", "netns", "pids", name], capture_output=True, text=True).stdout.strip():
+            time.sleep(0.05)
+        live = TwoHosts(log_dir=tmp_path)  # this run's own names are not touched
+        with live:
+            assert name in clean_stale()
+            assert set(live.names.values()) <= set(namespaces())
+        assert name not in namespaces()
+        assert left.wait(timeout=10) != 0, "the process left inside was killed"
+    finally:
+        if left.poll() is None:
+            left.kill()
+        if name in namespaces():
+            subprocess.run(["ip", "netns", "del", name])

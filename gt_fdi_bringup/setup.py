@@ -9,7 +9,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml", "README.md"]),
-        (f"share/{PACKAGE}/launch", ["launch/gt_fdi.launch.py"]),
+        (f"share/{PACKAGE}/launch", ["launch/gt_fdi.launch.py", "launch/fleet.launch.py"]),
         (f"share/{PACKAGE}/config", ["config/gt_fdi.yaml"]),
     ],
     install_requires=["setuptools"],

@@ -24,6 +24,7 @@ COMMANDS = (
     "gt_fdi.commands.evaluate",
     "gt_fdi.commands.reproduce",
     "gt_fdi.commands.bags",
+    "gt_fdi.commands.fleet",
 )
 
 

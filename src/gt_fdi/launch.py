@@ -50,6 +50,23 @@ def exec_installed(prog: str, pkg: str, exe: str, ros_args: list[str],
     return 0  # pragma: no cover - execv does not return
 
 
+def node_command(name: str, pkg: str, exe: str, params: dict | None = None,
+                 params_files: tuple[str, ...] = (), namespace: str = "",
+                 env: dict[str, str] | None = None) -> list[str]:
+    """``ros2 run pkg exe`` as one command line: node ``name`` in ``namespace``, parameter
+    files first, then ``params`` (later values win, as in a launch file)."""
+    path = ament.resolve_executable(pkg, exe, env)
+    ns = namespace.strip("/")
+    argv = [str(path), "--ros-args", "-r", f"__node:={name}"]
+    if ns:
+        argv += ["-r", f"__ns:=/{ns}"]
+    for f in params_files:
+        argv += ["--params-file", str(f)]
+    for k, v in (params or {}).items():
+        argv += ["-p", f"{k}:={ros_value(v)}"]
+    return argv
+
+
 @dataclass
 class Proc:
     name: str
@@ -78,23 +95,21 @@ class Graph:
         self.procs: dict[str, Proc] = {}
 
     def start(self, name: str, pkg: str, exe: str, params: dict | None = None,
-              params_files: tuple[str, ...] = ()) -> Proc:
+              params_files: tuple[str, ...] = (), namespace: str | None = None) -> Proc:
         """Start ``pkg``'s ``exe`` as node ``name``: parameter files first, then ``params``
-        (later values win, as in a launch file)."""
-        path = ament.resolve_executable(pkg, exe, self.env)
-        argv = [str(path), "--ros-args", "-r", f"__node:={name}"]
-        if self.namespace:
-            argv += ["-r", f"__ns:=/{self.namespace.lstrip('/')}"]
-        for f in params_files:
-            argv += ["--params-file", str(f)]
-        for k, v in (params or {}).items():
-            argv += ["-p", f"{k}:={ros_value(v)}"]
-        log = self.log_dir / f"{name}.log"
+        (later values win, as in a launch file). With a ``namespace`` other than this graph's,
+        the process is known (and logged) as ``<namespace>.<name>``."""
+        argv = node_command(name, pkg, exe, params, params_files,
+                            self.namespace if namespace is None else namespace, self.env)
+        key = name
+        if namespace is not None and namespace.strip("/"):
+            key = f"{namespace.strip('/').replace('/', '.')}.{name}"
+        log = self.log_dir / f"{key}.log"
         with log.open("w") as fh:
             p = subprocess.Popen(argv, stdout=fh, stderr=subprocess.STDOUT, env=self.env,
                                  start_new_session=True)
-        self.procs[name] = Proc(name, p, log)
-        return self.procs[name]
+        self.procs[key] = Proc(key, p, log)
+        return self.procs[key]
 
     def launch(self, node: NodeLaunch, extra: dict | None = None) -> Proc:
         """Start a planned graph node (``extra`` parameters go last); it must be planned in

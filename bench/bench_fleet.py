@@ -1,0 +1,389 @@
+"""Fleet live on this host: turbines monitored, lost samples, latency, memory, in one run.
+
+Three parts, one after the other in the same run (the same machine load):
+
+(a) bare: a bare rclpy publisher process and a bare subscriber process exchange
+    ``GasTurbineMeasurement`` messages (the nodes' data QoS: reliable, keep_last 200) at rising
+    rates for ``--rate-seconds`` each; the highest rate with every message received is the bare
+    subscriber's lossless rate across processes.
+(c) baseline: the single-turbine graph (gt_sim_node, fdi_residual_node, fdi_classifier_node as
+    processes, planned from ``gt_fdi.graph.GRAPH``) at 12.5 Hz for ``--baseline-seconds``.
+(b) fleet: ``gt_fdi.fleet_graph.FLEET_GRAPH`` on ``--fleet`` (default the 1,000-turbine
+    fleet, one FDI process per site) at 12.5 Hz for ``--minutes``. Every turbine-sample of every
+    site's measurement array and fault array is counted (lost = measured - decided); the
+    resident memory of every process is sampled every ``--sample-every`` s.
+
+Latency, in both (b) and (c), is measured in this process the same way: receive time of the
+decision for sample k minus receive time of measurement k (one monotonic clock; the probe
+subscribes to both topics). Fleet ingest = decided turbine-samples per second, compared with
+the bare lossless rate (messages per second). Writes ``bench/results/fleet.json`` (``--out``)
+and, with ``--publish``, its block in docs/fleet.md.
+
+Usage: nice -n 10 ./gt run python bench/bench_fleet.py [--minutes 10] [--publish]
+       quick: ./gt run python bench/bench_fleet.py --minutes 1 --baseline-seconds 20
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+import uuid
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+RATES = (2500, 3750, 5000, 6250, 7500, 10000)
+
+
+# ---------------------------------------------------------------------------- (a) bare rate
+def role_pub(topic: str, rate: float, seconds: float) -> int:
+    """Publish ``rate * seconds`` measurements on ``topic`` once a subscriber is matched."""
+    import rclpy
+    from gt_fdi_msgs.msg import GasTurbineMeasurement
+
+    from gt_fdi_ros.topics import DATA_QOS
+
+    rclpy.init()
+    node = rclpy.create_node("bare_pub")
+    pub = node.create_publisher(GasTurbineMeasurement, topic, DATA_QOS)
+    deadline = time.monotonic() + 60
+    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    time.sleep(1.0)  # the subscriber's side of the match
+    n = int(rate * seconds)
+    msg = GasTurbineMeasurement(av=1.1, ff=0.5, qoc=10.0, toc=700.0, pocc=1.0e6, pccb=1.0e6)
+    t0 = time.monotonic()
+    for k in range(n):
+        due = t0 + k / rate
+        while (now := time.monotonic()) < due:
+            time.sleep(min(due - now, 0.002))
+        msg.sample = k
+        pub.publish(msg)
+    elapsed = time.monotonic() - t0
+    time.sleep(2.0)  # reliable: let the last ones be acknowledged
+    print(json.dumps({"sent": n, "elapsed_s": elapsed}), flush=True)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+def role_sub(topic: str, idle: float) -> int:
+    """Count distinct samples on ``topic`` until ``idle`` s pass without one (after the first)."""
+    import rclpy
+    from gt_fdi_msgs.msg import GasTurbineMeasurement
+
+    from gt_fdi_ros.topics import DATA_QOS
+
+    rclpy.init()
+    node = rclpy.create_node("bare_sub")
+    seen: set[int] = set()
+    last = [time.monotonic() + 120.0]  # waiting for the first message at most 2 min
+
+    def on_msg(m) -> None:
+        seen.add(int(m.sample))
+        last[0] = time.monotonic()
+
+    node.create_subscription(GasTurbineMeasurement, topic, on_msg, DATA_QOS)
+    while time.monotonic() - last[0] < idle:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    print(json.dumps({"received": len(seen)}), flush=True)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+def _self(*args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, __file__, *args], stdout=subprocess.PIPE,
+                            text=True, start_new_session=True)
+
+
+def _last_json(p: subprocess.Popen, timeout: float) -> dict:
+    try:
+        out, _ = p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, _ = p.communicate()
+    lines = [ln for ln in out.splitlines() if ln.startswith("{")]
+    return json.loads(lines[-1]) if lines else {}
+
+
+def bare_rates(rates, seconds: float) -> dict:
+    """(a): loss of a bare subscriber process at each publishing rate."""
+    rows = []
+    for rate in rates:
+        topic = f"/bare_{uuid.uuid4().hex[:8]}/m"
+        sub = _self("--role", "sub", "--topic", topic)
+        pub = _self("--role", "pub", "--topic", topic, "--rate", str(rate),
+                    "--seconds", str(seconds))
+        sent = _last_json(pub, seconds * 3 + 90)
+        got = _last_json(sub, 30)
+        row = {"rate_hz": rate, "sent": sent.get("sent", 0), "received": got.get("received", 0),
+               "achieved_hz": (sent["sent"] / sent["elapsed_s"]) if sent.get("elapsed_s")
+               else 0.0}
+        row["lost"] = row["sent"] - row["received"]
+        row["loss"] = row["lost"] / row["sent"] if row["sent"] else None
+        rows.append(row)
+        print(f"  bare {rate:6d}/s: sent {row['sent']}, received {row['received']}, "
+              f"loss {100 * (row['loss'] or 0):.2f} % (publisher reached "
+              f"{row['achieved_hz']:.0f}/s)", flush=True)
+    lossless = 0
+    for r in rows:  # the highest rate below which every rate lost nothing
+        if r["sent"] and r["lost"] == 0:
+            lossless = r["rate_hz"]
+        else:
+            break
+    return {"seconds_per_rate": seconds, "rates": rows, "lossless_hz": lossless}
+
+
+# ---------------------------------------------------------------------------- probes
+def _percentiles(lat: list[float]) -> dict:
+    a = np.asarray(lat, float) * 1e3
+    if not a.size:
+        return {"count": 0, "p50_ms": None, "p99_ms": None, "max_ms": None}
+    return {"count": int(a.size), "p50_ms": float(np.percentile(a, 50)),
+            "p99_ms": float(np.percentile(a, 99)), "max_ms": float(a.max())}
+
+
+class Probe:
+    """A node in this process recording receive times of measurements and decisions."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.rclpy = rclpy
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, args=[])
+        self.node = rclpy.create_node("bench_fleet_probe", context=self.ctx)
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.ex.spin_once(timeout_sec=0.02)
+
+    def close(self) -> None:
+        self.ex.shutdown()
+        self.node.destroy_node()
+        self.rclpy.try_shutdown(context=self.ctx)
+
+
+def _rss_all(g, mem: dict[str, list]) -> None:
+    from soak import rss_kb
+
+    for name, p in g.procs.items():
+        mem.setdefault(name, []).append(rss_kb(p.popen.pid))
+
+
+def _memory(t: list[float], mem: dict[str, list]) -> dict:
+    from soak import memory_summary
+
+    out = {}
+    for name, kb in mem.items():
+        pts = [(a, b) for a, b in zip(t, kb, strict=True) if b is not None]
+        s = memory_summary([p[0] / 3600 for p in pts], [p[1] for p in pts])
+        out[name] = {"first_kb": s["first_kb"], "last_kb": s["last_kb"], "peak_kb": s["peak_kb"],
+                     "slope_kb_per_hour": s["slope_kb_per_plant_hour"]}
+    return out
+
+
+# ---------------------------------------------------------------------------- (c) baseline
+def baseline(seconds: float, out: Path) -> dict:
+    """(c): the single-turbine graph's measurement-to-decision latency at 12.5 Hz."""
+    from gt_fdi_msgs.msg import FaultIsolation, GasTurbineMeasurement
+    from soak import write_scenario
+
+    from gt_fdi.graph import GRAPH
+    from gt_fdi.launch import Graph
+    from gt_fdi_ros.topics import DATA_QOS
+
+    ns = "/bench_single_" + uuid.uuid4().hex[:6]
+    scen, n = write_scenario(out, (seconds + 60) / 3600, 7)
+    plan = {p.spec.name: p for p in GRAPH.plan({"namespace": ns, "scenario": str(scen)})}
+    probe = Probe()
+    t_meas: dict[int, float] = {}
+    t_dec: dict[int, float] = {}
+    probe.node.create_subscription(GasTurbineMeasurement, f"{ns}/gt/measurements",
+                                   lambda m: t_meas.setdefault(m.sample, time.monotonic()),
+                                   DATA_QOS)
+    probe.node.create_subscription(FaultIsolation, f"{ns}/fdi/fault",
+                                   lambda m: t_dec.setdefault(m.sample, time.monotonic()),
+                                   DATA_QOS)
+    try:
+        with Graph(ns, log_dir=out / "single") as g:
+            g.launch(plan["fdi_classifier_node"])
+            g.launch(plan["fdi_residual_node"])
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline and not (
+                    probe.node.count_publishers(f"{ns}/fdi/fault")
+                    and probe.node.count_subscribers(f"{ns}/gt/measurements") >= 2):
+                probe.spin_for(0.2)
+            probe.spin_for(2.0)
+            g.launch(plan["gt_sim_node"], {"wait_for_subscribers": 2})
+            probe.spin_for(seconds)
+            g.stop("gt_sim_node")
+            probe.spin_for(2.0)
+    finally:
+        probe.close()
+    both = sorted(set(t_meas) & set(t_dec))
+    lat = [t_dec[k] - t_meas[k] for k in both]
+    return {"seconds": seconds, "measurements": len(t_meas), "decisions": len(t_dec),
+            "latency": _percentiles(lat)}
+
+
+# ---------------------------------------------------------------------------- (b) fleet
+def fleet(fleet_file: Path, minutes: float, sample_every: float, out: Path) -> dict:
+    """(b): the fleet graph live at 12.5 Hz; counts, latency and memory."""
+    from gt_fdi_msgs.msg import FaultIsolationArray, GasTurbineMeasurementArray
+
+    from gt_fdi.fleet.spec import load_fleet
+    from gt_fdi.fleet_graph import FLEET_GRAPH
+    from gt_fdi.launch import Graph
+    from gt_fdi_ros.topics import DATA_QOS
+
+    spec = load_fleet(fleet_file)
+    sites = [s.name for s in spec.sites]
+    n_turbines = sum(len(s.turbines) for s in spec.sites)
+    plan = FLEET_GRAPH.plan({"fleet": str(fleet_file)})
+    probe = Probe()
+    t_meas: dict[tuple[str, int], float] = {}
+    t_dec: dict[tuple[str, int], float] = {}
+    counts = {s: {"measured": 0, "decided": 0, "arrays_in": 0, "arrays_out": 0} for s in sites}
+
+    def key(site: str, m) -> tuple[str, int] | None:
+        return (site, int(m.sample[0])) if len(m.sample) else None
+
+    def on_meas(site: str, m) -> None:  # every listed turbine has a sample
+        if (k := key(site, m)) is not None:
+            t_meas.setdefault(k, time.monotonic())
+        counts[site]["arrays_in"] += 1
+        counts[site]["measured"] += len(m.ids)
+
+    def on_dec(site: str, m) -> None:  # one decision per listed turbine
+        if (k := key(site, m)) is not None:
+            t_dec.setdefault(k, time.monotonic())
+        counts[site]["arrays_out"] += 1
+        counts[site]["decided"] += len(m.ids)
+
+    for s in sites:
+        probe.node.create_subscription(GasTurbineMeasurementArray, f"/{s}/gt/measurement_array",
+                                       lambda m, s=s: on_meas(s, m), DATA_QOS)
+        probe.node.create_subscription(FaultIsolationArray, f"/{s}/fdi/fault_array",
+                                       lambda m, s=s: on_dec(s, m), DATA_QOS)
+    mem: dict[str, list] = {}
+    t_mem: list[float] = []
+    try:
+        with Graph("", log_dir=out / "fleet") as g:
+            for node in plan[:-1]:
+                s = node.spec
+                g.start(s.name, s.package, s.executable, node.parameters, node.params_files,
+                        node.namespace)
+            deadline = time.monotonic() + 180
+            while time.monotonic() < deadline and not all(
+                    probe.node.count_publishers(f"/{s}/fdi/fault_array")
+                    and probe.node.count_subscribers(f"/{s}/gt/measurement_array") >= 2
+                    for s in sites):
+                probe.spin_for(0.5)
+            probe.spin_for(2.0)
+            sim = plan[-1]
+            g.start(sim.spec.name, sim.spec.package, sim.spec.executable,
+                    {**sim.parameters, "wait_for_subscribers": 2}, sim.params_files)
+            t0 = time.monotonic()
+            next_mem = t0
+            while time.monotonic() - t0 < minutes * 60 and not g.dead():
+                probe.spin_for(0.5)
+                if time.monotonic() >= next_mem:
+                    next_mem += sample_every
+                    t_mem.append(time.monotonic() - t0)
+                    _rss_all(g, mem)
+                    done = sum(c["decided"] for c in counts.values())
+                    print(f"  {t_mem[-1]:6.0f} s  decided {done:>10,}  RSS MB "
+                          + " ".join(f"{(v[-1] or 0) / 1024:.0f}" for v in mem.values()),
+                          flush=True)
+            wall = time.monotonic() - t0
+            dead = [p.name for p in g.dead()]
+            g.stop("fleet_sim_node")
+            probe.spin_for(3.0)  # the last decisions are on their way
+    finally:
+        probe.close()
+    both = sorted(set(t_meas) & set(t_dec))
+    lat = [t_dec[k] - t_meas[k] for k in both]
+    measured = sum(c["measured"] for c in counts.values())
+    decided = sum(c["decided"] for c in counts.values())
+    memory = _memory(t_mem, mem)
+    fdi_last = sum(m["last_kb"] or 0 for k, m in memory.items() if "fleet_fdi_node" in k)
+    return {"fleet": str(fleet_file.relative_to(ROOT) if fleet_file.is_relative_to(ROOT)
+                         else fleet_file),
+            "sites": len(sites), "turbines": n_turbines, "minutes": minutes,
+            "wall_s": round(wall, 1), "per_site": counts, "measured": measured,
+            "decided": decided, "lost": measured - decided,
+            "ingest_per_s": decided / wall if wall else 0.0, "latency": _percentiles(lat),
+            "memory": memory, "fdi_kb_per_turbine": fdi_last / n_turbines, "dead": dead,
+            "memory_trace": {"t_s": t_mem, **mem}}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--role", choices=("pub", "sub"), help=argparse.SUPPRESS)
+    ap.add_argument("--topic", help=argparse.SUPPRESS)
+    ap.add_argument("--rate", type=float, help=argparse.SUPPRESS)
+    ap.add_argument("--seconds", type=float, help=argparse.SUPPRESS)
+    ap.add_argument("--minutes", type=float, default=10.0, help="fleet run length (default 10)")
+    ap.add_argument("--fleet", default=str(ROOT / "fleets" / "fleet_1000.toml"))
+    ap.add_argument("--rates", default=",".join(map(str, RATES)),
+                    help="bare publisher rates [msg/s], ascending")
+    ap.add_argument("--rate-seconds", type=float, default=10.0)
+    ap.add_argument("--baseline-seconds", type=float, default=60.0)
+    ap.add_argument("--sample-every", type=float, default=10.0, help="RSS sampling period [s]")
+    ap.add_argument("--skip", default="", help="parts to skip: bare, baseline, fleet")
+    ap.add_argument("--out", default=str(HERE / "results" / "fleet.json"))
+    ap.add_argument("--logs", default=str(ROOT / "runs" / "bench_fleet"))
+    ap.add_argument("--publish", action="store_true", help="write the block of docs/fleet.md")
+    a = ap.parse_args()
+    if a.role == "pub":
+        return role_pub(a.topic, a.rate, a.seconds)
+    if a.role == "sub":
+        return role_sub(a.topic, 3.0)
+    logs = Path(a.logs)
+    logs.mkdir(parents=True, exist_ok=True)
+    skip = set(filter(None, a.skip.split(",")))
+    result: dict = {"command": "bench/bench_fleet.py " + " ".join(sys.argv[1:]),
+                    "load_average": {"start": list(os.getloadavg())}, "cpus": os.cpu_count()}
+    if "bare" not in skip:
+        print("(a) bare subscriber across processes", flush=True)
+        result["bare"] = bare_rates([int(r) for r in a.rates.split(",")], a.rate_seconds)
+    if "baseline" not in skip:
+        print("(c) single-turbine graph at 12.5 Hz", flush=True)
+        result["baseline"] = baseline(a.baseline_seconds, logs)
+        print(f"  p50 {result['baseline']['latency']['p50_ms']:.1f} ms, p99 "
+              f"{result['baseline']['latency']['p99_ms']:.1f} ms", flush=True)
+    if "fleet" not in skip:
+        print(f"(b) fleet {a.fleet} at 12.5 Hz for {a.minutes:g} min", flush=True)
+        result["fleet"] = fleet(Path(a.fleet).resolve(), a.minutes, a.sample_every, logs)
+    result["load_average"]["end"] = list(os.getloadavg())
+    from fleet_doc import summary
+
+    result["summary"] = summary(result)
+    out = Path(a.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    print(json.dumps(result["summary"], indent=1))
+    print(f"wrote {out}")
+    if a.publish:
+        from fleet_doc import update
+
+        update(result)
+        print("updated docs/fleet.md")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

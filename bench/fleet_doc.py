@@ -1,0 +1,105 @@
+"""The figures of ``bench/bench_fleet.py`` (``bench/results/fleet.json``): the goal checks and
+the block of docs/fleet.md between ``<!-- fleet-bench:begin -->`` and ``<!-- fleet-bench:end -->``
+(no ROS here: a test compares the document with the JSON)."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "fleet.md"
+RESULT = ROOT / "bench" / "results" / "fleet.json"
+NAME = "fleet-bench"
+
+
+def summary(r: dict) -> dict:
+    """The goals' figures: lost samples, latency ratio to the single-turbine graph, ingest
+    ratio to the bare subscriber's lossless rate, memory per turbine and its trend."""
+    s: dict = {}
+    bare = r.get("bare", {}).get("lossless_hz")
+    base = r.get("baseline", {}).get("latency", {}).get("p99_ms")
+    f = r.get("fleet")
+    if bare is not None:
+        s["bare_lossless_hz"] = bare
+    if base is not None:
+        s["single_p99_ms"] = base
+    if f:
+        s.update({"turbines": f["turbines"], "sites": f["sites"], "minutes": f["wall_s"] / 60,
+                  "measured": f["measured"], "decided": f["decided"], "lost": f["lost"],
+                  "fleet_p50_ms": f["latency"]["p50_ms"], "fleet_p99_ms": f["latency"]["p99_ms"],
+                  "ingest_per_s": f["ingest_per_s"],
+                  "fdi_kb_per_turbine": f["fdi_kb_per_turbine"]})
+        fdi = {k: m for k, m in f["memory"].items() if "fleet_fdi_node" in k}
+        slopes = [m["slope_kb_per_hour"] for m in fdi.values()
+                  if m["slope_kb_per_hour"] is not None]
+        s["fdi_slope_kb_per_hour_per_turbine"] = (sum(slopes) / f["turbines"] if slopes
+                                                  else None)
+        if base and f["latency"]["p99_ms"] is not None:
+            s["p99_ratio"] = f["latency"]["p99_ms"] / base
+        if bare:
+            s["ingest_ratio"] = f["ingest_per_s"] / bare
+    return s
+
+
+def _f(v, fmt: str = ".1f") -> str:
+    return "-" if v is None else format(v, fmt)
+
+
+def render(r: dict) -> str:
+    """The docs/fleet.md block for one run."""
+    s = r["summary"]
+    la = r.get("load_average", {})
+    lines = [f"Run: `{r['command']}` on {r['cpus']} cores, load average "
+             f"{la['start'][0]:.1f} at the start and {la['end'][0]:.1f} at the end.", ""]
+    if "bare" in r:
+        rates = ", ".join(f"{x['rate_hz']:,}/s lost {x['lost']:,} of {x['sent']:,}"
+                          for x in r["bare"]["rates"])
+        lines += [f"- Bare rclpy subscriber across processes ({r['bare']['seconds_per_rate']:g} s "
+                  f"per rate): {rates}; lossless up to {s['bare_lossless_hz']:,} messages/s.", ""]
+    if "baseline" in r:
+        b = r["baseline"]
+        lines += [f"- Single-turbine graph (three processes, 12.5 Hz, {b['seconds']:g} s): "
+                  f"{b['latency']['count']:,} of {b['measurements']:,} measurements decided, "
+                  f"latency p50 {_f(b['latency']['p50_ms'])} ms, p99 "
+                  f"{_f(b['latency']['p99_ms'])} ms.", ""]
+    if "fleet" in r:
+        f = r["fleet"]
+        lines += [
+            f"- Fleet `{f['fleet']}`: {f['turbines']:,} turbines in {f['sites']} site processes "
+            f"at 12.5 Hz for {f['wall_s'] / 60:.1f} min: {f['decided']:,} of "
+            f"{f['measured']:,} turbine-samples measured were decided (lost {f['lost']:,}); "
+            f"latency p50 {_f(f['latency']['p50_ms'])} ms, p99 {_f(f['latency']['p99_ms'])} ms "
+            f"(p99 {_f(s.get('p99_ratio'), '.2f')}× the single-turbine graph's); ingest "
+            f"{f['ingest_per_s']:,.0f} turbine-samples/s = {_f(s.get('ingest_ratio'), '.2f')}× "
+            f"the bare lossless message rate.",
+            f"- Memory: the FDI processes hold {f['fdi_kb_per_turbine']:.1f} kB per turbine at "
+            f"the end; trend after the first 10 % of the run "
+            f"{_f(s.get('fdi_slope_kb_per_hour_per_turbine'), '.2f')} kB per turbine per hour.",
+            "", "| process | RSS first | RSS last | RSS peak | slope |", "|---|---|---|---|---|"]
+        for k, m in f["memory"].items():
+            lines.append(f"| {k} | {_f((m['first_kb'] or 0) / 1024)} MB | "
+                         f"{_f((m['last_kb'] or 0) / 1024)} MB | {_f((m['peak_kb'] or 0) / 1024)} "
+                         f"MB | {_f(m['slope_kb_per_hour'], '.0f')} kB/h |")
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def _pattern() -> re.Pattern:
+    return re.compile(rf"(<!-- {NAME}:begin -->\n)(.*?)(<!-- {NAME}:end -->)", re.S)
+
+
+def block(text: str | None = None) -> str:
+    """The block as it stands in docs/fleet.md."""
+    m = _pattern().search(DOC.read_text() if text is None else text)
+    if not m:
+        raise LookupError(f"docs/fleet.md has no {NAME} block")
+    return m.group(2)
+
+
+def update(r: dict | None = None) -> None:
+    """Rewrite the block from ``r`` (default: the committed bench/results/fleet.json)."""
+    r = json.loads(RESULT.read_text()) if r is None else r
+    text = DOC.read_text()
+    block(text)
+    DOC.write_text(_pattern().sub(lambda m: m.group(1) + render(r) + m.group(3), text))

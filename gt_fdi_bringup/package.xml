@@ -16,6 +16,7 @@
   <exec_depend>gt_sim_node</exec_depend>
   <exec_depend>fdi_residual_node</exec_depend>
   <exec_depend>fdi_classifier_node</exec_depend>
+  <exec_depend>gt_fleet</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>python3-pytest</test_depend>

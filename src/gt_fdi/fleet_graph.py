@@ -81,7 +81,8 @@ class FleetGraph:
         out = []
         if _flag(args, "fdi"):
             for site in sites:
-                params: dict[str, object] = {"site": site, "use_sim_time": sim_time}
+                params: dict[str, object] = {"fleet": args["fleet"], "site": site,
+                                             "use_sim_time": sim_time}
                 if args["model_dir"]:
                     params["model_dir"] = args["model_dir"]
                 out.append(NodeLaunch(self.fdi, site, files, params))

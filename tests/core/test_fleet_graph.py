@@ -30,6 +30,7 @@ def test_one_fdi_process_per_site_then_the_simulator():
     assert _shape(plan) == [(s, "fleet_fdi_node") for s in sites] + [("", "fleet_sim_node")]
     assert all(n.spec.package == "gt_fleet" for n in plan)
     assert [n.parameters["site"] for n in plan[:-1]] == sites
+    assert all(n.parameters["fleet"] == BIG for n in plan)
     assert plan[-1].parameters == {"fleet": BIG, "sites": ",".join(sites), "speed": 1.0}
     assert all(n.parameters["use_sim_time"] is False for n in plan[:-1])
 

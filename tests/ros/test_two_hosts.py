@@ -32,6 +32,8 @@ pytestmark = [pytest.mark.ros, pytest.mark.skipif(
     os.geteuid() != 0 or shutil.which("ip") is None,
     reason="creating network namespaces needs root and iproute2 (ip)")]
 
+#: the fleet simulator's settings for a test run: end with the run, start once the FDI listens
+FLEET_SIM_RUN = {"exit_on_end": True, "wait_for_subscribers": 1}
 SHORT_F2 = ('name = "two_hosts"\nseed = 4\nduration = {n}\n[profile]\ntype = "constant"\n'
             'value = 1.1\n[fault]\ntype = "f2"\ninception = 60\nramp = 20\n')
 
@@ -143,3 +145,72 @@ def test_a_crashed_runs_namespaces_and_processes_are_cleaned(tmp_path):
             left.kill()
         if name in namespaces():
             subprocess.run(["ip", "netns", "del", name])
+
+
+def _offline_fleet(site, n: int) -> list[np.ndarray]:
+    """What a site's FDI decides per sample: one single-turbine generator and isolator per
+    turbine with the single nodes' default parameters, fed the fleet simulator's samples."""
+    from fdi_residual_node.node import PARAMS
+    from gt_fdi.fleet.isolator_model import load_isolator_model
+    from gt_fdi.fleet.monitor import ReferenceFleetMonitor
+    from gt_fdi.fleet.simulator import FleetSimulator
+    from gt_fdi.paths import models_dir
+    from gt_fdi.scheme import load_scheme
+
+    scheme = load_scheme(models_dir(), detector=PARAMS["detector"].default,
+                         budget=PARAMS["false_alarms_per_day"].default)
+    sim = FleetSimulator(site.turbines)
+    mon = ReferenceFleetMonitor(scheme, load_isolator_model(), sim.ids)
+    out = []
+    for _ in range(n):
+        s = sim.step()
+        _, dec, _ = mon.push(s.sample, s.values, s.present)
+        assert dec.valid.all()
+        out.append(dec.fault.copy())
+    return out
+
+
+def test_fleet_across_two_hosts(tmp_path):
+    from gt_fdi.fleet.spec import load_fleet
+    from gt_fdi.fleet_graph import FLEET_GRAPH
+    from gt_fdi.launch import node_command
+
+    clean_stale()
+    n = 400
+    (tmp_path / "f2.toml").write_text(SHORT_F2.format(n=n))
+    fleet = tmp_path / "fleet.toml"
+    fleet.write_text('name = "two_hosts"\nseed = 5\n[[sites]]\nname = "east"\n'
+                     'scenarios = [{id = "east-f2", file = "f2.toml"}]\nturbines = 3\n'
+                     f'duration = {n}\nprofile = "mixed"\n')
+    site = load_fleet(fleet).sites[0]
+    ids = [t.id for t in site.turbines]
+    off = _offline_fleet(site, n)
+    assert off[-1][0] == 2, "the faulty turbine isolates f2 offline (the scenario's choice)"
+    (fdi,) = FLEET_GRAPH.plan({"fleet": str(fleet), "simulator": "false"})
+    (sim,) = FLEET_GRAPH.plan({"fleet": str(fleet), "fdi": "false", "speed": "10"})
+    env = dict(os.environ)
+    out = tmp_path / "fault_array.jsonl"
+    with TwoHosts(log_dir=tmp_path) as hosts:
+        col = hosts.start("b", "collector", [sys.executable, COLLECTOR, "/east/fdi/fault_array",
+                          "gt_fdi_msgs/msg/FaultIsolationArray", out, "ids,sample,fault",
+                          "--count", n], env)
+        node = hosts.start("b", "fleet_fdi_node", node_command(
+            fdi.spec.name, fdi.spec.package, fdi.spec.executable, fdi.parameters,
+            fdi.params_files, fdi.namespace), env)
+        assert _wait_log(tmp_path / "collector.log", "publisher matched", 120, [col, node]), \
+            _tails(hosts)
+        time.sleep(2.0)  # the FDI node's subscription matches too
+        hosts.start("a", "fleet_sim_node", node_command(
+            sim.spec.name, sim.spec.package, sim.spec.executable,
+            {**sim.parameters, **FLEET_SIM_RUN}, sim.params_files, sim.namespace), env)
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline and col.poll() is None:
+            time.sleep(0.2)
+        got = _rows(out)
+        assert len(got) == n, f"{len(got)} of {n} decision arrays arrived\n" + _tails(hosts)
+        for k, row in enumerate(got):
+            assert row["ids"] == ids and row["sample"] == [k] * len(ids), k
+            assert row["fault"] == off[k].tolist(), f"sample {k}"
+        assert hosts.rx_bytes("b") > 100 * n, "the measurements crossed the veth pair"
+        mine = set(hosts.names.values())
+    assert not mine & set(namespaces()), "the test's namespaces are deleted"

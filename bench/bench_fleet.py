@@ -240,8 +240,10 @@ def baseline(seconds: float, out: Path) -> dict:
 
 
 # ---------------------------------------------------------------------------- (b) fleet
-def fleet(fleet_file: Path, minutes: float, sample_every: float, out: Path) -> dict:
-    """(b): the fleet graph live at 12.5 Hz; counts, latency and memory."""
+def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
+          out: Path) -> dict:
+    """(b): the fleet graph live at 12.5 Hz; counts, latency (samples measured after
+    ``warmup`` s) and memory; after the run, the decisions still due are waited for."""
     from gt_fdi_msgs.msg import FaultIsolationArray, GasTurbineMeasurementArray
 
     from gt_fdi.fleet.spec import load_fleet
@@ -296,6 +298,11 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, out: Path) -> d
             sim = plan[-1]
             g.start(sim.spec.name, sim.spec.package, sim.spec.executable,
                     {**sim.parameters, "wait_for_subscribers": 2}, sim.params_files)
+            # the run starts with the first measurement array (the simulator first loads the
+            # fleet and simulates its first block)
+            deadline = time.monotonic() + 300
+            while not t_meas and time.monotonic() < deadline and not g.dead():
+                probe.spin_for(0.2)
             t0 = time.monotonic()
             next_mem = t0
             while time.monotonic() - t0 < minutes * 60 and not g.dead():
@@ -310,12 +317,18 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, out: Path) -> d
                           flush=True)
             wall = time.monotonic() - t0
             dead = [p.name for p in g.dead()]
+            at_stop = {k: sum(c[k] for c in counts.values()) for k in ("measured", "decided")}
             g.stop("fleet_sim_node")
-            probe.spin_for(3.0)  # the last decisions are on their way
+            t_stop, last, still = time.monotonic(), None, 0
+            while still < 10 and time.monotonic() - t_stop < 300:  # drain: 5 s without news
+                probe.spin_for(0.5)
+                now = sum(c["decided"] for c in counts.values())
+                still, last = (still + 1 if now == last else 0), now
+            drain = time.monotonic() - t_stop
     finally:
         probe.close()
-    both = sorted(set(t_meas) & set(t_dec))
-    lat = [t_dec[k] - t_meas[k] for k in both]
+    steady = [k for k in t_meas if t_meas[k] >= t0 + warmup and k in t_dec]
+    lat = [t_dec[k] - t_meas[k] for k in steady]
     measured = sum(c["measured"] for c in counts.values())
     decided = sum(c["decided"] for c in counts.values())
     memory = _memory(t_mem, mem)
@@ -324,8 +337,11 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, out: Path) -> d
                          else fleet_file),
             "sites": len(sites), "turbines": n_turbines, "minutes": minutes,
             "wall_s": round(wall, 1), "per_site": counts, "measured": measured,
-            "decided": decided, "lost": measured - decided,
-            "ingest_per_s": decided / wall if wall else 0.0, "latency": _percentiles(lat),
+            "decided": decided, "lost": measured - decided, "at_stop": at_stop,
+            "drain_s": round(drain, 1),
+            "measured_per_s": at_stop["measured"] / wall if wall else 0.0,
+            "ingest_per_s": at_stop["decided"] / wall if wall else 0.0,
+            "warmup_s": warmup, "latency": _percentiles(lat),
             "memory": memory, "fdi_kb_per_turbine": fdi_last / n_turbines, "dead": dead,
             "memory_trace": {"t_s": t_mem, **mem}}
 
@@ -342,6 +358,8 @@ def main() -> int:
                     help="bare publisher rates [msg/s], ascending")
     ap.add_argument("--rate-seconds", type=float, default=10.0)
     ap.add_argument("--baseline-seconds", type=float, default=60.0)
+    ap.add_argument("--warmup", type=float, default=30.0,
+                    help="fleet latency: skip the samples of the first WARMUP s (default 30)")
     ap.add_argument("--sample-every", type=float, default=10.0, help="RSS sampling period [s]")
     ap.add_argument("--skip", default="", help="parts to skip: bare, baseline, fleet")
     ap.add_argument("--out", default=str(HERE / "results" / "fleet.json"))
@@ -367,7 +385,8 @@ def main() -> int:
               f"{result['baseline']['latency']['p99_ms']:.1f} ms", flush=True)
     if "fleet" not in skip:
         print(f"(b) fleet {a.fleet} at 12.5 Hz for {a.minutes:g} min", flush=True)
-        result["fleet"] = fleet(Path(a.fleet).resolve(), a.minutes, a.sample_every, logs)
+        result["fleet"] = fleet(Path(a.fleet).resolve(), a.minutes, a.sample_every, a.warmup,
+                                logs)
     result["load_average"]["end"] = list(os.getloadavg())
     from fleet_doc import summary
 

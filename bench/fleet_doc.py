@@ -29,7 +29,8 @@ def summary(r: dict) -> dict:
         s.update({"turbines": f["turbines"], "sites": f["sites"], "minutes": f["wall_s"] / 60,
                   "measured": f["measured"], "decided": f["decided"], "lost": f["lost"],
                   "fleet_p50_ms": f["latency"]["p50_ms"], "fleet_p99_ms": f["latency"]["p99_ms"],
-                  "ingest_per_s": f["ingest_per_s"],
+                  "ingest_per_s": f["ingest_per_s"], "measured_per_s": f["measured_per_s"],
+                  "behind_at_stop": f["at_stop"]["measured"] - f["at_stop"]["decided"],
                   "fdi_kb_per_turbine": f["fdi_kb_per_turbine"]})
         fdi = {k: m for k, m in f["memory"].items() if "fleet_fdi_node" in k}
         slopes = [m["slope_kb_per_hour"] for m in fdi.values()
@@ -66,16 +67,23 @@ def render(r: dict) -> str:
                   f"{_f(b['latency']['p99_ms'])} ms.", ""]
     if "fleet" in r:
         f = r["fleet"]
+        behind = f["at_stop"]["measured"] - f["at_stop"]["decided"]
         lines += [
             f"- Fleet `{f['fleet']}`: {f['turbines']:,} turbines in {f['sites']} site processes "
-            f"at 12.5 Hz for {f['wall_s'] / 60:.1f} min: {f['decided']:,} of "
-            f"{f['measured']:,} turbine-samples measured were decided (lost {f['lost']:,}); "
-            f"latency p50 {_f(f['latency']['p50_ms'])} ms, p99 {_f(f['latency']['p99_ms'])} ms "
-            f"(p99 {_f(s.get('p99_ratio'), '.2f')}× the single-turbine graph's); ingest "
-            f"{f['ingest_per_s']:,.0f} turbine-samples/s = {_f(s.get('ingest_ratio'), '.2f')}× "
-            f"the bare lossless message rate.",
+            f"for {f['wall_s'] / 60:.1f} min; the simulator published "
+            f"{f['measured_per_s']:,.0f} turbine-samples/s (12.5 Hz × {f['turbines']:,} = "
+            f"{12.5 * f['turbines']:,.0f}/s). {f['decided']:,} of {f['measured']:,} "
+            f"turbine-samples measured were decided (lost {f['lost']:,}); when the simulator "
+            f"stopped, {behind:,} were still to be decided (done {f['drain_s']:g} s later).",
+            f"- Latency (samples measured after the first {f['warmup_s']:g} s, "
+            f"{f['latency']['count']:,} site arrays): p50 {_f(f['latency']['p50_ms'])} ms, p99 "
+            f"{_f(f['latency']['p99_ms'])} ms = {_f(s.get('p99_ratio'), '.2f')}× the "
+            f"single-turbine graph's p99. Ingest {f['ingest_per_s']:,.0f} decided "
+            f"turbine-samples/s = {_f(s.get('ingest_ratio'), '.2f')}× the bare lossless "
+            f"message rate.",
             f"- Memory: the FDI processes hold {f['fdi_kb_per_turbine']:.1f} kB per turbine at "
-            f"the end; trend after the first 10 % of the run "
+            f"the end (with each process's fixed cost: Python, rclpy, torch, models); trend "
+            f"after the first 10 % of the run "
             f"{_f(s.get('fdi_slope_kb_per_hour_per_turbine'), '.2f')} kB per turbine per hour.",
             "", "| process | RSS first | RSS last | RSS peak | slope |", "|---|---|---|---|---|"]
         for k, m in f["memory"].items():

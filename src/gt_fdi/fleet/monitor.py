@@ -17,13 +17,18 @@ import numpy as np
 
 from gt_fdi import OUTPUTS
 from gt_fdi.fleet.batch import DROPPED_REASON, BatchDecision, BatchStep
+from gt_fdi.fleet.generator import BatchedResidualGenerator
+from gt_fdi.fleet.isolator import BatchedIsolator
 from gt_fdi.fleet.isolator_model import IsolatorModel
 from gt_fdi.fleet.status import NO_DATA, operator_states
 from gt_fdi.scheme import ResidualScheme
 
-__all__ = ["ReferenceFleetMonitor", "FleetMonitor", "as_inputs"]
+__all__ = ["COUNTERS", "ReferenceFleetMonitor", "FleetMonitor", "as_inputs"]
 
 N_VALUES = 6  # av, ff, qoc, toc, pocc, pccb: what the residual generator reads
+#: names of the per-turbine counters of :meth:`ReferenceFleetMonitor.counts`
+COUNTERS = ("processed", "rejected", "gaps", "alarms", "detections", "duplicates", "late",
+            "order_gaps", "restarts", "skipped_samples")
 
 
 def as_inputs(n: int, sample: int | np.ndarray, values: np.ndarray, present: np.ndarray | None
@@ -94,6 +99,30 @@ class ReferenceFleetMonitor(_Monitor):
         self.scheme = self.scheme.with_budget(false_alarms_per_day)
         self._thresholds()
 
+    def counts(self) -> dict[str, np.ndarray]:
+        """Per turbine ``(N,)`` counters: the residual generator's (processed, rejected, gaps,
+        alarms, detections) and its sample-order counts (duplicates, late, gaps, restarts,
+        skipped_samples; ``order_gaps`` for the order's gap count)."""
+        rows = []
+        for g in self.generators:
+            c = g.count
+            o = g.order.count.as_dict()
+            rows.append({"processed": c.processed, "rejected": c.rejected, "gaps": c.gaps,
+                         "alarms": c.alarms, "detections": c.detections,
+                         "duplicates": o["duplicates"], "late": o["late"],
+                         "order_gaps": o["gaps"], "restarts": o["restarts"],
+                         "skipped_samples": o["skipped_samples"]})
+        return {k: np.array([r[k] for r in rows], np.int64) for k in COUNTERS}
+
+    def set_isolator(self, isolator_model: IsolatorModel) -> None:
+        """Live isolator settings, as the classifier node applies them: fresh isolators that
+        keep each turbine's last sample and order counts."""
+        self.isolator_model = isolator_model
+        fresh = [isolator_model.single() for _ in self.ids]
+        for new, old in zip(fresh, self.isolators, strict=True):
+            new.order = old.order
+        self.isolators = fresh
+
     def _thresholds(self) -> None:
         for g in self.generators:
             if g.sequential is not None:
@@ -132,5 +161,53 @@ class ReferenceFleetMonitor(_Monitor):
         return step, dec, self._states(p, step, dec)
 
 
-class FleetMonitor(ReferenceFleetMonitor):
-    """The fleet monitor the nodes run (same interface and results as the reference)."""
+class FleetMonitor(_Monitor):
+    """The fleet monitor the nodes run: the vectorised residual generator
+    (:class:`gt_fdi.fleet.generator.BatchedResidualGenerator`) and the vectorised isolator
+    (:class:`gt_fdi.fleet.isolator.BatchedIsolator`); same
+    interface and, turbine by turbine, the same results as :class:`ReferenceFleetMonitor`
+    (residuals and statistics to rounding of the predictor products, every flag, reason and
+    decision identical)."""
+
+    def __init__(self, scheme: ResidualScheme, isolator_model: IsolatorModel,
+                 ids: Sequence[str]) -> None:
+        super().__init__(scheme, isolator_model, ids)
+        self.generator = BatchedResidualGenerator(scheme, len(self.ids))
+        self.isolator = BatchedIsolator(isolator_model, len(self.ids))
+
+    def set_beta(self, beta: float) -> None:
+        """Live threshold width (the statistic's state is kept)."""
+        self.generator.set_beta(beta)
+        self.scheme = self.generator.scheme
+
+    def set_budget(self, false_alarms_per_day: float) -> None:
+        """Live false-alarm budget of the sequential detector (its state is kept)."""
+        self.generator.set_budget(false_alarms_per_day)
+        self.scheme = self.generator.scheme
+
+    def counts(self) -> dict[str, np.ndarray]:
+        """Per turbine counters (as :meth:`ReferenceFleetMonitor.counts`)."""
+        g = self.generator
+        o = g.order.counts
+        out = {k: g.counts[k].copy() for k in ("processed", "rejected", "gaps", "alarms",
+                                               "detections")}
+        out.update(duplicates=o["duplicates"].copy(), late=o["late"].copy(),
+                   order_gaps=o["gaps"].copy(), restarts=o["restarts"].copy(),
+                   skipped_samples=o["skipped_samples"].copy())
+        return out
+
+    def set_isolator(self, isolator_model: IsolatorModel) -> None:
+        """Live isolator settings (as :meth:`ReferenceFleetMonitor.set_isolator`)."""
+        order = self.isolator.order
+        self.isolator = BatchedIsolator(isolator_model, len(self.ids))
+        self.isolator.order = order
+        self.isolator_model = isolator_model
+
+    def push(self, sample: int | np.ndarray, values: np.ndarray,
+             present: np.ndarray | None = None
+             ) -> tuple[BatchStep, BatchDecision, np.ndarray]:
+        """One sample of every turbine -> (residual steps, decisions, operator states)."""
+        k, v, p = as_inputs(len(self.ids), sample, values, present)
+        step = self.generator.push(k, v, p)
+        dec = self.isolator.push(step)
+        return step, dec, self._states(p, step, dec)

@@ -241,7 +241,7 @@ def baseline(seconds: float, out: Path) -> dict:
 
 # ---------------------------------------------------------------------------- (b) fleet
 def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
-          out: Path) -> dict:
+          out: Path, block: int = 0) -> dict:
     """(b): the fleet graph live at 12.5 Hz; counts, latency (samples measured after
     ``warmup`` s) and memory; after the run, the decisions still due are waited for."""
     from gt_fdi_msgs.msg import FaultIsolationArray, GasTurbineMeasurementArray
@@ -269,9 +269,12 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
         counts[site]["arrays_in"] += 1
         counts[site]["measured"] += len(m.ids)
 
+    last_dec = [0.0]
+
     def on_dec(site: str, m) -> None:  # one decision per listed turbine
+        last_dec[0] = time.monotonic()
         if (k := key(site, m)) is not None:
-            t_dec.setdefault(k, time.monotonic())
+            t_dec.setdefault(k, last_dec[0])
         counts[site]["arrays_out"] += 1
         counts[site]["decided"] += len(m.ids)
 
@@ -297,7 +300,8 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
             probe.spin_for(2.0)
             sim = plan[-1]
             g.start(sim.spec.name, sim.spec.package, sim.spec.executable,
-                    {**sim.parameters, "wait_for_subscribers": 2}, sim.params_files)
+                    {**sim.parameters, "wait_for_subscribers": 2,
+                     **({"block": block} if block else {})}, sim.params_files)
             # the run starts with the first measurement array (the simulator first loads the
             # fleet and simulates its first block)
             deadline = time.monotonic() + 300
@@ -324,11 +328,15 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
                 probe.spin_for(0.5)
                 now = sum(c["decided"] for c in counts.values())
                 still, last = (still + 1 if now == last else 0), now
-            drain = time.monotonic() - t_stop
+            drain = max(0.0, last_dec[0] - t_stop)  # the last decision after the stop
     finally:
         probe.close()
-    steady = [k for k in t_meas if t_meas[k] >= t0 + warmup and k in t_dec]
+    # samples measured after the warm-up and before the run's end (the probe stops spinning
+    # while the simulator is stopped)
+    steady = [k for k in t_meas if t0 + warmup <= t_meas[k] < t0 + wall and k in t_dec]
     lat = [t_dec[k] - t_meas[k] for k in steady]
+    np.savez(out / "fleet" / "latency.npz", site=[k[0] for k in steady],
+             sample=[k[1] for k in steady], latency_s=lat)  # for a look at the spikes
     measured = sum(c["measured"] for c in counts.values())
     decided = sum(c["decided"] for c in counts.values())
     memory = _memory(t_mem, mem)
@@ -341,7 +349,7 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
             "drain_s": round(drain, 1),
             "measured_per_s": at_stop["measured"] / wall if wall else 0.0,
             "ingest_per_s": at_stop["decided"] / wall if wall else 0.0,
-            "warmup_s": warmup, "latency": _percentiles(lat),
+            "warmup_s": warmup, "sim_block": block or None, "latency": _percentiles(lat),
             "memory": memory, "fdi_kb_per_turbine": fdi_last / n_turbines, "dead": dead,
             "memory_trace": {"t_s": t_mem, **mem}}
 
@@ -360,6 +368,8 @@ def main() -> int:
     ap.add_argument("--baseline-seconds", type=float, default=60.0)
     ap.add_argument("--warmup", type=float, default=30.0,
                     help="fleet latency: skip the samples of the first WARMUP s (default 30)")
+    ap.add_argument("--sim-block", type=int, default=0,
+                    help="fleet_sim_node's block parameter (0 = its default)")
     ap.add_argument("--sample-every", type=float, default=10.0, help="RSS sampling period [s]")
     ap.add_argument("--skip", default="", help="parts to skip: bare, baseline, fleet")
     ap.add_argument("--out", default=str(HERE / "results" / "fleet.json"))
@@ -386,7 +396,7 @@ def main() -> int:
     if "fleet" not in skip:
         print(f"(b) fleet {a.fleet} at 12.5 Hz for {a.minutes:g} min", flush=True)
         result["fleet"] = fleet(Path(a.fleet).resolve(), a.minutes, a.sample_every, a.warmup,
-                                logs)
+                                logs, a.sim_block)
     result["load_average"]["end"] = list(os.getloadavg())
     from fleet_doc import summary
 

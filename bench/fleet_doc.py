@@ -74,7 +74,8 @@ def render(r: dict) -> str:
             f"{f['measured_per_s']:,.0f} turbine-samples/s (12.5 Hz × {f['turbines']:,} = "
             f"{12.5 * f['turbines']:,.0f}/s). {f['decided']:,} of {f['measured']:,} "
             f"turbine-samples measured were decided (lost {f['lost']:,}); when the simulator "
-            f"stopped, {behind:,} were still to be decided (done {f['drain_s']:g} s later).",
+            f"stopped, {behind:,} were still to be decided (the last decision came "
+            f"{f['drain_s']:g} s later).",
             f"- Latency (samples measured after the first {f['warmup_s']:g} s, "
             f"{f['latency']['count']:,} site arrays): p50 {_f(f['latency']['p50_ms'])} ms, p99 "
             f"{_f(f['latency']['p99_ms'])} ms = {_f(s.get('p99_ratio'), '.2f')}× the "

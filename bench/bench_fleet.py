@@ -39,7 +39,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
-RATES = (2500, 3750, 5000, 6250, 7500, 10000)
+RATES = (1250, 2500, 3750, 5000, 6250, 7500)
 
 
 # ---------------------------------------------------------------------------- (a) bare rate
@@ -139,7 +139,9 @@ def bare_rates(rates, seconds: float) -> dict:
             lossless = r["rate_hz"]
         else:
             break
-    return {"seconds_per_rate": seconds, "rates": rows, "lossless_hz": lossless}
+    ceiling = max((r["received"] / seconds for r in rows), default=0.0)
+    return {"seconds_per_rate": seconds, "rates": rows, "lossless_hz": lossless,
+            "received_max_per_s": ceiling}
 
 
 # ---------------------------------------------------------------------------- probes

@@ -58,7 +58,9 @@ def render(r: dict) -> str:
         rates = ", ".join(f"{x['rate_hz']:,}/s lost {x['lost']:,} of {x['sent']:,}"
                           for x in r["bare"]["rates"])
         lines += [f"- Bare rclpy subscriber across processes ({r['bare']['seconds_per_rate']:g} s "
-                  f"per rate): {rates}; lossless up to {s['bare_lossless_hz']:,} messages/s.", ""]
+                  f"per rate): {rates}; lossless up to {s['bare_lossless_hz']:,} messages/s "
+                  f"(at most {r['bare']['received_max_per_s']:,.0f} received per second at any "
+                  f"rate).", ""]
     if "baseline" in r:
         b = r["baseline"]
         lines += [f"- Single-turbine graph (three processes, 12.5 Hz, {b['seconds']:g} s): "

@@ -37,6 +37,12 @@ def summary(r: dict) -> dict:
                   if m["slope_kb_per_hour"] is not None]
         s["fdi_slope_kb_per_hour_per_turbine"] = (sum(slopes) / f["turbines"] if slopes
                                                   else None)
+        trace = f["memory_trace"]
+        fdi_trace = [[v for v in trace[k] if v is not None] for k in fdi]
+        if all(len(v) >= 3 for v in fdi_trace) and fdi_trace:
+            half = [(v[len(v) // 2] - v[0], v[-1] - v[len(v) // 2]) for v in fdi_trace]
+            s["fdi_growth_kb_per_turbine"] = [sum(h[i] for h in half) / f["turbines"]
+                                              for i in (0, 1)]
         if base and f["latency"]["p99_ms"] is not None:
             s["p99_ratio"] = f["latency"]["p99_ms"] / base
         if bare:
@@ -46,6 +52,11 @@ def summary(r: dict) -> dict:
 
 def _f(v, fmt: str = ".1f") -> str:
     return "-" if v is None else format(v, fmt)
+
+
+def _growth(s: dict, half: int) -> str:
+    g = s.get("fdi_growth_kb_per_turbine")
+    return "-" if g is None else f"{g[half]:.2f}"
 
 
 def render(r: dict) -> str:
@@ -85,9 +96,11 @@ def render(r: dict) -> str:
             f"turbine-samples/s = {_f(s.get('ingest_ratio'), '.2f')}× the bare lossless "
             f"message rate.",
             f"- Memory: the FDI processes hold {f['fdi_kb_per_turbine']:.1f} kB per turbine at "
-            f"the end (with each process's fixed cost: Python, rclpy, torch, models); trend "
-            f"after the first 10 % of the run "
-            f"{_f(s.get('fdi_slope_kb_per_hour_per_turbine'), '.2f')} kB per turbine per hour.",
+            f"the end (with each process's fixed cost: Python, rclpy, torch, models); they grew "
+            f"by {_growth(s, 0)} kB per turbine over the first half of the run and "
+            f"{_growth(s, 1)} kB per turbine over the second (least-squares trend after the "
+            f"first 10 %: {_f(s.get('fdi_slope_kb_per_hour_per_turbine'), '.1f')} kB per "
+            f"turbine per hour).",
             "", "| process | RSS first | RSS last | RSS peak | slope |", "|---|---|---|---|---|"]
         for k, m in f["memory"].items():
             lines.append(f"| {k} | {_f((m['first_kb'] or 0) / 1024)} MB | "

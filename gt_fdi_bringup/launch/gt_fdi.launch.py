@@ -9,25 +9,10 @@ The nodes, the arguments and the parameter file come from :data:`gt_fdi.graph.GR
 description ``gt-fdi demo`` starts; arguments and their defaults: docs/interfaces.md.
 """
 
+from gt_fdi_bringup.launch_description import describe
+
 from gt_fdi.graph import GRAPH
 
 
-def _nodes(context):
-    from launch.substitutions import LaunchConfiguration
-    from launch_ros.actions import Node
-
-    values = {a.name: LaunchConfiguration(a.name).perform(context) for a in GRAPH.arguments}
-    return [Node(package=n.spec.package, executable=n.spec.executable, name=n.spec.name,
-                 namespace=n.namespace, parameters=[*n.params_files, n.parameters],
-                 output="screen", emulate_tty=True)
-            for n in GRAPH.plan(values)]
-
-
 def generate_launch_description():
-    from launch import LaunchDescription
-    from launch.actions import DeclareLaunchArgument, OpaqueFunction
-
-    args = [DeclareLaunchArgument(a.name, default_value=a.default, description=a.description,
-                                  choices=list(a.choices) or None)
-            for a in GRAPH.arguments]
-    return LaunchDescription([*args, OpaqueFunction(function=_nodes)])
+    return describe(GRAPH)

@@ -14,7 +14,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from gt_fdi.graph import Argument, GraphArgumentError, NodeLaunch, NodeSpec
+from gt_fdi.graph import Argument, GraphArgumentError, NodeLaunch, NodeSpec, resolve_arguments
 
 FLEET_PACKAGE = "gt_fleet"
 SIM = NodeSpec(FLEET_PACKAGE, "fleet_sim_node", "fleet_sim_node", simulator=True,
@@ -39,9 +39,6 @@ class FleetGraph:
     sim: NodeSpec = SIM
     fdi: NodeSpec = FDI
 
-    def defaults(self) -> dict[str, str]:
-        return {a.name: a.default for a in self.arguments}
-
     def selected_sites(self, args: Mapping[str, str], names: Sequence[str]) -> list[str]:
         """The sites named by ``args["sites"]`` (comma-separated; empty = all), file order."""
         wanted = [s.strip() for s in args["sites"].split(",") if s.strip()]
@@ -57,16 +54,7 @@ class FleetGraph:
         """The processes to start for launch argument ``values`` (strings, as launch gives
         them; missing ones take their defaults): one ``fleet_fdi_node`` per selected site in
         namespace ``/<site>``, then the simulator (root namespace) for the same sites."""
-        args = self.defaults()
-        unknown = set(values or {}) - set(args)
-        if unknown:
-            raise GraphArgumentError(f"unknown launch argument(s) {', '.join(sorted(unknown))}; "
-                                     f"known: {', '.join(args)}")
-        args.update(values or {})
-        for a in self.arguments:
-            if a.choices and args[a.name] not in a.choices:
-                raise GraphArgumentError(f"launch argument {a.name} must be one of "
-                                         f"{', '.join(a.choices)}; got {args[a.name]!r}")
+        args = resolve_arguments(self.arguments, values)
         if not args["fleet"]:
             raise GraphArgumentError("launch argument fleet (the fleet file) is required")
         try:

@@ -56,6 +56,23 @@ class NodeLaunch:
     parameters: dict[str, object] = field(default_factory=dict)
 
 
+def resolve_arguments(arguments: tuple[Argument, ...],
+                      values: Mapping[str, str] | None) -> dict[str, str]:
+    """Launch argument ``values`` over the ``arguments``' defaults, each checked: an unknown
+    name or a value outside an argument's choices raises :class:`GraphArgumentError`."""
+    args = {a.name: a.default for a in arguments}
+    unknown = set(values or {}) - set(args)
+    if unknown:
+        raise GraphArgumentError(f"unknown launch argument(s) {', '.join(sorted(unknown))}; "
+                                 f"known: {', '.join(args)}")
+    args.update(values or {})
+    for a in arguments:
+        if a.choices and args[a.name] not in a.choices:
+            raise GraphArgumentError(f"launch argument {a.name} must be one of "
+                                     f"{', '.join(a.choices)}; got {args[a.name]!r}")
+    return args
+
+
 def shipped_params_file(env: Mapping[str, str] | None = None) -> Path:
     """The graph YAML: installed in ``share/gt_fdi_bringup`` (as ``ros2 launch`` finds it),
     else the checkout's copy."""
@@ -78,16 +95,7 @@ class Graph:
              env: Mapping[str, str] | None = None) -> list[NodeLaunch]:
         """The nodes to start for launch argument ``values`` (strings, as launch gives them;
         missing ones take their defaults), in start order."""
-        args = self.defaults()
-        unknown = set(values or {}) - set(args)
-        if unknown:
-            raise GraphArgumentError(f"unknown launch argument(s) {', '.join(sorted(unknown))}; "
-                                     f"known: {', '.join(args)}")
-        args.update(values or {})
-        for a in self.arguments:
-            if a.choices and args[a.name] not in a.choices:
-                raise GraphArgumentError(f"launch argument {a.name} must be one of "
-                                         f"{', '.join(a.choices)}; got {args[a.name]!r}")
+        args = resolve_arguments(self.arguments, values)
         try:
             speed = float(args["speed"]) if args["speed"] else None
         except ValueError:

@@ -199,7 +199,7 @@ def test_fleet_across_two_hosts(tmp_path):
             fdi.params_files, fdi.namespace), env)
         assert _wait_log(tmp_path / "collector.log", "publisher matched", 120, [col, node]), \
             _tails(hosts)
-        time.sleep(2.0)  # the FDI node's subscription matches too
+        # the simulator holds its first sample until the FDI node subscribes
         hosts.start("a", "fleet_sim_node", node_command(
             sim.spec.name, sim.spec.package, sim.spec.executable,
             {**sim.parameters, **FLEET_SIM_RUN}, sim.params_files, sim.namespace), env)

@@ -59,6 +59,20 @@ def _growth(s: dict, half: int) -> str:
     return "-" if g is None else f"{g[half]:.2f}"
 
 
+def _goals(s: dict) -> str:
+    def met(ok: bool) -> str:
+        return "met" if ok else "not met"
+
+    out = [f"no lost sample {met(s['lost'] == 0)} ({s['lost']:,} lost)"]
+    if "p99_ratio" in s:
+        out.append(f"p99 latency ≤ 2× the single-turbine graph's {met(s['p99_ratio'] <= 2)} "
+                   f"({s['p99_ratio']:.2f}×)")
+    if "ingest_ratio" in s:
+        out.append(f"ingest ≥ 0.8× the bare lossless rate {met(s['ingest_ratio'] >= 0.8)} "
+                   f"({s['ingest_ratio']:.2f}×)")
+    return "; ".join(out)
+
+
 def render(r: dict) -> str:
     """The docs/fleet.md block for one run."""
     s = r["summary"]
@@ -101,6 +115,7 @@ def render(r: dict) -> str:
             f"{_growth(s, 1)} kB per turbine over the second (least-squares trend after the "
             f"first 10 %: {_f(s.get('fdi_slope_kb_per_hour_per_turbine'), '.1f')} kB per "
             f"turbine per hour).",
+            "", "Goals (issue): " + _goals(s) + ".",
             "", "| process | RSS first | RSS last | RSS peak | slope |", "|---|---|---|---|---|"]
         for k, m in f["memory"].items():
             lines.append(f"| {k} | {_f((m['first_kb'] or 0) / 1024)} MB | "

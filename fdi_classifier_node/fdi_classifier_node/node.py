@@ -106,9 +106,12 @@ class FdiClassifierNode(ManagedFdiNode):
             cfg = IsolatorConfig(vote_window=self.p["vote_window"], release=self.p["release"])
             return Isolator.from_classifier(self.classifier, cfg)
         chosen = self.episode_default
-        ep = EpisodeConfig(window=self.p["window"] or int(chosen.get("window", 50)),
+        window = self.p["window"] or int(chosen.get("window", 50))
+        least = chosen.get("min_samples")  # None: the full window
+        ep = EpisodeConfig(window=window,
                            commit=self.p["commit"] or float(chosen.get("commit", 0.9)),
-                           release=self.p["release"])
+                           release=self.p["release"],
+                           min_samples=None if least is None else min(int(least), window))
         return DirectionIsolator(self.direction, ep)
 
     def on_parameters(self, new: dict) -> str | None:

@@ -17,6 +17,7 @@ from gt_fdi.isolate.direction import (
     fit_size_gains,
     fit_temperature,
     load_direction_model,
+    noise_covariance,
     save_direction_model,
     size_relative_error,
 )
@@ -157,7 +158,61 @@ def test_model_file_round_trip_and_errors(model, tmp_path):
         load_direction_model(tmp_path / "missing.json")
 
 
+@pytest.fixture(scope="module")
+def noisy(model):
+    """The same class Gaussians widened by the fault-free symptom noise."""
+    ff = [synthetic_residual_run(NONE, 950 + s) for s in range(3)]
+    S = np.concatenate([compute_symptoms(r.residuals, MU, SIGMA, valid=r.ready) for r in ff])
+    m = fit_direction_model(*_patterns(), FAULTS, symptom_config=SymptomConfig(),
+                            residual_mu=MU, residual_sigma=SIGMA, noise_cov=noise_covariance(S))
+    m.min_norm, m.max_distance = model.min_norm, model.max_distance
+    return m
+
+
+def _patterns():
+    runs = [lab for _, lab in labelled_runs(seeds=(0, 1, 2), detect_delay=30)]
+    P = select_patterns(runs, per_class=300, seed=0)
+    return P.X, P.y
+
+
+def test_noise_flattens_the_posterior_of_weak_evidence_only(model, noisy):
+    # the f2 direction (toc up) at 0.06 and 25 sigma, beside a noise of about 0.23 sigma:
+    # without noise the posterior ignores the length; with it the weak vector is far less
+    # sure and the strong one stays sure
+    S = np.array([[0.0, 0.5, 0.0, 0.0, 0.0, 0.4, 0.0, 0.0]])
+    plain = [model.evaluate(k * S).posterior[0, 1] for k in (0.1, 40.0)]
+    wide = [noisy.evaluate(k * S).posterior[0, 1] for k in (0.1, 40.0)]
+    assert plain[0] == pytest.approx(plain[1])
+    assert wide[0] < 0.8 * wide[1] and wide[1] > 0.99
+
+
+def test_noise_model_round_trip_and_streaming(noisy, tmp_path):
+    back, _ = load_direction_model(save_direction_model(tmp_path / "isolator.json", noisy))
+    np.testing.assert_allclose(back.noise_cov, noisy.noise_cov)
+    r = synthetic_residual_run(1, 7900, detect_delay=20)
+    b = isolate_episodes(back, r.residuals, r.detected, r.ready, CFG)
+    iso = DirectionIsolator(noisy, CFG)
+    s = [iso.push(r.residuals[k], bool(r.detected[k]), bool(r.ready[k]), sample=k)
+         for k in range(len(r.truth))]
+    np.testing.assert_array_equal([x.fault for x in s], b.fault)
+    assert b.fault[-1] == 1
+
+
+def test_min_samples_names_the_class_sooner(model):
+    # detection switched on once the fault's evidence is strong
+    r = synthetic_residual_run(2, 8000, size=8.0, detect_delay=30)
+    det = np.arange(len(r.truth)) >= 600
+    late = isolate_episodes(model, r.residuals, det, r.ready, CFG)
+    soon = isolate_episodes(model, r.residuals, det, r.ready,
+                            EpisodeConfig(window=25, commit=0.8, min_samples=3))
+    first = [int(np.argmax(d.fault == 2)) for d in (late, soon)]
+    assert late.fault[-1] == soon.fault[-1] == 2
+    assert first[1] < first[0] and first[0] - first[1] >= 20
+
+
 def test_episode_config_errors():
+    with pytest.raises(ValueError, match="min_samples"):
+        EpisodeConfig(window=10, min_samples=11)
     with pytest.raises(ValueError, match="commit"):
         EpisodeConfig(commit=1.5)
     with pytest.raises(ValueError, match="window"):

@@ -52,8 +52,10 @@ def test_small_training_writes_a_model_chosen_on_validation(small):
     grid = rec["episode"]["grid"]
     chosen = next(g for g in grid if g["window"] == rec["episode"]["chosen"]["window"]
                   and g["commit"] == rec["episode"]["chosen"]["commit"]
+                  and g["min_samples"] == rec["episode"]["chosen"]["min_samples"]
                   and g["min_norm"] == model.min_norm)
     assert chosen["final_wrong"] == 0 and chosen["false_alarm_named"] == 0
+    assert model.noise_cov is not None and np.all(np.diag(model.noise_cov) > 0)
     assert len(model.size_gain) == 4 and np.all(model.size_gain > 0)
     assert model.size_units[1] == "K"
 

@@ -12,6 +12,11 @@ Per class ``c`` the unit vectors of the training patterns are modelled as a Gaus
 * ``posterior`` -- the softmax of the Gaussian log-likelihoods divided by a temperature ``T``
   (equal priors). ``T`` is fitted on validation patterns by minimising the negative
   log-likelihood of the true class (temperature scaling), so the confidence is calibrated;
+* noise -- weak evidence has an uncertain direction: fault-free symptom noise of covariance
+  ``N`` (in ``v``) moves ``u`` by about ``N / |v|**2``, so each class's covariance is
+  widened per sample to ``C_c + ridge * I + N / |v|**2``. A weak vector then fits every
+  class about equally and its posterior stays flat; a strong one is judged by ``C_c`` alone.
+  ``N`` is estimated on fault-free validation samples (``None``: no widening);
 * ``accepted`` -- ``|v| >= min_norm`` (enough evidence for a direction) and
   ``distance <= max_distance`` (the direction resembles a known fault). A rejected sample
   supports no class: it is evidence for UNKNOWN.
@@ -39,8 +44,8 @@ from gt_fdi.isolate.symptoms import SymptomConfig
 from gt_fdi.modelfile import ModelFileError, jsonable, library_versions, read_json
 
 __all__ = ["DirectionModel", "Evidence", "direction_features", "fit_direction_model",
-           "fit_size_gains", "fit_temperature", "load_direction_model", "save_direction_model",
-           "size_relative_error", "FORMAT"]
+           "fit_size_gains", "fit_temperature", "load_direction_model", "noise_covariance",
+           "save_direction_model", "size_relative_error", "FORMAT"]
 
 FORMAT = "gt_fdi.direction_isolator"
 FORMAT_VERSION = 1
@@ -88,6 +93,7 @@ class DirectionModel:
     size_gain: np.ndarray | None = None  #: (C,) magnitude per sigma along the signature
     size_rel_sd: np.ndarray | None = None  #: (C,) relative 1-sigma error of the estimate
     size_units: tuple[str, ...] = ()
+    noise_cov: np.ndarray | None = None  #: (D, D) fault-free covariance of v, or None
     symptom_config: SymptomConfig | None = None
     residual_mu: np.ndarray | None = None
     residual_sigma: np.ndarray | None = None
@@ -108,6 +114,8 @@ class DirectionModel:
         if np.any(sign <= 0):
             raise ValueError("class covariances must be positive definite")
         self._logdet = logdet
+        if self.noise_cov is not None:
+            self._set_noise(np.asarray(self.noise_cov, dtype=np.float64))
         self._dirs = self.mean / np.maximum(np.linalg.norm(self.mean, axis=1), EPS)[:, None]
         for name in ("size_gain", "size_rel_sd", "residual_mu", "residual_sigma"):
             v = getattr(self, name)
@@ -116,6 +124,25 @@ class DirectionModel:
         if not self.temperature > 0:
             raise ValueError(f"temperature must be > 0, got {self.temperature}")
 
+    def _set_noise(self, N: np.ndarray) -> None:
+        """Joint diagonalisation of every class covariance with the noise covariance ``N``:
+        ``W_c.T C_c W_c = diag(lam_c)``, ``W_c.T N W_c = I``, so that the widened inverse and
+        log-determinant cost one product per sample."""
+        from scipy.linalg import eigh
+
+        D = self.mean.shape[1]
+        if N.shape != (D, D) or not np.all(np.isfinite(N)):
+            raise ValueError(f"noise covariance must be finite ({D}, {D}), got {N.shape}")
+        N = 0.5 * (N + N.T)
+        sign, logdet_n = np.linalg.slogdet(N)
+        if sign <= 0:
+            raise ValueError("noise covariance must be positive definite")
+        pairs = [eigh(c, N) for c in self.cov]
+        self.noise_cov = N
+        self._lam = np.array([p[0] for p in pairs])  # (C, D)
+        self._W = np.array([p[1] for p in pairs])  # (C, D, D)
+        self._logdet_n = logdet_n
+
     @property
     def n_in(self) -> int:
         return int(self.mean.shape[1])
@@ -123,10 +150,20 @@ class DirectionModel:
     def index(self, fault: int) -> int:
         return self.faults.index(int(fault))
 
-    def _loglik(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _loglik(self, u: np.ndarray,
+                norm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Gaussian log-likelihoods ``(N, C)`` and Mahalanobis distances of directions ``u``
+        (widened by the noise at evidence lengths ``norm`` when the model has a noise)."""
         d = u[:, None, :] - self.mean[None, :, :]  # (N, C, D)
-        m2 = np.einsum("ncd,cde,nce->nc", d, self._inv, d)
-        return -0.5 * (m2 + self._logdet[None, :]), np.sqrt(np.maximum(m2, 0.0))
+        if self.noise_cov is None or norm is None:
+            m2 = np.einsum("ncd,cde,nce->nc", d, self._inv, d)
+            return -0.5 * (m2 + self._logdet[None, :]), np.sqrt(np.maximum(m2, 0.0))
+        s = 1.0 / np.maximum(np.asarray(norm, float), EPS) ** 2  # (N,)
+        t = np.einsum("ncd,cde->nce", d, self._W)  # coordinates in the joint basis
+        den = self._lam[None, :, :] + s[:, None, None]  # (N, C, D)
+        m2 = np.sum(t * t / den, axis=2)
+        logdet = self._logdet_n + np.sum(np.log(den), axis=2)
+        return -0.5 * (m2 + logdet), np.sqrt(np.maximum(m2, 0.0))
 
     def evaluate(self, symptoms: np.ndarray, temperature: float | None = None) -> Evidence:
         """Posterior, distance, evidence length, acceptance and projections per sample."""
@@ -141,7 +178,7 @@ class DirectionModel:
         proj = np.full((N, C), np.nan)
         if ok.any():
             u, nv = direction_features(S[ok])
-            ll, dc = self._loglik(u)
+            ll, dc = self._loglik(u, nv)
             z = ll / (temperature or self.temperature)
             e = np.exp(z - z.max(axis=1, keepdims=True))
             post[ok] = e / e.sum(axis=1, keepdims=True)
@@ -184,10 +221,22 @@ def fit_direction_model(X: np.ndarray, y: np.ndarray, faults: tuple[int, ...],
                           training={"ridge": ridge, "patterns": int(len(y))}, **kwargs)
 
 
+def noise_covariance(symptoms: np.ndarray) -> np.ndarray:
+    """Covariance ``(D, D)`` about zero of ``v`` on fault-free symptoms ``(N, 8)`` (the spread
+    a direction suffers from noise alone; finite rows only)."""
+    S = np.atleast_2d(np.asarray(symptoms, dtype=np.float64))
+    S = S[np.all(np.isfinite(S), axis=1)]
+    if S.shape[0] < 2:
+        raise ValueError(f"need 2 or more fault-free symptom rows, got {S.shape[0]}")
+    u, norm = direction_features(S)
+    v = u * norm[:, None]
+    return v.T @ v / v.shape[0]
+
+
 def fit_temperature(model: DirectionModel, X: np.ndarray, y: np.ndarray) -> float:
     """Temperature minimising the validation negative log-likelihood of the true class."""
-    u, _ = direction_features(X)
-    ll, _ = model._loglik(u)
+    u, norm = direction_features(X)
+    ll, _ = model._loglik(u, norm)
     idx = np.array([model.index(f) for f in np.asarray(y).reshape(-1)])
 
     def nll(log_t: float) -> float:
@@ -245,6 +294,7 @@ def save_direction_model(path: str | Path, model: DirectionModel, *,
         "size_rel_sd": None if model.size_rel_sd is None
         else jsonable(model.size_rel_sd.tolist()),
         "size_units": list(model.size_units),
+        "noise_cov": None if model.noise_cov is None else model.noise_cov.tolist(),
         "symptoms": None if scfg is None else scfg.to_dict(),
         "residual_stats": None if model.residual_mu is None else {
             "mu": model.residual_mu.tolist(), "sigma": model.residual_sigma.tolist()},
@@ -281,6 +331,7 @@ def load_direction_model(path: str | Path) -> tuple[DirectionModel, dict[str, An
             max_distance=math.inf if d["max_distance"] is None else float(d["max_distance"]),
             size_gain=_floats(d.get("size_gain")), size_rel_sd=_floats(d.get("size_rel_sd")),
             size_units=tuple(d.get("size_units") or ()),
+            noise_cov=d.get("noise_cov"),
             symptom_config=None if d.get("symptoms") is None
             else SymptomConfig.from_dict(d["symptoms"]),
             residual_mu=None if st is None else st["mu"],

@@ -11,8 +11,9 @@ once, from UNKNOWN to a fault:
 * every detected sample adds its evidence to a window of the last ``window`` detected samples:
   the calibrated class probabilities when the model accepts the sample, zero for every class
   when it rejects it (too weak, or unlike every known fault). The **score** of a class is its
-  mean over the window; the first time the window is full and one class scores at least
-  ``commit``, that class is named and held until the episode ends.
+  mean over the window (the samples so far while fewer than ``window``); the first time the
+  window holds at least ``min_samples`` samples (all ``window`` by default) and one class
+  scores at least ``commit``, that class is named and held until the episode ends.
 
 So a false alarm (weak, direction-less evidence) or a fault outside the known four (rejected
 evidence) stays UNKNOWN, and a named class is never replaced by another within the episode.
@@ -49,6 +50,8 @@ class EpisodeConfig:
     Attributes:
         window: detected samples whose evidence is averaged before a class may be named.
         commit: score a class needs to be named (0..1).
+        min_samples: fewest detected samples in the window before a class may be named
+            (``None`` = ``window``: the window must be full).
         release: consecutive undetected samples that end an episode.
         warmup: valid samples after a reset that publish UNKNOWN when detected; ``None`` =
             ``round(tau_signed / sample_time)`` of the symptom filter.
@@ -58,14 +61,23 @@ class EpisodeConfig:
     commit: float = 0.9
     release: int = 25
     warmup: int | None = None
+    min_samples: int | None = None
 
     def __post_init__(self) -> None:
         if self.window < 1 or self.release < 1:
             raise ValueError("window and release must be >= 1")
+        if self.min_samples is not None and not 1 <= self.min_samples <= self.window:
+            raise ValueError(f"min_samples must be in 1..window ({self.window}), "
+                             f"got {self.min_samples}")
         if not 0.0 < self.commit <= 1.0:
             raise ValueError(f"commit must be in (0, 1], got {self.commit}")
         if self.warmup is not None and self.warmup < 0:
             raise ValueError("warmup must be >= 0")
+
+    @property
+    def commit_after(self) -> int:
+        """Detected samples in the window before a class may be named."""
+        return self.window if self.min_samples is None else int(self.min_samples)
 
     def warmup_samples(self, symptoms: SymptomConfig) -> int:
         if self.warmup is not None:
@@ -129,7 +141,7 @@ class EpisodeState:
         score = self._sum / n
         if self.named is None:
             best = int(np.argmax(score))
-            if len(self.evidence) == self.config.window and score[best] >= self.config.commit:
+            if n >= self.config.commit_after and score[best] >= self.config.commit:
                 self.named = self.model.faults[best]
                 self.changes += 1
             else:

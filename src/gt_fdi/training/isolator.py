@@ -30,6 +30,7 @@ from gt_fdi.isolate.direction import (
     fit_direction_model,
     fit_size_gains,
     fit_temperature,
+    noise_covariance,
     save_direction_model,
     size_relative_error,
 )
@@ -48,11 +49,14 @@ UNITS = {1: ("% flow capacity", 100.0), 2: ("K", 1.0), 3: ("% efficiency", 100.0
 #: candidate minimum evidence: quantiles of |v| on validation fault-free detected samples
 MIN_NORM_QUANTILES = (0.9, 0.97, 0.99)
 WINDOWS = (25, 50)
+#: fewest detected samples before naming (None = the full window): a short wait names the
+#: class sooner, and the noise-widened posterior keeps weak early evidence from committing
+MIN_SAMPLES = (5, 10, 20, None)
 #: held-out library faults left out of the reject calibration, and why: a toc sensor bias is
 #: an offset of the thermocouple that f2 (thermocouple drift) names, same sensor and sign; only
 #: the time course differs, which the symptom direction does not see
 SAME_SIGNATURE = {"toc_bias": "same sensor and sign as f2 (thermocouple drift)"}
-COMMITS = (0.6, 0.7, 0.8, 0.9)
+COMMITS = (0.7, 0.8, 0.9, 0.95)
 
 
 #: the detector whose decision gates patterns and decisions: the nodes' default (the
@@ -215,26 +219,33 @@ def score_runs(model: DirectionModel, runs: Sequence[PreparedRun],
 
 def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
                    free_norm: np.ndarray) -> dict[str, Any]:
-    """Minimum evidence and episode settings from the grid, on validation runs only: no wrong
-    final class (an unknown fault ending on f1-f4 is wrong) and no named false alarm, then
-    the most runs ending right, the fewest wrongly and the most rightly named samples.
+    """Minimum evidence and episode settings from the grid, on validation runs only: the
+    fewest wrong final classes (an unknown fault ending on f1-f4 is wrong) plus named false
+    alarms, then the most runs ending right, then the most rightly minus wrongly named
+    samples.
     ``free_norm``: evidence lengths of detected fault-free validation samples. Sets the
     chosen ``min_norm`` on ``model``."""
     rows = []
     for q in MIN_NORM_QUANTILES:
         model.min_norm = float(np.quantile(free_norm, q))
         for w in WINDOWS:
-            for c in COMMITS:
-                s = score_runs(model, validation, EpisodeConfig(window=w, commit=c))
-                rows.append({"min_norm_quantile": q, "min_norm": model.min_norm, "window": w,
-                             "commit": c, **{k: s[k] for k in (
-                                 "final_right", "final_wrong", "detected_runs", "named_wrong",
-                                 "named_right", "false_alarm_named")}})
-    best = min(rows, key=lambda r: (r["final_wrong"] + r["false_alarm_named"] > 0,
-                                    r["detected_runs"] - r["final_right"], r["named_wrong"],
-                                    -r["named_right"]))
+            for m in MIN_SAMPLES:
+                if m is not None and m >= w:
+                    continue
+                for c in COMMITS:
+                    s = score_runs(model, validation,
+                                   EpisodeConfig(window=w, commit=c, min_samples=m))
+                    rows.append({"min_norm_quantile": q, "min_norm": model.min_norm,
+                                 "window": w, "min_samples": m, "commit": c,
+                                 **{k: s[k] for k in (
+                                     "final_right", "final_wrong", "detected_runs",
+                                     "named_wrong", "named_right", "false_alarm_named")}})
+    best = min(rows, key=lambda r: (r["final_wrong"] + r["false_alarm_named"],
+                                    r["detected_runs"] - r["final_right"],
+                                    r["named_wrong"] - r["named_right"]))
     model.min_norm = best["min_norm"]
-    return {"grid": rows, "chosen": {"window": best["window"], "commit": best["commit"]},
+    return {"grid": rows, "chosen": {"window": best["window"], "commit": best["commit"],
+                                     "min_samples": best["min_samples"]},
             "min_norm_quantile": best["min_norm_quantile"]}
 
 
@@ -259,26 +270,52 @@ def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
     """Fit, calibrate, compare and save the default isolator; returns its record."""
     scheme = gate_scheme(model_dir)
     tr_sc, va_sc = load_suite(train_dir), load_suite(validation_dir)
-    un_sc = [s for s in load_suite(unknown_dir, role="validation")
-             if not set(s.fault_labels) & set(SAME_SIGNATURE)] if unknown_dir else []
-    check_not_test({"train": tr_sc, "validation": va_sc + un_sc})
+    lib = load_suite(unknown_dir, role="validation") if unknown_dir else []
+    un_sc = [s for s in lib if not set(s.fault_labels) & set(SAME_SIGNATURE)]
+    left_sc = [s for s in lib if set(s.fault_labels) & set(SAME_SIGNATURE)]
+    check_not_test({"train": tr_sc, "validation": va_sc + lib})
     scfg = SymptomConfig()
     progress(f"isolator: simulating {len(tr_sc)} training, {len(va_sc)} validation and "
-             f"{len(un_sc)} unknown-fault runs")
+             f"{len(lib)} unknown-fault runs")
     train, val = prepare(scheme, tr_sc, scfg), prepare(scheme, va_sc, scfg)
     unknown = prepare(scheme, un_sc, scfg) if un_sc else []
+    left = prepare(scheme, left_sc, scfg) if left_sc else []
+    model, rec = fit_isolator(scheme, train, val, unknown, left, per_class=per_class,
+                              seed=seed, mlp_epochs=mlp_epochs, progress=progress)
+    rec.update({"train_scenarios": [s.name for s in tr_sc],
+                "validation_scenarios": [s.name for s in va_sc]})
+    path = save_direction_model(Path(out_dir) / ISOLATOR_FILE, model, metadata=rec)
+    rec["file"] = path.name
+    return rec
+
+
+def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
+                 val: Sequence[PreparedRun], unknown: Sequence[PreparedRun] = (),
+                 left: Sequence[PreparedRun] = (), *, per_class: int = 1500, seed: int = 0,
+                 mlp_epochs: int = 100, noise: bool = True,
+                 progress: Callable[[str], None] = lambda s: None
+                 ) -> tuple[DirectionModel, dict[str, Any]]:
+    """Every fit and choice of :func:`train_isolator` on prepared runs: training runs
+    ``train``, validation runs ``val`` (f1-f4 and fault-free), validation library faults
+    ``unknown`` (reject calibration) and ``left`` (left out of it, reported). ``noise``
+    widens the class covariances by the fault-free symptom noise (estimated on ``val``)."""
+    scfg = SymptomConfig()
     pats = select_patterns([r.labelled() for r in train], classes=FAULTS, per_class=per_class,
                            seed=seed)
     Xv, yv = _present_detected([r for r in val if r.code in FAULTS])
+    free_runs = [r for r in val if r.code == NONE]
+    noise_cov = noise_covariance(np.concatenate(
+        [r.symptoms[r.ready] for r in free_runs])) if noise else None
     model = fit_direction_model(pats.X, pats.y, FAULTS, symptom_config=scfg,
-                                residual_mu=scheme.band.mu, residual_sigma=scheme.band.sigma)
+                                residual_mu=scheme.band.mu, residual_sigma=scheme.band.sigma,
+                                noise_cov=noise_cov)
     model.temperature = fit_temperature(model, Xv, yv)
     ev = model.evaluate(Xv)
     direction_acc = float(np.mean(np.asarray(FAULTS)[ev.best] == yv))
     progress(f"isolator: {len(pats)} patterns; direction validation accuracy "
              f"{direction_acc:.4f}, temperature {model.temperature:.3g}")
     # reject levels: evidence strength from fault-free false alarms, distance from unknowns
-    Xf, which = _chance_alarm_symptoms(scheme, [r for r in val if r.code == NONE])
+    Xf, which = _chance_alarm_symptoms(scheme, free_runs)
     free_norm = model.evaluate(Xf).norm
     known_d = ev.distance[ev.norm >= np.quantile(free_norm, MIN_NORM_QUANTILES[0])]
     reject: dict[str, Any] = {"min_norm_rule": f"quantile of |v| on {len(Xf)} {which} "
@@ -293,22 +330,19 @@ def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
         bal = [0.5 * (np.mean(known_d <= c) + np.mean(du > c)) for c in cands]
         model.max_distance = float(cands[int(np.argmax(bal))])
         reject.update({"max_distance_rule": "best balanced accuracy known vs unknown on "
-                                            "validation", "unknown_runs": [s.name for s in un_sc],
+                                            "validation",
+                       "unknown_runs": [r.run.name for r in unknown],
                        "left_out": SAME_SIGNATURE})
     else:
         model.max_distance = float(np.quantile(known_d, 0.99))
         reject["max_distance_rule"] = "0.99 quantile of known-fault validation distances"
     reject["max_distance"] = model.max_distance
-    episode = choose_episode(model, val + unknown, free_norm)
+    episode = choose_episode(model, list(val) + list(unknown), free_norm)
     reject["min_norm"] = model.min_norm
     reject["min_norm_quantile"] = episode["min_norm_quantile"]
-    if unknown_dir:  # what the left-out library faults get (reported, not used)
-        left = [s for s in load_suite(unknown_dir, role="validation")
-                if set(s.fault_labels) & set(SAME_SIGNATURE)]
-        if left:
-            s = score_runs(model, prepare(scheme, left, scfg),
-                           EpisodeConfig(**episode["chosen"]))
-            reject["left_out_runs"] = [{"run": r["run"], "final": r["final"]} for r in s["runs"]]
+    if left:  # what the left-out library faults get (reported, not used)
+        s = score_runs(model, left, EpisodeConfig(**episode["chosen"]))
+        reject["left_out_runs"] = [{"run": r["run"], "final": r["final"]} for r in s["runs"]]
     sizes = fit_sizes(model, train, val)
     mlp = compare_paper_mlp(pats.X, pats.y, Xv, yv, seed, mlp_epochs)
     progress(f"isolator: paper 25-15-2 MLP on the same patterns: validation accuracy "
@@ -323,12 +357,9 @@ def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
                   # estimates sizes and holds a calibrated confidence
                   "default": "nearest_signature_direction"}
     model.training = {"patterns": len(pats), "per_class": per_class, "seed": seed,
-                      "ridge": model.training.get("ridge")}
+                      "ridge": model.training.get("ridge"),
+                      "noise": "fault-free validation symptoms" if noise else None}
     rec = {"comparison": comparison, "reject": reject, "sizes": sizes, "episode": episode,
-           "train_scenarios": [s.name for s in tr_sc],
-           "validation_scenarios": [s.name for s in va_sc],
            "labels": {str(f): FAULT_LABELS[f] for f in FAULTS},
            "regenerate": "gt-fdi train --isolator-only (also run by the full gt-fdi train)"}
-    path = save_direction_model(Path(out_dir) / ISOLATOR_FILE, model, metadata=rec)
-    rec["file"] = path.name
-    return rec
+    return model, rec

@@ -107,8 +107,14 @@ def choices_block(meta: dict) -> str:
         f"maximum distance "
         f"{rj['max_distance']:.3g} ({rj['max_distance_rule']}"
         + (f": {', '.join(rj['unknown_runs'])}" if rj.get("unknown_runs") else "") + ").", "",
-        f"Episode: window {ep['window']} detected samples, commit {ep['commit']:g} (grid "
-        f"{len(x['episode']['grid'])} settings, rule in `choose_episode`).", "",
+        f"Episode: window {ep['window']} detected samples, commit {ep['commit']:g}, a class "
+        "named after at least "
+        + (f"{ep['window']} (the full window)" if ep.get("min_samples") is None
+           else f"{ep['min_samples']}")
+        + f" detected samples (grid {len(x['episode']['grid'])} settings, rule in "
+        "`choose_episode`). Noise widening of the class covariances: "
+        + ("on (fault-free validation symptoms)" if meta.get("noise_cov") is not None
+           else "off") + ".", "",
         "| class | size gain | validation relative RMS error | unit |", "|---|---|---|---|"]
     for i, f in enumerate(meta["faults"]):
         e = size["validation_relative_rms"][i]
@@ -127,9 +133,37 @@ def goals_block(res: dict) -> str:
         table(res)])
 
 
+LEAKS = ROOT / "bench" / "results" / "leaks_vs_f3.json"
+
+
+def leaks_block(res: dict) -> str:
+    """Leaks against f3 on validation runs, from bench/results/leaks_vs_f3.json."""
+    kinds = list(res["leaks"])
+    head = "| feature | " + " | ".join(f"{k}: AUC, best single threshold" for k in kinds) + " |"
+    lines = [
+        f"Measured by `python bench/leaks_vs_f3.py` on the present-and-detected samples of "
+        f"{res['f3_runs']} f3 validation runs ({res['f3_samples']} samples) and of "
+        + ", ".join(f"{v['runs']} validation-role {k} runs ({v['samples']} samples)"
+                    for k, v in res["leaks"].items())
+        + " (sizes, profiles and seeds in the script; built in memory, read by no training "
+        "or calibration step). AUC 0.5 is no separation, 0 or 1 full separation; the best "
+        "single threshold is the balanced accuracy of the best cut on that feature alone.", "",
+        head, "|---|" + "---|" * len(kinds)]
+    for n in res["leaks"][kinds[0]]["features"]:
+        cells = [f"{res['leaks'][k]['features'][n]['auc']:.3f}, "
+                 f"{100 * res['leaks'][k]['features'][n]['best_threshold_balanced_accuracy']:.1f}"
+                 " %" for k in kinds]
+        lines.append(f"| {n} | " + " | ".join(cells) + " |")
+    lines += ["", "The shipped isolator on the same leak samples: " + "; ".join(
+        f"{k} {100 * v['accepted_as_f3']:.1f} % accepted as f3, {100 * v['rejected']:.1f} % "
+        "rejected" for k, v in res["leaks"].items()) + "."]
+    return "\n".join(lines)
+
+
 RENDER = {"isolation-choices": lambda: choices_block(json.loads(
     (ROOT / "models" / ISOLATOR_FILE).read_text())),
-          "isolation-goals": lambda: goals_block(json.loads(RESULT.read_text()))}
+          "isolation-goals": lambda: goals_block(json.loads(RESULT.read_text())),
+          "isolation-leaks": lambda: leaks_block(json.loads(LEAKS.read_text()))}
 
 
 def block(name: str) -> str:

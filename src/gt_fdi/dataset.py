@@ -217,7 +217,9 @@ class RunData:
 
     @property
     def fault_code(self) -> int:
-        return self.scenario.fault.code
+        """The earliest injected fault: f1-f4, UNKNOWN for a library fault, NONE if none
+        (:attr:`gt_fdi.scenario.Scenario.first_fault`, ``[fault]`` or ``[[faults]]``)."""
+        return self.scenario.first_fault[0]
 
     def __len__(self) -> int:
         return int(self.measurements.shape[0])
@@ -286,7 +288,7 @@ class Dataset:
             av = np.concatenate([r.u[:, 0] for r in runs])
             out["splits"][split] = {
                 "runs": [{"name": r.name, "seed": r.scenario.seed, "samples": len(r),
-                          "fault": r.fault_code, "size": r.scenario.fault.size
+                          "fault": r.fault_code, "size": r.scenario.first_fault[1]
                           if r.fault_code else 0.0, "source": _rel(r.scenario.source)}
                          for r in runs],
                 "samples": int(av.size),

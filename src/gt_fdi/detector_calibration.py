@@ -22,13 +22,14 @@ settings), with its own whitening and curve: the oracle reference at the same bu
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gt_fdi import NONE, OUTPUTS
+from gt_fdi import OUTPUTS
 from gt_fdi.detector_model import (
     DEFAULT_BUDGET,
     DETECTOR_FILE,
@@ -126,7 +127,7 @@ def calibrate_detectors(scheme: Any, fault_free: Sequence[Any], fault_runs: Sequ
     from gt_fdi.metrics import SAMPLE_TIME
 
     check_not_test({"detector fault-free": list(fault_free), "detector faults": list(fault_runs)})
-    if any(s.fault.code != NONE for s in fault_free):
+    if any(s.first_inception is not None for s in fault_free):
         raise ValueError("detector calibration: the fault-free runs must be fault-free")
     hours = float(sum(s.duration for s in fault_free) * SAMPLE_TIME / 3600)
     ff = {s: [] for s in SOURCES}
@@ -139,8 +140,9 @@ def calibrate_detectors(scheme: Any, fault_free: Sequence[Any], fault_runs: Sequ
     fr = {s: [] for s in SOURCES}
     for sc in fault_runs:
         for src, (R, rd) in source_residuals(scheme, sc, fuel).items():
-            fr[src].append((R, rd, int(sc.fault.inception), int(sc.fault.code),
-                            float(sc.fault.size)))
+            code, size = sc.first_fault  # [fault] or [[faults]]
+            fr[src].append((R, rd, int(sc.first_inception), int(code),
+                            math.nan if size is None else float(size)))
     cands = {_name(c): c for c in candidates}
     fitted = {k: fit_detector(ff["mlp"], hours, configs={c.family: c}, family=c.family)
               for k, c in cands.items()}

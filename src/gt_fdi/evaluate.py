@@ -150,6 +150,11 @@ class MethodRun:
     #: its decision at the default budget, and the isolator's published class on it
     seq_detected: np.ndarray | None = None
     seq_fault: np.ndarray | None = None
+    #: the nodes' default pair on the bank: the default isolator (one decision per episode,
+    #: UNKNOWN possible) on the sequential detector at the default budget: operator figures
+    #: and its published class
+    default: dict[str, Any] = field(default_factory=dict)
+    default_fault: np.ndarray | None = None
 
 
 @dataclass
@@ -173,7 +178,8 @@ class RunEvaluation:
         o = self.methods.get("oracle")
         rec = {"scenario": self.name, "source": self.scenario.source,
                "suite": self.scenario.suite, "fault": self.fault,
-               "fault_size": self.scenario.fault.size if self.fault else 0.0, "k0": self.k0,
+               "fault_size": self.scenario.first_fault[1] if self.fault else 0.0,
+               "k0": self.k0,
                "duration": self.scenario.duration,
                **{k: m.get(k) for k in ("far", "tdr", "delay", "confirmed_delay",
                                         "isolation_accuracy", "isolated_fault",
@@ -188,7 +194,9 @@ class RunEvaluation:
                                   "oracle_reference": round_tree(mr.oracle),
                                   "matched_far": round_tree(mr.matched),
                                   **({"sequential": round_tree(mr.sequential)}
-                                     if mr.sequential else {})}
+                                     if mr.sequential else {}),
+                                  **({"default_isolator": round_tree(mr.default)}
+                                     if mr.default else {})}
                            for name, mr in self.methods.items()}}
         return {k: _rnd(v) for k, v in rec.items()}
 
@@ -258,6 +266,12 @@ def _sequential(models: EvaluationModels, name: str, R: np.ndarray, ready: np.nd
             iso = isolate_run(c, mu, sd, R, det, ready).fault
         if i == 0:
             mr.seq_detected, mr.seq_fault = det, iso
+            if name == "mlp" and models.default_isolator is not None:
+                from gt_fdi.isolate.episode import isolate_episodes
+
+                model, episode = models.default_isolator
+                mr.default_fault = isolate_episodes(model, R, det, ready, episode).fault
+                mr.default = operator_metrics(det, k0, ready, mr.default_fault, fault)
         mr.sequential[f"{b:g}"] = {"threshold": det_model.threshold(b),
                                    **operator_metrics(det, k0, ready, iso, fault)}
 
@@ -279,8 +293,8 @@ def evaluate_run(models: EvaluationModels, scenario: Scenario, *,
     twin = simulate(scenario.twin())
     meas = run.measurements
     yt = twin.outputs
-    fault = int(scenario.fault.code)
-    k0 = int(scenario.fault.inception) if fault != NONE else None
+    fault, _ = scenario.first_fault  # [fault] or [[faults]]: UNKNOWN for a library fault
+    k0 = scenario.first_inception
     beta, rule = models.beta, models.rule
     cal = models.calibration.get("methods", {})
     drop = not keep_signals and fault == NONE
@@ -491,7 +505,7 @@ class EvaluationResult:
         for f in self._classes():
             rr = [d for c, d in recs if c == f]
             s = pool_operator(rr)
-            if part != "operator":
+            if part in ("oracle", "matched"):
                 ts = [d.get("tdr") for d in rr if d.get("tdr") is not None]
                 fs = [d.get("far") for d in rr if d.get("far") is not None]
                 s["far"] = float(np.mean(fs)) if fs else None
@@ -500,6 +514,31 @@ class EvaluationResult:
             s["runs"] = len(rr)
             out[str(f)] = s
         out["all"] = pool_operator([d for _, d in recs])
+        return out
+
+    def isolator_summary(self) -> dict[str, Any]:
+        """Both isolators on the nodes' default detector (the bank's calibrated sequential
+        detector at the default budget): ``"paper"`` (the paper classifier) and
+        ``"default"`` (the default isolator), pooled operator figures per fault class and
+        over ``"all"`` runs; empty without a sequential detector."""
+        if not self.models.detectors:
+            return {}
+        out: dict[str, Any] = {}
+        key = f"{DETECTOR_BUDGETS[0]:g}"
+        for kind in ("paper", "default"):
+            recs = []
+            for r in self.runs:
+                mr = r.methods.get("mlp")
+                d = None if mr is None else (mr.sequential.get(key) if kind == "paper"
+                                             else mr.default)
+                if d:
+                    recs.append((r.fault, d))
+            if not recs:
+                continue
+            s = {str(f): {**pool_operator([d for c, d in recs if c == f]),
+                          "runs": sum(c == f for c, _ in recs)} for f in self._classes()}
+            s["all"] = pool_operator([d for _, d in recs])
+            out[kind] = s
         return out
 
     def sequential_summary(self) -> dict[str, Any]:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from gt_fdi import NONE, OUTPUTS
+from gt_fdi import OUTPUTS
 from gt_fdi.detect import DetectionRule, ThresholdBand
 from gt_fdi.scenario import Scenario, ScenarioError, builtin_dir, load_scenario
 
@@ -115,6 +115,9 @@ class EvaluationModels:
     detectors: dict[str, Any] = field(default_factory=dict)
     #: the fuel-path model whose residual is the detectors' ff channel (None: four channels)
     detector_fuel: Any = None
+    #: the default isolator (``models/isolator.json``: DirectionModel, EpisodeConfig), scored
+    #: on the sequential detector's decision as the nodes run it; None without the file
+    default_isolator: Any = None
 
     def classifier_for(self, method: str) -> Any:
         return self.classifiers.get(method, self.classifier)
@@ -158,9 +161,9 @@ def _fault_free_non_test(scenarios: Sequence[Scenario], what: str) -> None:
     from gt_fdi.dataset import TestScenarioError, check_not_test
 
     for sc in scenarios:
-        if sc.fault.code != NONE or sc.role == "test":
+        if sc.first_inception is not None or sc.role == "test":
             raise EvaluationError(f"{what} run '{sc.name}' must be fault-free and not a "
-                                  f"test run (fault {sc.fault.code}, role {sc.role})")
+                                  f"test run (faults {list(sc.fault_labels)}, role {sc.role})")
     try:
         check_not_test({what: scenarios})
     except TestScenarioError as exc:
@@ -284,11 +287,25 @@ def load_models(model_dir: str | Path | None = None, *, bank: str = "mlp",
                               methods=chosen, dpca=dpca)
     if bank == "mlp":
         models.detectors, models.detector_fuel = _detectors(d, scheme)
+        models.default_isolator = _default_isolator(d)
     if baselines:
         val = validation_scenarios() if validation is None else list(validation)
         if val:
             calibrate(models, val)
     return models
+
+
+def _default_isolator(d: Path) -> tuple[Any, Any] | None:
+    """The default isolator of ``d`` and its episode settings chosen on validation (None
+    without ``isolator.json``)."""
+    from gt_fdi.isolate.direction import load_direction_model
+    from gt_fdi.isolate.episode import EpisodeConfig
+    from gt_fdi.training.isolator import ISOLATOR_FILE
+
+    if not (d / ISOLATOR_FILE).is_file():
+        return None
+    model, meta = load_direction_model(d / ISOLATOR_FILE)
+    return model, EpisodeConfig(**meta.get("extra", {}).get("episode", {}).get("chosen", {}))
 
 
 def _detectors(d: Path, scheme: Any) -> tuple[dict[str, Any], Any]:
@@ -404,12 +421,12 @@ def choose_persistence(models: EvaluationModels, fault_runs: Sequence[Scenario],
         raise EvaluationError(str(exc)) from exc
     faults = []
     for sc in fault_runs:
-        if sc.fault.code == NONE:
+        if sc.first_inception is None:
             raise EvaluationError(f"validation fault run '{sc.name}' has no fault")
         run = simulate(sc)
         yt = simulate(sc.twin()).outputs if method == "oracle" else None
         R, ready, _ = method_signals(models, method, run, yt)
-        faults.append((exceedance(R, models.band(method)), ready, int(sc.fault.inception)))
+        faults.append((exceedance(R, models.band(method)), ready, int(sc.first_inception)))
     out = choose_rule(models.validation_sets[method], faults, models.beta)
     out.update({"method": method, "validation_fault_runs": [s.name for s in fault_runs],
                 "validation_fault_free_runs": models.calibration["runs"]})
@@ -461,7 +478,7 @@ def train_method_classifiers(models: EvaluationModels, methods: Sequence[str] = 
         def labelled(scs: Sequence[Scenario], method: str = m) -> list[Any]:
             runs = []
             for sc in scs:
-                if sc.fault.code == NONE:
+                if sc.first_inception is None:
                     continue
                 r = method_residuals(models, method, sc)
                 S = compute_symptoms(r["residual"], r["mu"], r["sigma"], scfg, r["ready"])

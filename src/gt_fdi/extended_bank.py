@@ -149,7 +149,7 @@ def false_alarm_rates(scenarios: Sequence[Scenario], model_dir: str | Path | Non
     scheme = load_scheme(paper_dir or model_dir or models_dir(), mode=mode) if paper else None
     out: dict[str, list[float]] = {"extended": [], "paper": []}
     for s in scenarios:
-        if s.fault.code:
+        if s.first_inception is not None:
             raise ValueError(f"{s.name}: false-alarm rates need fault-free runs")
         u, y = run_arrays(s)
         r = residuals(preds, u, y, mode)

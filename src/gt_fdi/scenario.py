@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
-from gt_fdi import FAULT_LABELS, NONE
+from gt_fdi import FAULT_LABELS, NONE, UNKNOWN
 from gt_fdi.paths import project_root
 
 # valve travel (physical limits of the angle, rad) and the useful operating range
@@ -312,6 +312,20 @@ class Scenario:
         if self.fault.code != NONE:
             ks.append(self.fault.inception)
         return min(ks) if ks else None
+
+    @property
+    def first_fault(self) -> tuple[int, float | None]:
+        """Code and size of the earliest injected fault: ``[fault]`` or a preset entry of
+        ``[[faults]]`` give f1-f4 and the size x nominal, a library fault ``UNKNOWN`` and
+        ``None`` (its size is in its own unit); ``(NONE, None)`` when fault-free. The code
+        every score and training split uses, with :attr:`first_inception`."""
+        first: tuple[int, int, float | None] | None = None
+        if self.fault.code != NONE:
+            first = (self.fault.inception, self.fault.code, self.fault.size)
+        for f in self.faults:
+            if first is None or f.inception < first[0]:
+                first = (f.inception, f.preset or UNKNOWN, f.size if f.preset else None)
+        return (NONE, None) if first is None else (first[1], first[2])
 
     def with_fault(self, fault: int | str, size: float = 1.0, inception: int = 250,
                    ramp: int = 1000) -> Scenario:

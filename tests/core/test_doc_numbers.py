@@ -152,6 +152,9 @@ def test_evaluation_doc_numbers_are_the_code_constants():
     constants += [dm.DEFAULT_BUDGET, *DETECTOR_BUDGETS, dm.MIN_INTERP, dm.MIN_FIT, dm.MAX_FIT,
                   dm.SCALE_QUANTILE, cfg.clear_ratio, cfg.clear_samples,
                   cfg.clear_samples * SAMPLE_TIME]
+    from gt_fdi import UNKNOWN
+
+    constants.append(UNKNOWN)  # the library faults' code
     assert {s.duration for s in long} == {long[0].duration}
     assert {s.duration for s in val} == {val[0].duration}
     text = (ROOT / "docs" / "evaluation.md").read_text()

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gt_fdi import UNKNOWN
 from gt_fdi.cli import main
 from gt_fdi.evaluate import (
     EvaluationError,
@@ -247,3 +248,45 @@ def test_evaluate_keeps_going_and_aggregates(models):
     cm = res.confusion()
     assert cm.classes == (1, 2, 3, 4) and cm.n_rows[2] > 0 and cm.n_rows[0] == 0
     assert res.sweep("mlp")["beta"] == [1.0, 2.0]
+
+
+def test_faults_declared_only_in_faults_entries_are_scored_as_faults(models):
+    # the same nominal f2 as a [[faults]] preset entry: same truth, same record
+    table = _sc("nominal_f2_random_a")
+    f = table.fault
+    entry = _sc("nominal_f2_random_a", fault={"type": "none"},
+                faults=[{"type": "f2", "size": f.size, "inception": f.inception,
+                         "ramp": f.ramp}])
+    a, b = (evaluate_run(models, s, sweep_betas=None).record("mlp") for s in (table, entry))
+    assert (b["fault"], b["k0"], b["fault_size"]) == (2, 250, f.size)
+    assert b["tdr"] == a["tdr"] and b["isolation_accuracy"] == a["isolation_accuracy"]
+    # a library fault is a fault too: scored from its inception, its code UNKNOWN
+    leak = _sc("nominal_f2_random_a", fault={"type": "none"},
+               faults=[{"type": "bleed_leak", "size": 3.0, "inception": 300, "ramp": 0}])
+    c = evaluate_run(models, leak, sweep_betas=None).record("mlp")
+    assert c["fault"] == UNKNOWN and c["k0"] == 300 and c["fault_size"] is None
+    assert c["tdr"] is not None and c["tdr"] > 0.5
+
+
+def test_default_isolator_is_scored_beside_the_paper_classifier(models):
+    from gt_fdi.evaluate import EvaluationResult
+    from gt_fdi.report.tables import isolator_table
+
+    runs = [evaluate_run(models, _sc(n), sweep_betas=None)
+            for n in ("nominal_f2_random_a", "ff_steps_a")]
+    f2 = runs[0].methods["mlp"]
+    assert f2.default_fault is not None and len(f2.default_fault) == len(f2.detected)
+    # the default isolator publishes a fault only on the sequential detector's decision, and
+    # holds one class per episode
+    named = np.isin(f2.default_fault, (1, 2, 3, 4))
+    assert not (named & ~f2.seq_detected).any() and set(f2.default_fault[named]) == {2}
+    iso = EvaluationResult(models, runs, []).isolator_summary()
+    assert set(iso) == {"paper", "default"}
+    d = iso["default"]["2"]
+    assert d["runs"] == 1 and d["isolation_samples"] == f2.default["isolation_samples"] > 0
+    assert d["isolation_accuracy"] == pytest.approx(
+        f2.default["isolation_correct"] / f2.default["isolation_samples"])
+    tab, _ = isolator_table(EvaluationResult(models, runs, []))
+    assert "default isolator" in tab and "paper classifier" in tab
+    assert runs[0].record("mlp")["methods"]["mlp"]["default_isolator"]["isolation_samples"] \
+        == f2.default["isolation_samples"]

@@ -362,3 +362,16 @@ def test_unknown_readme_table_is_generated_from_detection_json() -> None:
         s = load_scenario(UNKNOWN_DIR / f"{r['run']}.toml")
         assert (r["faults"], r["spec"], r["seed"], r["suite"]) == (
             "+".join(s.fault_labels), gen.describe(s), s.seed, s.suite), r["run"]
+
+
+def test_first_fault_is_the_earliest_of_fault_and_faults_entries() -> None:
+    lib = _scenario([{"type": "turbine_leak", "size": 2.0, "inception": 300, "ramp": 0}])
+    assert lib.first_fault == (UNKNOWN, None) and lib.first_inception == 300
+    pre = _scenario([{"type": "f3", "size": 0.5, "inception": 150, "ramp": 0},
+                     {"type": "bias", "channel": "toc", "size": 2.0, "inception": 100,
+                      "ramp": 0}], fault={"type": "f1", "inception": 400, "ramp": 0})
+    assert pre.first_fault == (UNKNOWN, None) and pre.first_inception == 100
+    later = _scenario([{"type": "f3", "size": 0.5, "inception": 150, "ramp": 0}],
+                      fault={"type": "f1", "inception": 400, "ramp": 0})
+    assert later.first_fault == (3, 0.5)
+    assert _scenario([]).first_fault == (0, None)

@@ -17,6 +17,7 @@ from gt_fdi.report.tables import (
     fig,
     headline,
     improved_table,
+    isolator_table,
     long_table,
     matched_table,
     missed_text,
@@ -241,10 +242,23 @@ def operator_section(r: ReproduceResult, note_nom: str, note_small: str,
             L += [f"#### {title.capitalize()}", "", tab, ""]
     tab, r.data["class_mix"] = class_mix_table(long if long is not None else nom)
     L += ["### What the isolator publishes during false alarms", "",
-          "Share of the detected fault-free samples published as each class "
+          "Share of the detected fault-free samples published as each class by the paper "
+          "classifier on each method's band rule "
           f"({'long fault-free suite' if long is not None else 'nominal suite'}). The "
-          "classifier has no *no fault* answer, so every confirmed false alarm is published "
-          "as some fault.", "", tab, ""]
+          "paper classifier has no *no fault* answer, so every confirmed false alarm is "
+          "published as some fault.", "", tab, ""]
+    if nom.isolator_summary():
+        L += ["The nodes run the calibrated sequential detector and, by default, the default "
+              "isolator (signature direction with rejection, one decision per episode, "
+              "`docs/isolation.md`); the paper classifier is the preset `isolator:=paper`. "
+              "Both on that detector's decision at the default budget; isolation counts "
+              "UNKNOWN as not right, except on a library fault (outside f1-f4), where UNKNOWN "
+              "is the right answer:", ""]
+        for res, title in ((nom, "nominal suite"), (long, "long fault-free suite")):
+            if res is None:
+                continue
+            tab, r.data[f"isolators_{title.split()[0]}"] = isolator_table(res)
+            L += [f"#### {title.capitalize()}", "", tab, ""]
     for res, title in ((nom, "nominal suite"), (small, "small faults")):
         if res is None or not cal:
             continue

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from gt_fdi import OUTPUTS
+from gt_fdi import OUTPUTS, UNKNOWN
 from gt_fdi.evaluate import METHOD_LABELS, TABLE_BETAS, EvaluationResult
 from gt_fdi.evaluation_text import sequential_rows
 from gt_fdi.report.paper import PAPER_TABLE3, PAPER_TABLE4, PAPER_TABLE5, PAPER_TABLE6
@@ -389,6 +389,40 @@ def long_table(res: EvaluationResult) -> tuple[str, dict[str, Any]]:
                      num(a.get("episodes_per_day"), ".0f")])
     return md_table(["method", "per-sample FAR %", "false-alarm episodes / h",
                      "episodes / day"], rows), data
+
+
+ISOLATOR_LABELS = {"paper": "paper classifier (25-15-2 MLP, majority vote)",
+                   "default": "default isolator (signature direction, one decision per "
+                              "episode)"}
+
+
+def isolator_table(res: EvaluationResult) -> tuple[str, dict[str, Any]]:
+    """Both isolators on the nodes' default detector: per fault the isolation on
+    present-and-detected samples (x of n; UNKNOWN counts as not right, except for a library
+    fault, whose right answer it is) and class changes per fault episode; over the fault-free
+    time the detected samples published with a fault name f1-f4."""
+    iso = res.isolator_summary()
+    if not iso:
+        return "(no calibrated sequential detector in the model directory)", {}
+    faults = [f for f in ("1", "2", "3", "4", str(UNKNOWN))
+              if any(r.fault == int(f) for r in res.runs)]
+    head = (["isolator"] + [f"{'library faults' if f == str(UNKNOWN) else 'f' + f}: "
+                            "isolation % (of samples), changes / episode" for f in faults]
+            + ["false-alarm samples named f1-f4"])
+    rows = []
+    for kind, s in iso.items():
+        row = [ISOLATOR_LABELS[kind]]
+        for f in faults:
+            c = s.get(f, {})
+            n = c.get("isolation_samples", 0)
+            row.append(f"{pct(c.get('isolation_accuracy'))} (of {n}), "
+                       f"{num(c.get('class_changes_per_episode'), '.1f')}")
+        a = s["all"]
+        share = a.get("false_alarm_class_share") or {}
+        named = sum(v for k, v in share.items() if k in ("1", "2", "3", "4"))
+        row.append(f"{pct(named) if share else '—'} (of {a.get('false_alarm_samples', 0)})")
+        rows.append(row)
+    return md_table(head, rows), iso
 
 
 def sequential_table(res: EvaluationResult) -> tuple[str, dict[str, Any]]:

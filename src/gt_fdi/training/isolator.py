@@ -48,15 +48,15 @@ UNITS = {1: ("% flow capacity", 100.0), 2: ("K", 1.0), 3: ("% efficiency", 100.0
          4: ("% of stroke", 100.0)}
 #: candidate minimum evidence: quantiles of |v| on validation fault-free detected samples
 MIN_NORM_QUANTILES = (0.9, 0.97, 0.99)
-WINDOWS = (25, 50)
+WINDOWS = (25, 50, 100)
 #: fewest detected samples before naming (None = the full window): a short wait names the
 #: class sooner, and the noise-widened posterior keeps weak early evidence from committing
-MIN_SAMPLES = (5, 10, 20, None)
+MIN_SAMPLES = (5, 20, None)
 #: held-out library faults left out of the reject calibration, and why: a toc sensor bias is
 #: an offset of the thermocouple that f2 (thermocouple drift) names, same sensor and sign; only
 #: the time course differs, which the symptom direction does not see
 SAME_SIGNATURE = {"toc_bias": "same sensor and sign as f2 (thermocouple drift)"}
-COMMITS = (0.7, 0.8, 0.9, 0.95)
+COMMITS = (0.8, 0.9, 0.95, 0.98)
 
 
 #: the detector whose decision gates patterns and decisions: the nodes' default (the

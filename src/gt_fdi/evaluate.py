@@ -83,6 +83,7 @@ from gt_fdi.evaluation_setup import (
 )
 from gt_fdi.evaluation_text import (
     fault_label,
+    format_isolator_table,
     format_operator_table,
     format_sequential_table,
     format_table,
@@ -120,6 +121,7 @@ __all__ = [
     "format_table",
     "format_operator_table",
     "format_sequential_table",
+    "format_isolator_table",
 ]
 
 # ----------------------------------------------------------------------------- one run

@@ -11,6 +11,7 @@ if TYPE_CHECKING:
     from gt_fdi.evaluate import EvaluationResult
 
 __all__ = ["format_table", "format_operator_table", "format_sequential_table",
+           "format_isolator_table",
            "sequential_rows", "fault_label"]
 
 
@@ -33,7 +34,7 @@ def format_table(res: EvaluationResult) -> str:
              f"{'conf':>5s} {'iso%':>5s} {'held':>4s} | {'orTDR':>5s} {'orConf':>6s}"]
     for r in res.records():
         lines.append(
-            f"{r['scenario'][:26]:26s} {r['fault']:1d} {r['fault_size']:5.2f} "
+            f"{r['scenario'][:26]:26s} {r['fault']:1d} {_f(r['fault_size'], '5.2f'):>5s} "
             f"{_pct(r['far']):>5s} {_pct(r['tdr']):>5s} {_f(r['delay'], 'd'):>5s} "
             f"{_f(r['confirmed_delay'], 'd'):>5s} {_pct(r['isolation_accuracy']):>5s} "
             f"{_f(r['isolated_fault'], 'd'):>4s} | {_pct(r['oracle_tdr']):>5s} "
@@ -136,6 +137,31 @@ def format_sequential_table(res: EvaluationResult) -> str:
         lines.append(f"{b:>10s} {m:7s} {s['threshold']:8.3g} "
                      f"{a.get('false_alarm_episodes', 0):6d} "
                      f"{_f(a.get('episodes_per_day'), '7.2f')} | " + "; ".join(cells))
+    return "\n".join(lines)
+
+
+def format_isolator_table(res: EvaluationResult) -> str:
+    """Plain-text figures of both isolators on the nodes' default detector (the bank's
+    sequential detector at the default budget): isolation on present-and-detected samples
+    per fault class (a library fault's right answer is UNKNOWN) and false-alarm samples
+    published with a fault name."""
+    iso = res.isolator_summary()
+    if not iso:
+        return "isolators: none scored (the model directory has no detector.json)"
+    lines = ["isolators on the sequential detector's decision at the default budget: isolation "
+             "% of present-and-detected samples (samples); false-alarm samples named f1-f4"]
+    for kind, s in iso.items():
+        cells = []
+        for key, c in s.items():
+            if key in ("all", str(NONE)) or "isolation_samples" not in c:
+                continue
+            cells.append(f"{_class_name(int(key))} {_pct(c.get('isolation_accuracy'))} "
+                         f"({c['isolation_samples']})")
+        share = s["all"].get("false_alarm_class_share") or {}
+        named = sum(v for k, v in share.items() if k in ("1", "2", "3", "4"))
+        fa = (f"{_pct(named)} % of {s['all'].get('false_alarm_samples', 0)}" if share
+              else "none detected")
+        lines.append(f"{kind:8s} | " + "; ".join(cells) + f" | false alarms named: {fa}")
     return "\n".join(lines)
 
 

@@ -290,3 +290,20 @@ def test_default_isolator_is_scored_beside_the_paper_classifier(models):
     assert "default isolator" in tab and "paper classifier" in tab
     assert runs[0].record("mlp")["methods"]["mlp"]["default_isolator"]["isolation_samples"] \
         == f2.default["isolation_samples"]
+
+
+def test_cli_scores_a_library_fault_file_and_prints_both_isolators(tmp_path, capsys):
+    from gt_fdi.scenario import load_scenario
+
+    path = builtin_dir() / "unknown" / "val_pocc_stuck_steps.toml"
+    out = tmp_path / "e.json"
+    assert main(["evaluate", str(path), "--no-baselines", "--no-sweep", "--json",
+                 str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "isolators on the sequential detector" in text
+    lines = [ln for ln in text.splitlines() if ln.startswith(("paper ", "default "))]
+    assert len(lines) == 2 and all("unknown " in ln for ln in lines)
+    rec = json.loads(out.read_text())["scenarios"][0]
+    assert rec["fault"] == UNKNOWN and rec["k0"] == load_scenario(path).first_inception
+    d = rec["methods"]["mlp"]["default_isolator"]
+    assert d["isolation_samples"] > 0 and 0 <= d["isolation_correct"] <= d["isolation_samples"]

@@ -24,6 +24,7 @@ def run(args: argparse.Namespace) -> int:
         SWEEP_BETAS,
         EvaluationError,
         evaluate,
+        format_isolator_table,
         format_operator_table,
         format_sequential_table,
         format_table,
@@ -67,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
         print(format_operator_table(res))
         print()
         print(format_sequential_table(res))
+        print()
+        print(format_isolator_table(res))
     if args.json:
         out = Path(args.json)
         out.parent.mkdir(parents=True, exist_ok=True)

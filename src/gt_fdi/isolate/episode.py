@@ -237,6 +237,8 @@ def isolate_episodes(model: DirectionModel, residuals: np.ndarray, detected: np.
         if not valid[k]:
             st.clear()
             continue
+        if not det[k] and not st.active:
+            continue  # outside an episode an undetected sample is NONE and changes nothing
         fault[k], conf[k], size[k], sd[k] = st.step(bool(det[k]), int(count[k]), ev.posterior[k],
                                                     bool(ev.accepted[k]), ev.projection[k])
     raw = np.where(ev.accepted, np.asarray(model.faults)[ev.best], UNKNOWN)

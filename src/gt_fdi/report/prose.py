@@ -251,7 +251,9 @@ def operator_section(r: ReproduceResult, note_nom: str, note_small: str,
         L += ["The nodes run the calibrated sequential detector and, by default, the default "
               "isolator (signature direction with rejection, one decision per episode, "
               "`docs/isolation.md`); the paper classifier is the preset `isolator:=paper`. "
-              "Both on that detector's decision at the default budget; isolation counts "
+              "Each isolator the model directory holds (the default one needs "
+              "`isolator.json`), on that detector's decision at the default budget; "
+              "isolation counts "
               "UNKNOWN as not right, except on a library fault (outside f1-f4), where UNKNOWN "
               "is the right answer:", ""]
         for res, title in ((nom, "nominal suite"), (long, "long fault-free suite")):

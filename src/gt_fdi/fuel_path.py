@@ -66,7 +66,13 @@ class FuelStep:
     reason: str = ""  # "", "filling", "rejected: ..."
 
 
+_AV_LO, _AV_HI = RANGE["av"]
+_FF_LO, _FF_HI = RANGE["ff"]
+
+
 def _why_bad(av: float, ff: float) -> str | None:
+    if _AV_LO <= av <= _AV_HI and _FF_LO <= ff <= _FF_HI:  # NaN compares false
+        return None
     for name, x in (("av", av), ("ff", ff)):
         lo, hi = RANGE[name]
         if not math.isfinite(x):

@@ -39,6 +39,7 @@ PLAUSIBLE = {
 }
 _LO = np.array([PLAUSIBLE[n][0] for n in INPUTS + OUTPUTS])
 _HI = np.array([PLAUSIBLE[n][1] for n in INPUTS + OUTPUTS])
+_LO_F, _HI_F = _LO.tolist(), _HI.tolist()
 
 
 def plausible(values: np.ndarray) -> np.ndarray:
@@ -107,6 +108,8 @@ class ResidualGenerator:
         self._fuel_to_detector = sequential is not None and sequential.width > len(OUTPUTS)
         self.order = SampleOrder(restart_back)
         self.count = Counters()
+        self._band_of_limits: ThresholdBand | None = None
+        self._lims: tuple[list[float], list[float]] = ([], [])
 
     @property
     def last_sample(self) -> int | None:
@@ -149,36 +152,54 @@ class ResidualGenerator:
             if verdict == "gap":
                 self.count.gaps += 1
         n = len(OUTPUTS)
-        why = implausible(values)
-        if why:
+        v = np.asarray(values, float)
+        vals = v.tolist()
+        # NaN compares false, so this is "finite and in range" (the reason only on failure)
+        if len(vals) != len(_LO_F):
+            raise ValueError(f"a measurement has {len(_LO_F)} values (av, ff, qoc, toc, pocc, "
+                             f"pccb), got {len(vals)}")
+        if not all(lo <= x <= hi for lo, x, hi in zip(_LO_F, vals, _HI_F, strict=True)):
             self.count.rejected += 1
             # the bad sample leaves a hole: the next good one starts a fresh delay line
             self._restart_lines()
-            return self._not_ready(sample, n, f"rejected: {why}")
-        v = np.asarray(values, float)
+            return self._not_ready(sample, n, f"rejected: {implausible(values)}")
         u, y = v[: len(INPUTS)], v[len(INPUTS):]
-        fuel = None if self.fuel is None else self.fuel.push(v[0], v[1])
+        fuel = None if self.fuel is None else self.fuel.push(vals[0], vals[1])
         yhat, ready = self.bank.push(u, y)
         self.count.processed += 1
         if not ready:
             self.detector.push(False, False)
             return _with_fuel(self._not_ready(sample, n, reason or "filling"), fuel)
         r = y - yhat
-        alarm = self.band.alarms(r)
-        detected = self.detector.push(bool(alarm.any()), True)
+        rl = r.tolist()
+        lo, hi = self._limits()
+        if self.band.upper_only:
+            al = [x > h for x, h in zip(rl, hi, strict=True)]
+        else:
+            al = [x < a or x > b for a, x, b in zip(lo, rl, hi, strict=True)]
+        alarm, any_alarm = np.array(al), any(al)
         if self.sequential is None:
+            detected = self.detector.push(any_alarm, True)
             stat = float(np.max(np.abs(r - self.band.mu) / self.band.sigma))
             step = ResidualStep(sample, r, alarm, detected, True, reason, stat, self.band.beta)
-        else:
+        else:  # the band rule's window is not used by this decision
             if self._fuel_to_detector:
-                s = self.sequential.push(np.append(r, fuel.residual), fuel.ready)
+                rl.append(fuel.residual)
+                s = self.sequential.push(rl, fuel.ready)
             else:
-                s = self.sequential.push(r, True)
+                s = self.sequential.push(rl, True)
             step = ResidualStep(sample, r, alarm, s.detected, True, reason, s.statistic,
                                 self.sequential.threshold)
-        self.count.alarms += int(alarm.any())
-        self.count.detections += int(step.detected)
+        self.count.alarms += any_alarm
+        self.count.detections += step.detected
         return _with_fuel(step, fuel)
+
+    def _limits(self) -> tuple[list[float], list[float]]:
+        """The band's lower and upper limits as floats (recomputed when the band changes)."""
+        if self._band_of_limits is not self.band:
+            self._band_of_limits = self.band
+            self._lims = (self.band.lower.tolist(), self.band.upper.tolist())
+        return self._lims
 
     def _not_ready(self, sample: int, n: int, reason: str) -> ResidualStep:
         restarted = False

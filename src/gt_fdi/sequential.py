@@ -39,6 +39,8 @@ same order and give bit-identical statistics and identical decisions (tested sam
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from itertools import accumulate
 from typing import Any
@@ -367,16 +369,30 @@ class DetectorStep:
 
 
 class SequentialDetector:
-    """Streaming detector: :meth:`push` one residual vector with its readiness."""
+    """Streaming detector: :meth:`push` one residual vector with its readiness.
+
+    The per-sample arithmetic runs on Python floats (a handful of channels: scalar loops are
+    several times cheaper than small numpy operations), with the same operations in the same
+    order as the batch form, so statistics stay bit-identical to :func:`detect_run`.
+    """
 
     def __init__(self, whitening: Whitening, config: DetectorConfig, threshold: float) -> None:
         self.whitening, self.config = whitening, config
         self.threshold = float(threshold)
         self.latch = Latch(config)
         m, p = whitening.width, whitening.order
-        self._hist = np.zeros((m, p))
-        self._m = m
+        self._m, self._p = m, p
         self._scale = config.scales(m)
+        w = whitening
+        self._mu, self._sigma = w.mu.tolist(), w.sigma.tolist()
+        self._innov = w.innov.tolist()
+        self._ar = [w.ar[:, j].tolist() for j in range(p)]  # _ar[j][i] multiplies e_i(k-1-j)
+        # rows of W as (W[i, 0], [(j, W[i, j]) for j >= 1 with W[i, j] != 0]): an exact zero
+        # term adds nothing (x is finite), so the lower-triangular W costs half the products
+        self._rows = [(row[0], [(j, x) for j, x in enumerate(row) if j and x != 0.0])
+                      for row in w.W.tolist()]
+        self._sc = self._scale.tolist()
+        self._chan = range(m)
         self.restarts = 0  #: resets caused by a not-ready sample (after being ready)
         self.reset()
         self._was_ready = False
@@ -385,8 +401,10 @@ class SequentialDetector:
         """Statistic to zero, latch cleared, AR history empty."""
         self.latch.reset()
         self._filled = 0
-        self._g = np.zeros((2, self._m))
-        self._z = np.zeros(self._m)
+        self._hist: list[list[float]] = []  # _hist[j] = e(k - 1 - j), newest first
+        self._gp = [0.0] * self._m
+        self._gm = [0.0] * self._m
+        self._z = [0.0] * self._m
 
     @property
     def width(self) -> int:
@@ -396,45 +414,74 @@ class SequentialDetector:
     def set_threshold(self, h: float) -> None:
         self.threshold = float(h)
 
-    def push(self, residual: np.ndarray, ready: bool = True) -> DetectorStep:
-        r = np.asarray(residual, float).reshape(-1)
-        if r.size != self._m:
-            raise ValueError(f"detector expects {self._m} residuals, got {r.size}")
-        if not ready or not np.all(np.isfinite(r)):
+    def push(self, residual: Sequence[float] | np.ndarray, ready: bool = True) -> DetectorStep:
+        r = (residual if type(residual) is list
+             else np.asarray(residual, float).reshape(-1).tolist())
+        if len(r) != self._m:
+            raise ValueError(f"detector expects {self._m} residuals, got {len(r)}")
+        if not ready or not all(map(math.isfinite, r)):
             restarted = self._was_ready
             if restarted:
                 self.restarts += 1
             self._was_ready = False
             self.reset()
-            return DetectorStep(float("nan"), False, restarted)
+            return DetectorStep(math.nan, False, restarted)
         self._was_ready = True
-        w = self.whitening
-        e = (r - w.mu) / w.sigma
-        p = w.order
-        if self._filled < p:
-            self._shift(e)
+        mu, sd = self._mu, self._sigma
+        e = [(r[i] - mu[i]) / sd[i] for i in self._chan]
+        hist = self._hist
+        if self._filled < self._p:
+            hist.insert(0, e)
             self._filled += 1
-            return DetectorStep(float("nan"), False, False)
-        v = w.step(e, self._hist)
-        if p:
-            self._shift(e)
+            return DetectorStep(math.nan, False, False)
+        v = self._whiten(e)
+        if self._p:
+            hist.insert(0, e)
+            hist.pop()
         stat = self._update(v)
         return DetectorStep(stat, self.latch.push(stat, self.threshold), False)
 
-    def _shift(self, e: np.ndarray) -> None:
-        if self._hist.shape[1]:
-            self._hist[:, 1:] = self._hist[:, :-1]
-            self._hist[:, 0] = e
+    def _whiten(self, e: list[float]) -> list[float]:
+        """:meth:`Whitening.step` on floats: the same operations in the same order."""
+        x = []
+        for i in self._chan:
+            acc = e[i]
+            for a, h in zip(self._ar, self._hist, strict=False):
+                acc = acc - a[i] * h[i]
+            x.append(acc / self._innov[i])
+        v = []
+        for w0, rest in self._rows:
+            s = w0 * x[0]
+            for j, w in rest:
+                s = s + w * x[j]
+            v.append(s)
+        return v
 
-    def _update(self, v: np.ndarray) -> float:
+    def _update(self, v: list[float]) -> float:
         c = self.config
-        v = np.clip(v, -c.clip, c.clip)
+        lo, hi = -c.clip, c.clip
+        v = [lo if x < lo else hi if x > hi else x for x in v]
         if c.family == "chi2":
-            return float(_sq_sum(v))
+            return _sq_sum_floats(v)
         if c.family == "cusum":
-            g = self._g
-            g[0] = np.maximum(0.0, g[0] + (v - c.drift))
-            g[1] = np.maximum(0.0, g[1] + ((-v) - c.drift))
-            return float((g / self._scale).max())
-        self._z = (1.0 - c.lam) * self._z + c.lam * v
-        return float(_sq_sum(self._z) * ((2.0 - c.lam) / c.lam))
+            d, gp, gm, sc = c.drift, self._gp, self._gm, self._sc
+            stat = -math.inf
+            for i, x in enumerate(v):
+                a = gp[i] + (x - d)
+                b = gm[i] + ((-x) - d)
+                gp[i] = a = a if a > 0.0 else 0.0
+                gm[i] = b = b if b > 0.0 else 0.0
+                stat = max(stat, a / sc[i], b / sc[i])
+            return stat
+        a, b, z = 1.0 - c.lam, c.lam, self._z
+        for i, x in enumerate(v):
+            z[i] = a * z[i] + b * x
+        return _sq_sum_floats(z) * ((2.0 - c.lam) / c.lam)
+
+
+def _sq_sum_floats(z: list[float]) -> float:
+    """:func:`_sq_sum` of one vector of floats (same order)."""
+    s = z[0] * z[0]
+    for x in z[1:]:
+        s = s + x * x
+    return s

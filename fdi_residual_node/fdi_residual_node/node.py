@@ -134,6 +134,12 @@ class FdiResidualNode(ManagedFdiNode):
         seq = self.scheme.sequential is not None
         self.det_name = self.scheme.detector
         self.budget = float(self.scheme.budget) if seq else float("nan")
+        # the fields that change only with a parameter, set once; rclpy serialises a message
+        # when it is published, so one message object is refilled per sample
+        self._msg = Residuals(lower=self.lower, upper=self.upper, beta=self.beta,
+                             mode=self.scheme.mode, ff_lower=self.ff_band[0],
+                             ff_upper=self.ff_band[1], detector=self.det_name,
+                             false_alarms_per_day=self.budget)
 
     def _on_measurement(self, m: GasTurbineMeasurement, info) -> None:
         t = now_ns()
@@ -147,15 +153,12 @@ class FdiResidualNode(ManagedFdiNode):
             self.diag.problem(f"sample {m.sample}: {step.reason}")
         if step.restarted:
             self.recent_restarts += 1
-        out = Residuals(sample=m.sample, residual=step.residual.tolist(), lower=self.lower,
-                        upper=self.upper, alarm=step.alarm.tolist(),
-                        fault_detected=step.detected, ready=step.ready, beta=self.beta,
-                        mode=self.scheme.mode, ff_residual=step.ff_residual,
-                        ff_lower=self.ff_band[0], ff_upper=self.ff_band[1],
-                        ff_alarm=step.ff_alarm, ff_ready=step.ff_ready,
-                        statistic=step.statistic, threshold=step.threshold,
-                        detector=self.det_name, false_alarms_per_day=self.budget)
-        out.header = m.header
+        out = self._msg
+        out.header, out.sample = m.header, m.sample
+        out.residual, out.alarm = step.residual.tolist(), step.alarm.tolist()
+        out.fault_detected, out.ready = step.detected, step.ready
+        out.ff_residual, out.ff_alarm, out.ff_ready = step.ff_residual, step.ff_alarm, step.ff_ready
+        out.statistic, out.threshold = step.statistic, step.threshold
         self.pub.publish(out)
         self.ingest.done(now_ns())
 

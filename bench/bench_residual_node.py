@@ -6,7 +6,9 @@ run; for the classifier, its residuals from the shipped scheme): the relay recei
 and publishes one filled with constants (the ROS floor of one message in, one out); the node
 does the real work (fused bank, band, detector; symptoms, classifier, vote). Cost per message =
 wall time of the whole exchange / messages, median over repeats, alternating the two so load
-drifts hit both. Sustainable rate = 1 / cost: the most messages per second one node keeps up
+drifts hit both; beside it the CPU time of the process over the same exchange (all its threads,
+the middleware's included), which time spent waiting for a core on a shared machine does not
+inflate. Sustainable rate = 1 / cost: the most messages per second one node keeps up
 with when it has a core to itself (with the publisher and the sink in the same process, so a
 lower bound of what the node alone does).
 
@@ -51,7 +53,8 @@ NODES = {
 }
 
 
-def one_pass(kind: str, node: str, msgs: list, ns: str) -> float:
+def one_pass(kind: str, node: str, msgs: list, ns: str) -> tuple[float, float]:
+    """(wall, process CPU) seconds per message of one pass."""
     ctx = rclpy.Context()
     rclpy.init(context=ctx, args=[])
     ex = SingleThreadedExecutor(context=ctx)
@@ -67,7 +70,7 @@ def one_pass(kind: str, node: str, msgs: list, ns: str) -> float:
             ex.add_node(n)
         while pub.get_subscription_count() < 1 or dut.count_subscribers(out_topic) < 1:
             ex.spin_once(timeout_sec=0.05)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for i, m in enumerate(msgs):
             pub.publish(m)
             if i % 20 == 19:  # keep the queues short: spin while publishing
@@ -75,7 +78,8 @@ def one_pass(kind: str, node: str, msgs: list, ns: str) -> float:
                     ex.spin_once(timeout_sec=0.01)
         while len(got) < len(msgs):
             ex.spin_once(timeout_sec=0.01)
-        return (time.perf_counter() - t0) / len(msgs)
+        return ((time.perf_counter() - t0) / len(msgs),
+                (time.process_time() - c0) / len(msgs))
     finally:
         ex.shutdown()
         rclpy.try_shutdown(context=ctx)
@@ -108,20 +112,28 @@ def main() -> None:
     for node in nodes:
         msgs = inputs[node]
         times = {"relay": [], node: []}
+        cpu = {"relay": [], node: []}
         for r in range(a.repeats):
             for kind in ("relay", node) if r % 2 == 0 else (node, "relay"):
-                times[kind].append(one_pass(kind, node, msgs, f"/bench{r}{kind}"))
+                wall, c = one_pass(kind, node, msgs, f"/bench{r}{kind}")
+                times[kind].append(wall)
+                cpu[kind].append(c)
         med = {k: statistics.median(v) * 1e6 for k, v in times.items()}
+        mcpu = {k: statistics.median(v) * 1e6 for k, v in cpu.items()}
         print(f"fdi_{node}_node: messages per pass {len(msgs)}, repeats {a.repeats} (median)")
         print(f"  bare relay node       {med['relay']:8.1f} us/message")
         print(f"  fdi_{node}_node {' ' * (11 - len(node))}{med[node]:8.1f} us/message")
         print(f"  ratio node/relay      {med[node] / med['relay']:8.2f}"
               + ("   (target <= 1.5)" if node == "residual" else ""))
+        print(f"  CPU time              {mcpu[node]:8.1f} us/message (relay "
+              f"{mcpu['relay']:.1f}), ratio {mcpu[node] / mcpu['relay']:.2f}")
         print(f"  sustainable rate      {1e6 / med[node]:8.0f} messages/s "
               f"(= {1e6 / med[node] / 12.5:.0f}x real time; relay {1e6 / med['relay']:.0f}/s)")
         result["nodes"][node] = {"us_per_message": med[node], "relay_us_per_message":
                                  med["relay"], "ratio": med[node] / med["relay"],
-                                 "rate_hz": 1e6 / med[node]}
+                                 "rate_hz": 1e6 / med[node], "cpu_us_per_message": mcpu[node],
+                                 "relay_cpu_us_per_message": mcpu["relay"],
+                                 "cpu_ratio": mcpu[node] / mcpu["relay"]}
     if a.publish:
         from doc_blocks import publish  # noqa: PLC0415 - bench/ is on sys.path already
 

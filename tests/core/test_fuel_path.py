@@ -300,3 +300,22 @@ def test_beta_changes_the_fuel_band_and_a_scheme_without_the_file_has_no_channel
     (tmp_path / FUEL_PATH_FILE).write_text("{}")
     with pytest.raises(ModelFileError, match="fuel_path.json: not a gt_fdi.fuel_path file of version 1"):
         load_scheme(tmp_path)
+
+
+def test_the_visibility_figures_in_the_docs_are_those_of_the_committed_json():
+    root = SC.parents[1]
+    rows = json.loads((root / "bench" / "results" / "fuel_path_visibility.json")
+                      .read_text())["rows"]
+    text = " ".join((root / "docs" / "evaluation.md").read_text().split())
+    nom, small = rows["f4 nominal|moving"], rows["f4 small|moving"]
+    quiet = [rows[f"f{f} {s}|moving"]["fuel_rms_sigma"] for f in (1, 2, 3)
+             for s in ("nominal", "small")]
+    want = (f"is {nom['fuel_rms_sigma']:.2f} under nominal f4 with the valve moving (median of "
+            f"{nom['runs']} runs) against {nom['bank_rms_sigma']:.2f} on the bank's best channel "
+            f"({nom['bank_best_channel']}), {small['fuel_rms_sigma']:.2f} under small f4 "
+            f"against {small['bank_rms_sigma']:.2f}, and stays between {min(quiet):.2f} and "
+            f"{max(quiet):.2f} under f1–f3 (as fault-free: "
+            f"{rows['fault-free|moving']['fuel_rms_sigma']:.2f} over "
+            f"{rows['fault-free|moving']['runs']} runs); with valve and load both held it sees "
+            f"nothing ({rows['f4 nominal|valve+load constant']['fuel_rms_sigma']:.2f})")
+    assert want in text, want

@@ -45,6 +45,8 @@ __all__ = ["CANDIDATES", "SOURCES", "detector_inputs", "source_residuals", "scor
 CANDIDATES = (
     DetectorConfig("cusum", drift=0.5), DetectorConfig("cusum", drift=0.75),
     DetectorConfig("cusum", drift=1.0),
+    DetectorConfig("cusum", drift=0.75, var_allowance=2.0),
+    DetectorConfig("cusum", drift=0.75, var_allowance=4.0),
     DetectorConfig("mewma", lam=0.02), DetectorConfig("mewma", lam=0.05),
     DetectorConfig("mewma", lam=0.1),
     DetectorConfig("chi2"),
@@ -53,7 +55,8 @@ SOURCES = ("mlp", "oracle")
 
 
 def _name(c: DetectorConfig) -> str:
-    return {"cusum": f"cusum d={c.drift:g}", "mewma": f"mewma lam={c.lam:g}",
+    var = "" if c.var_allowance is None else f" + variance k={c.var_allowance:g}"
+    return {"cusum": f"cusum d={c.drift:g}{var}", "mewma": f"mewma lam={c.lam:g}",
             "chi2": "chi2"}[c.family]
 
 

@@ -38,6 +38,7 @@ from gt_fdi.sequential import (
     cusum_channels,
     detect_run,
     latch_run,
+    variance_channels,
 )
 
 __all__ = ["DETECTOR_FILE", "DETECTOR_FORMAT", "DEFAULT_BUDGET", "BUDGET_RANGE",
@@ -225,20 +226,30 @@ SCALE_QUANTILE = 0.9999
 def _with_scale(c: DetectorConfig, runs: Sequence[tuple[np.ndarray, np.ndarray]],
                 w: Whitening) -> DetectorConfig:
     """CUSUM: each channel's scale = the :data:`SCALE_QUANTILE` of its own fault-free
-    statistic, so that every channel reaches a threshold about equally often."""
-    if c.family != "cusum" or c.scale is not None:
+    statistic, so that every channel reaches a threshold about equally often (the variance
+    side's ``var_scale`` likewise, when it has one)."""
+    need_var = c.var_allowance is not None and c.var_scale is None
+    if c.family != "cusum" or (c.scale is not None and not need_var):
         return c
     from dataclasses import replace
 
-    G = []
+    G, Q = [], []
     for R, rd in runs:
         ok = np.asarray(rd, bool) & np.all(np.isfinite(R), axis=1)
         for a, b in _segments(ok):
             if b - a > w.order:
                 V = np.clip(w.whiten(R[a:b]), -c.clip, c.clip)
                 G.append(cusum_channels(V, c.drift))
-    q = np.quantile(np.concatenate(G), SCALE_QUANTILE, axis=0)
-    return replace(c, scale=tuple(float(x) for x in q))
+                if need_var:
+                    Q.append(variance_channels(V, c.var_allowance))
+    kw = {}
+    if c.scale is None:
+        kw["scale"] = tuple(float(x) for x in
+                            np.quantile(np.concatenate(G), SCALE_QUANTILE, axis=0))
+    if need_var:
+        kw["var_scale"] = tuple(float(x) for x in
+                                np.quantile(np.concatenate(Q), SCALE_QUANTILE, axis=0))
+    return replace(c, **kw)
 
 
 # ----------------------------------------------------------------------------- files

@@ -18,6 +18,10 @@ works in three stages, for a residual vector of any width m:
               (allowance d in whitened sigmas); statistic max over channels and sides of
               g / s_i, s_i the channel's scale (``scale``: its fault-free tail quantile, so
               that a channel with heavier tails does not set the threshold for all);
+              with ``var_allowance`` k also a variance CUSUM per channel,
+              q = max(0, q + v*v - k), divided by its own scale (``var_scale``), in the same
+              maximum: it sees a change of spread with no change of mean (the fuel-path
+              residual under actuator friction sticks and slips about zero);
    ``mewma``  multivariate EWMA z = (1 - lam) z + lam v, statistic z'z (2 - lam) / lam;
    ``chi2``   the memoryless Mahalanobis statistic v'v (for comparison).
 
@@ -68,6 +72,9 @@ class DetectorConfig:
         clip: whitened components are clipped to [-clip, clip] (robustness to spikes).
         scale: CUSUM only, per channel divisor of its two sides (fitted on fault-free data by
             :func:`gt_fdi.detector_model.fit_detector`; None = 1 for every channel).
+        var_allowance: CUSUM only, allowance k of the variance CUSUM on v*v (None: no
+            variance side; the clipped v*v is at most ``clip**2``).
+        var_scale: per channel divisor of the variance CUSUM (fitted like ``scale``).
     """
 
     family: str = "cusum"
@@ -78,6 +85,8 @@ class DetectorConfig:
     clear_samples: int = 125
     clip: float = 4.0
     scale: tuple[float, ...] | None = None
+    var_allowance: float | None = None
+    var_scale: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.family not in FAMILIES:
@@ -95,28 +104,38 @@ class DetectorConfig:
             raise ValueError(f"clear_samples must be >= 1, got {self.clear_samples}")
         if not self.clip > 0:
             raise ValueError(f"clip must be > 0, got {self.clip}")
-        if self.scale is not None and not all(np.isfinite(x) and x > 0 for x in self.scale):
-            raise ValueError(f"scale must be positive and finite, got {self.scale}")
+        for name in ("scale", "var_scale"):
+            v = getattr(self, name)
+            if v is not None and not all(np.isfinite(x) and x > 0 for x in v):
+                raise ValueError(f"{name} must be positive and finite, got {v}")
+        if self.var_allowance is not None:
+            if self.family != "cusum":
+                raise ValueError(f"var_allowance is for the cusum family, not {self.family!r}")
+            if not (np.isfinite(self.var_allowance) and self.var_allowance > 0):
+                raise ValueError(f"var_allowance must be > 0, got {self.var_allowance}")
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
-        d["scale"] = None if self.scale is None else list(self.scale)
+        for k in ("scale", "var_scale"):
+            d[k] = None if d[k] is None else list(d[k])
         return d
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> DetectorConfig:
         kw = {k: d[k] for k in cls.__dataclass_fields__ if k in d}
-        if kw.get("scale") is not None:
-            kw["scale"] = tuple(float(x) for x in kw["scale"])
+        for k in ("scale", "var_scale"):
+            if kw.get(k) is not None:
+                kw[k] = tuple(float(x) for x in kw[k])
         return cls(**kw)
 
-    def scales(self, m: int) -> np.ndarray:
-        """``(m,)`` CUSUM channel scales."""
-        if self.scale is None:
+    def scales(self, m: int, name: str = "scale") -> np.ndarray:
+        """``(m,)`` CUSUM channel scales (``name="var_scale"``: of the variance side)."""
+        sc = getattr(self, name)
+        if sc is None:
             return np.ones(m)
-        if len(self.scale) != m:
-            raise ValueError(f"scale has {len(self.scale)} entries for {m} channels")
-        return np.asarray(self.scale, float)
+        if len(sc) != m:
+            raise ValueError(f"{name} has {len(sc)} entries for {m} channels")
+        return np.asarray(sc, float)
 
 
 # ----------------------------------------------------------------------------- whitening
@@ -256,6 +275,16 @@ def cusum_channels(V: np.ndarray, drift: float) -> np.ndarray:
     return out
 
 
+def variance_channels(V: np.ndarray, k: float) -> np.ndarray:
+    """``(n, m)``: per channel the variance CUSUM max(0, q + v*v - k) from a zero state."""
+    n, m = V.shape
+    out = np.zeros((n, m))
+    for i, x in enumerate((V * V - k).T):
+        out[:, i] = np.fromiter(accumulate(x.tolist(), _lindley, initial=0.0), float,
+                                n + 1)[1:]
+    return out
+
+
 def statistic_run(V: np.ndarray, config: DetectorConfig) -> np.ndarray:
     """Statistic of one segment of whitened vectors ``(n, m)``, from a zero state."""
     V = np.clip(np.asarray(V, float), -config.clip, config.clip)
@@ -270,6 +299,11 @@ def statistic_run(V: np.ndarray, config: DetectorConfig) -> np.ndarray:
         out = np.zeros(n)
         for i in range(V.shape[1]):
             out = np.maximum(out, G[:, i] / sc[i])
+        if config.var_allowance is not None:
+            Q = variance_channels(V, config.var_allowance)
+            vs = config.scales(V.shape[1], "var_scale")
+            for i in range(V.shape[1]):
+                out = np.maximum(out, Q[:, i] / vs[i])
         return out
     a, b = 1.0 - config.lam, config.lam
     Z = np.empty_like(V)
@@ -392,6 +426,8 @@ class SequentialDetector:
         self._rows = [(row[0], [(j, x) for j, x in enumerate(row) if j and x != 0.0])
                       for row in w.W.tolist()]
         self._sc = self._scale.tolist()
+        self._vk = config.var_allowance
+        self._vsc = config.scales(m, "var_scale").tolist()
         self._chan = range(m)
         self.restarts = 0  #: resets caused by a not-ready sample (after being ready)
         self.reset()
@@ -404,6 +440,7 @@ class SequentialDetector:
         self._hist: list[list[float]] = []  # _hist[j] = e(k - 1 - j), newest first
         self._gp = [0.0] * self._m
         self._gm = [0.0] * self._m
+        self._gv = [0.0] * self._m
         self._z = [0.0] * self._m
 
     @property
@@ -472,6 +509,12 @@ class SequentialDetector:
                 gp[i] = a = a if a > 0.0 else 0.0
                 gm[i] = b = b if b > 0.0 else 0.0
                 stat = max(stat, a / sc[i], b / sc[i])
+            if self._vk is not None:
+                k, gv, vs = self._vk, self._gv, self._vsc
+                for i, x in enumerate(v):
+                    q = gv[i] + (x * x - k)
+                    gv[i] = q = q if q > 0.0 else 0.0
+                    stat = max(stat, q / vs[i])
             return stat
         a, b, z = 1.0 - c.lam, c.lam, self._z
         for i, x in enumerate(v):

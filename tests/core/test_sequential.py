@@ -113,6 +113,50 @@ def test_cusum_detects_a_bias_sooner_than_the_memoryless_statistic_at_equal_budg
     assert first["cusum"] < first["chi2"] and np.isfinite(first["cusum"])
 
 
+def test_variance_side_batch_equals_streaming_and_round_trips():
+    R = _ar_noise(3000, 5, 11)
+    w = Whitening.fit([R[:1500]], order=2)
+    R = R.copy()
+    R[1800:, 4] += np.random.default_rng(1).standard_normal(1200) * 30.0  # spread, no mean
+    ready = np.ones(len(R), bool)
+    ready[1000:1004] = False
+    R[2200, 1] = np.nan
+    cfg = DetectorConfig("cusum", clear_samples=40, var_allowance=2.0,
+                         var_scale=(1.0, 2.0, 3.0, 4.0, 5.0))
+    stream = SequentialDetector(w, cfg, threshold=8.0)
+    out = [stream.push(r, bool(rd)) for r, rd in zip(R, ready, strict=True)]
+    batch = detect_run(R, ready, w, cfg, 8.0)
+    np.testing.assert_array_equal([o.statistic for o in out], batch["statistic"])
+    np.testing.assert_array_equal([o.detected for o in out], batch["detected"])
+    assert DetectorConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
+    plain = detect_run(R, ready, w, DetectorConfig("cusum", clear_samples=40), 8.0)
+    assert np.all(batch["statistic"][7:1000] >= plain["statistic"][7:1000])
+    with pytest.raises(ValueError, match="var_allowance is for the cusum family"):
+        DetectorConfig("mewma", var_allowance=2.0)
+    with pytest.raises(ValueError, match="var_allowance must be > 0"):
+        DetectorConfig("cusum", var_allowance=0.0)
+
+
+def test_variance_side_sees_a_spread_change_the_mean_cusum_misses_at_equal_budget():
+    R = _ar_noise(200000, 4, 12)
+    hours = len(R) * 0.08 / 3600
+    ready = np.ones(len(R), bool)
+    cfgs = {"mean": DetectorConfig("cusum"),
+            "var": DetectorConfig("cusum", var_allowance=2.0)}
+    models = {k: fit_detector([(R, ready)], hours, configs={"cusum": c}) for k, c in cfgs.items()}
+    assert models["var"].config().var_scale is not None  # fitted like the mean side's scale
+    F = _ar_noise(3000, 4, 13)
+    # zero-mean stick-slip on one channel: alternating +-3 sigma of its innovations
+    F[1000:, 3] += 3.0 * 4 * np.where(np.arange(2000) % 2 == 0, 1.0, -1.0)
+    first = {}
+    for k, model in models.items():
+        det = model.run(F, np.ones(len(F), bool), budget=24.0)["detected"]
+        assert not det[:1000].any()
+        hits = np.flatnonzero(det)
+        first[k] = int(hits[0]) if len(hits) else np.inf
+    assert first["var"] < min(first["mean"], 1100)
+
+
 def test_the_threshold_meets_the_budget_on_fresh_fault_free_data():
     # calibrated on 11 h of synthetic residuals, checked on 11 h of other ones
     n = 500_000

@@ -1,4 +1,4 @@
-"""docs/evaluation.md's account of why the bank's detector confirms later than the oracle
+"""docs/detector_figures.md's account of why the bank's detector confirms later than the oracle
 reference is the text the committed bench/results/detection_delay.json gives."""
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ def paragraph(d: dict) -> str:
 def test_the_docs_give_the_committed_figures():
     root = project_root()
     d = json.loads((root / "bench" / "results" / "detection_delay.json").read_text())
-    text = " ".join((root / "docs" / "evaluation.md").read_text().split())
+    text = " ".join((root / "docs" / "detector_figures.md").read_text().split())
     want = paragraph(d)
     assert want in text, textwrap.fill(want, 96)
     # "every other fault as fast or faster", as the paragraph says

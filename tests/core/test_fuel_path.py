@@ -306,7 +306,7 @@ def test_the_visibility_figures_in_the_docs_are_those_of_the_committed_json():
     root = SC.parents[1]
     rows = json.loads((root / "bench" / "results" / "fuel_path_visibility.json")
                       .read_text())["rows"]
-    text = " ".join((root / "docs" / "evaluation.md").read_text().split())
+    text = " ".join((root / "docs" / "detector_figures.md").read_text().split())
     nom, small = rows["f4 nominal|moving"], rows["f4 small|moving"]
     quiet = [rows[f"f{f} {s}|moving"]["fuel_rms_sigma"] for f in (1, 2, 3)
              for s in ("nominal", "small")]

@@ -154,10 +154,10 @@ class ResidualGenerator:
         n = len(OUTPUTS)
         v = np.asarray(values, float)
         vals = v.tolist()
-        # NaN compares false, so this is "finite and in range" (the reason only on failure)
         if len(vals) != len(_LO_F):
             raise ValueError(f"a measurement has {len(_LO_F)} values (av, ff, qoc, toc, pocc, "
                              f"pccb), got {len(vals)}")
+        # NaN compares false, so this is "finite and in range" (the reason only on failure)
         if not all(lo <= x <= hi for lo, x, hi in zip(_LO_F, vals, _HI_F, strict=True)):
             self.count.rejected += 1
             # the bad sample leaves a hole: the next good one starts a fresh delay line

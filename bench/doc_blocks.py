@@ -22,13 +22,11 @@ def _mb(kb: float | None) -> str:
 
 def node_rate_block(r: dict) -> str:
     """Sustainable rate of each FDI node from ``bench_residual_node.py --json``."""
-    rows = ["| node | cost per message | bare relay | ratio | CPU per message (relay) | CPU ratio "
-            "| sustainable rate |", "|---|---|---|---|---|---|---|"]
+    rows = ["| node | cost per message | bare relay | ratio | sustainable rate |",
+            "|---|---|---|---|---|"]
     for node, v in r["nodes"].items():
-        cpu = (f"{v['cpu_us_per_message']:.0f} µs ({v['relay_cpu_us_per_message']:.0f} µs) | "
-               f"{v['cpu_ratio']:.2f}" if "cpu_ratio" in v else "- | -")
         rows.append(f"| fdi_{node}_node | {v['us_per_message']:.0f} µs | "
-                    f"{v['relay_us_per_message']:.0f} µs | {v['ratio']:.2f} | {cpu} | "
+                    f"{v['relay_us_per_message']:.0f} µs | {v['ratio']:.2f} | "
                     f"{v['rate_hz']:.0f} messages/s ({v['rate_hz'] / 12.5:.0f}× real time) |")
     return "\n".join([
         f"Measured by `{_command(r)}` ({r['messages']} messages per pass, median of "

@@ -210,9 +210,12 @@ class BatchedSequential:
         m, p = whitening.width, whitening.order
         self.width, self._p = m, p
         self._scale = config.scales(m)
+        self._vk = config.var_allowance
+        self._vscale = config.scales(m, "var_scale")
         self._hist = np.zeros((n, m, p))
         self._filled = np.zeros(n, np.int64)
         self._g = np.zeros((n, 2, m))
+        self._gv = np.zeros((n, m))
         self._z = np.zeros((n, m))
         self._latched = np.zeros(n, bool)
         self._below = np.zeros(n, np.int64)
@@ -228,6 +231,7 @@ class BatchedSequential:
         self._below[mask] = 0
         self._filled[mask] = 0
         self._g[mask] = 0.0
+        self._gv[mask] = 0.0
         self._z[mask] = 0.0
 
     def push(self, mask: np.ndarray, R: np.ndarray, ready: np.ndarray
@@ -281,7 +285,12 @@ class BatchedSequential:
             g[:, 0] = np.maximum(0.0, g[:, 0] + (v - c.drift))
             g[:, 1] = np.maximum(0.0, g[:, 1] + ((-v) - c.drift))
             self._g[ir] = g
-            return (g / self._scale).max(axis=(1, 2))
+            stat = (g / self._scale).max(axis=(1, 2))
+            if self._vk is not None:  # variance side: q = max(0, q + (v*v - k))
+                q = np.maximum(0.0, self._gv[ir] + (v * v - self._vk))
+                self._gv[ir] = q
+                stat = np.maximum(stat, (q / self._vscale).max(axis=1))
+            return stat
         z = (1.0 - c.lam) * self._z[ir] + c.lam * v
         self._z[ir] = z
         return _sq_sum(z) * ((2.0 - c.lam) / c.lam)

@@ -29,7 +29,7 @@ FIELDS = ("fault", "confidence", "size", "size_sd", "distance", "detected")
 def streams() -> dict[str, np.ndarray]:
     """Residuals, detection and readiness of five short runs: fault-free and f1..f4 at
     twice their nominal size from sample 150 (a short ramp), through the shipped scheme."""
-    scheme = load_scheme()
+    scheme = load_scheme(detector="sequential")
     base = load_scenario(builtin_dir() / "f1_nominal.toml")
     R, D, rd = [], [], []
     for code in range(5):
@@ -59,7 +59,7 @@ def fleet_inputs(streams, n: int, seed: int = 0) -> dict[str, np.ndarray]:
     """``n`` turbines, each one of the five runs started at its own offset: arrays
     ``(T, n, ...)`` of sample, residual, detected, ready and pushed (all True)."""
     rng = np.random.default_rng(seed)
-    src = np.arange(n) % 5
+    src = (np.arange(n) + 1) % 5  # turbine 0: f1; 4, 9, ...: fault-free
     off = rng.integers(0, 60, n)
     T = N_SAMPLES - 60
     t = np.arange(T)[:, None] + off[None, :]
@@ -266,7 +266,7 @@ def test_fed_by_the_reference_monitors_steps_it_gives_its_decisions(kind):
     im = load_isolator_model(None, kind)
     values = site_runs(3, 700)
     k, v, p = mishaps(values, turbine=1)
-    ref = ReferenceFleetMonitor(load_scheme(), im, ["a", "b", "c"])
+    ref = ReferenceFleetMonitor(load_scheme(detector="sequential"), im, ["a", "b", "c"])
     iso = BatchedIsolator(im, 3)
     named = 0
     for t in range(k.shape[0]):
@@ -277,3 +277,58 @@ def test_fed_by_the_reference_monitors_steps_it_gives_its_decisions(kind):
         assert got.labels == want.labels and got.size_units == want.size_units
         named += int(np.isin(got.fault, (1, 2, 3, 4)).sum())
     assert named > 0
+
+
+def test_episode_arrays_equal_episode_state_on_random_evidence(direction):
+    """The vectorised episode recursion against EpisodeState itself: a short window (the
+    ring buffers wrap), drop-outs shorter and longer than the release, resets, NaN
+    projections, slots given back and reused by other turbines."""
+    from gt_fdi.fleet.episodes import EpisodeArrays
+    from gt_fdi.isolate.episode import EpisodeState
+
+    model, _ = direction
+    cfg = EpisodeConfig(window=6, commit=0.55, release=4)
+    n, T, C = 30, 400, len(model.faults)
+    rng = np.random.default_rng(7)
+    arr = EpisodeArrays(cfg, model, 3, n)
+    singles = [EpisodeState(cfg, model, 3) for _ in range(n)]
+    lead = rng.integers(0, C, n)
+    n_valid = np.zeros(n, np.int64)
+    named = 0
+    for t in range(T):
+        reset = rng.random(n) < 0.01
+        arr.clear(np.flatnonzero(reset))
+        for i in np.flatnonzero(reset):
+            singles[i].clear()
+        n_valid = np.where(reset, 0, n_valid) + 1
+        det = (rng.random(n) < 0.7) | (np.arange(n) < 5)
+        post = rng.dirichlet(np.ones(C) * 0.3, n)
+        post[np.arange(n), lead] += 2.0 * (rng.random(n) < 0.8)
+        post /= post.sum(axis=1, keepdims=True)
+        acc = rng.random(n) < 0.85
+        proj = rng.normal(2.0, 1.0, (n, C))
+        proj[rng.random((n, C)) < 0.05] = np.nan
+        rows = arr.evidence_rows(det, n_valid)
+        f, c, s, sd = arr.step(np.arange(n), det, n_valid, post, acc, proj[rows])
+        for i in range(n):
+            want = singles[i].step(bool(det[i]), int(n_valid[i]), post[i].copy(),
+                                   bool(acc[i]), proj[i].copy())
+            np.testing.assert_array_equal([f[i], c[i], s[i], sd[i]], want, err_msg=f"{t} {i}")
+            named += int(want[0] in model.faults)
+    assert named > 0 and arr.changes.sum() == sum(s.changes for s in singles) > n
+    assert arr.episodes.tolist() == [s.episodes for s in singles]
+    held = arr.slot >= 0  # ring buffers only for the turbines inside an episode
+    assert held.any() and not np.any(held & ~arr.active)
+    assert len(set(arr.slot[held].tolist())) == held.sum() <= arr._ev.shape[0] <= 2 * n
+
+
+def test_ring_buffers_only_for_turbines_in_episodes(streams, direction):
+    """A long window costs memory for the turbines inside an episode only."""
+    model, cfg = direction
+    x = fleet_inputs(streams, 50, seed=6)
+    x["detected"][:, 2:] = False  # only turbines 0 and 1 (f1 and f2 runs) detect
+    iso = BatchedIsolator(model, 50, replace(cfg, window=2000))
+    run_batched(iso, x)
+    ep = iso._episodes
+    assert ep._ev.shape[0] <= 8 and ep._ev.shape[1] == 2000
+    assert ep.active[:2].all() and not ep.active[2:].any()

@@ -12,11 +12,16 @@ Per pushed batch:
 * the symptom filters, then the class model (direction posterior, distance, acceptance,
   projections; or the MLP outputs decoded to the nearest code word) in one call for all
   turbines with a valid residual -- vectorised;
-* the decision recursion (:class:`~gt_fdi.isolate.episode.EpisodeState`, or the paper's
-  majority vote) runs as the single classes' own objects, one per turbine, but only for the
-  turbines that are detected or inside an episode; every other turbine publishes NONE without a
-  Python step. Outside an episode those objects hold no evidence, so skipping them changes
-  nothing they would compute.
+* the decision recursion: one decision per episode
+  (:class:`~gt_fdi.isolate.episode.EpisodeState`) in numpy over turbines
+  (:class:`gt_fdi.fleet.episodes.EpisodeArrays`); the paper's majority vote runs as the single
+  class's own vote object, one per turbine, but only for turbines that are detected or hold
+  votes -- every other turbine publishes NONE without a Python step (an empty vote has nothing
+  to forget, so skipping it changes nothing it would compute).
+
+Products over many rows may round differently from the single classes' one-row products, so
+the matrix products are one-row products stacked over the turbines: the answers are equal bit
+for bit, not only to rounding.
 
 Turbine ``i`` of :meth:`BatchedIsolator.push` sees exactly the residuals, flags and sample
 index the single isolator would get from the residual message of that turbine, and the
@@ -31,12 +36,13 @@ from scipy.special import expit
 
 from gt_fdi import FAULT_LABELS, UNKNOWN
 from gt_fdi.fleet.batch import BatchDecision, BatchStep
+from gt_fdi.fleet.episodes import EpisodeArrays
 from gt_fdi.fleet.isolator_model import IsolatorModel
 from gt_fdi.ingest import RESTART_BACK, OrderCounts
 from gt_fdi.isolate.classifier import FaultClassifier
 from gt_fdi.isolate.codes import decode
 from gt_fdi.isolate.direction import DirectionModel, direction_features
-from gt_fdi.isolate.episode import EpisodeConfig, EpisodeState
+from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.isolate.online import Decision, IsolatorConfig, _check, _distance_to, _Vote
 from gt_fdi.isolate.symptoms import SymptomConfig
 
@@ -167,12 +173,11 @@ class BatchedIsolator:
         self._s = np.zeros((self.n, k))
         self._ms = np.ones((self.n, k))
         self.n_valid = np.zeros(self.n, np.int64)  #: valid samples since the last reset
-        self.active = np.zeros(self.n, bool)  #: inside an episode (or a non-empty vote)
         if self.paper:
+            self._voting = np.zeros(self.n, bool)  # a non-empty vote
             self._votes = [_Vote(config.vote_window, config.release) for _ in range(self.n)]
         else:
-            self._states = [EpisodeState(config, self.model, self.warmup)
-                            for _ in range(self.n)]
+            self._episodes = EpisodeArrays(config, self.model, self.warmup, self.n)
 
     def reset(self, which: np.ndarray | None = None) -> None:
         """Filters in the fault-free state and no episode for the turbines in the mask
@@ -181,12 +186,17 @@ class BatchedIsolator:
         self._s[idx] = 0.0
         self._ms[idx] = 1.0
         self.n_valid[idx] = 0
-        for i in idx[self.active[idx]]:
-            if self.paper:
+        if self.paper:
+            for i in idx[self._voting[idx]]:
                 self._votes[i].clear()
-            else:
-                self._states[i].clear()
-        self.active[idx] = False
+            self._voting[idx] = False
+        else:
+            self._episodes.clear(idx)
+
+    @property
+    def active(self) -> np.ndarray:
+        """Turbines inside an episode (default) or with a non-empty vote (paper)."""
+        return (self._voting if self.paper else self._episodes.active).copy()
 
     def order_counts(self, i: int) -> OrderCounts:
         """Sample-order counts of turbine ``i`` (as ``Isolator.order.count``)."""
@@ -197,7 +207,7 @@ class BatchedIsolator:
         """Episodes started per turbine (default isolator; zeros for the paper preset)."""
         if self.paper:
             return np.zeros(self.n, np.int64)
-        return np.array([s.episodes for s in self._states], np.int64)
+        return self._episodes.episodes.copy()
 
     # ------------------------------------------------------------------ push
 
@@ -249,16 +259,24 @@ class BatchedIsolator:
 
     def _filter(self, g: np.ndarray, R: np.ndarray) -> np.ndarray:
         """The symptom filters of turbines ``g`` (as ``SymptomFilter.push``)."""
+        every = g.size == self.n  # the usual case: no gather/scatter
         z = (R - self.mu) / self.sigma
-        s = self._s[g]
+        s = self._s if every else self._s[g]
         s = s + self._a_s * (z - s)
-        self._s[g] = s
-        self.n_valid[g] += 1
+        if every:
+            self._s = s
+            self.n_valid += 1
+        else:
+            self._s[g] = s
+            self.n_valid[g] += 1
         if not self.symptom_config.energy:
             return s.copy()
-        ms = self._ms[g]
+        ms = self._ms if every else self._ms[g]
         ms = ms + self._a_e * (z * z - ms)
-        self._ms[g] = ms
+        if every:
+            self._ms = ms
+        else:
+            self._ms[g] = ms
         return np.concatenate([s, np.sqrt(np.maximum(ms, 0.0)) - 1.0], axis=1)
 
     def _direction(self, out: BatchDecision, g: np.ndarray, S: np.ndarray,
@@ -268,17 +286,12 @@ class BatchedIsolator:
         out.output[g] = ev.posterior
         out.distance[g] = ev.distance
         out.detected[g] = det
-        step = np.flatnonzero(det | self.active[g])  # outside an episode: NONE
-        if not step.size:
-            return
-        proj = _projection(model, S[step])
-        for j, p in zip(step, proj, strict=True):
-            i = g[j]
-            st = self._states[i]
-            f, c, sz, sd = st.step(bool(det[j]), int(self.n_valid[i]), ev.posterior[j].copy(),
-                                   bool(ev.accepted[j]), p)
-            self.active[i] = st.active
-            out.fault[i], out.confidence[i], out.size[i], out.size_sd[i] = f, c, sz, sd
+        ep = self._episodes
+        nv = self.n_valid[g]
+        rows = ep.evidence_rows(det, nv)
+        proj = _projection(model, S[rows]) if rows.any() else None
+        f, c, sz, sd = ep.step(g, det, nv, ev.posterior, ev.accepted, proj)
+        out.fault[g], out.confidence[g], out.size[g], out.size_sd[g] = f, c, sz, sd
 
     def _paper(self, out: BatchDecision, g: np.ndarray, S: np.ndarray,
                det: np.ndarray) -> None:
@@ -293,7 +306,7 @@ class BatchedIsolator:
         out.detected[g] = det
         warm = self.n_valid[g] <= self.warmup
         out.fault[g[det & warm]] = UNKNOWN
-        for j in np.flatnonzero((det & ~warm) | (~det & self.active[g])):
+        for j in np.flatnonzero((det & ~warm) | (~det & self._voting[g])):
             i = g[j]
             v = self._votes[i]
             if det[j]:
@@ -302,7 +315,7 @@ class BatchedIsolator:
                 out.distance[i] = _distance_to(f, Y[j], float(dist[j]), clf)
             else:
                 v.idle()
-            self.active[i] = len(v.votes) > 0
+            self._voting[i] = len(v.votes) > 0
 
 
 

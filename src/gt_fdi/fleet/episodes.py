@@ -47,6 +47,8 @@ class EpisodeArrays:
 
     def clear(self, idx: np.ndarray) -> None:
         """End the episodes of turbines ``idx`` (release, gap, restart)."""
+        if not idx.size:
+            return
         held = self.slot[idx]
         self._free.extend(int(s) for s in held[held >= 0])
         self.slot[idx] = -1
@@ -85,11 +87,12 @@ class EpisodeArrays:
         conf = np.zeros(m)
         size = np.full(m, np.nan)
         sd = np.full(m, np.nan)
-        quiet = ~detected
-        if quiet.any():
-            q = idx[quiet]
+        q = idx[~detected & self.active[idx]]  # outside an episode nothing to count or end
+        if q.size:
             self.undetected[q] += 1
-            self.clear(q[self.undetected[q] >= self.config.release])
+            end = q[self.undetected[q] >= self.config.release]
+            if end.size:
+                self.clear(end)
         if not detected.any():
             return fault, conf, size, sd
         d = idx[detected]

@@ -237,7 +237,9 @@ class BatchedIsolator:
         self.n_samples += admitted
         with np.errstate(invalid="ignore"):
             good = admitted & rd & np.all(np.isfinite(R), axis=1)
-        self.reset((admitted & restart) | (admitted & ~good))
+        fresh = admitted & (restart | ~good)
+        if fresh.any():
+            self.reset(fresh)
         out = self._blank(admitted)
         g = np.flatnonzero(good)
         if g.size:

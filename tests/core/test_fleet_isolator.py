@@ -46,7 +46,9 @@ def streams() -> dict[str, np.ndarray]:
 def direction():
     model, meta = load_direction_model(models_dir() / "isolator.json")
     chosen = meta["extra"]["episode"]["chosen"]
-    return model, EpisodeConfig(window=int(chosen["window"]), commit=float(chosen["commit"]))
+    assert chosen.get("min_samples") is not None  # naming before the window is full
+    return model, EpisodeConfig(window=int(chosen["window"]), commit=float(chosen["commit"]),
+                                min_samples=int(chosen["min_samples"]))
 
 
 @pytest.fixture(scope="module")
@@ -279,15 +281,16 @@ def test_fed_by_the_reference_monitors_steps_it_gives_its_decisions(kind):
     assert named > 0
 
 
-def test_episode_arrays_equal_episode_state_on_random_evidence(direction):
+@pytest.mark.parametrize("least", [None, 3])
+def test_episode_arrays_equal_episode_state_on_random_evidence(direction, least):
     """The vectorised episode recursion against EpisodeState itself: a short window (the
-    ring buffers wrap), drop-outs shorter and longer than the release, resets, NaN
-    projections, slots given back and reused by other turbines."""
+    ring buffers wrap), naming on a full or a part-filled window, drop-outs shorter and
+    longer than the release, resets, NaN projections, slots given back and reused."""
     from gt_fdi.fleet.episodes import EpisodeArrays
     from gt_fdi.isolate.episode import EpisodeState
 
     model, _ = direction
-    cfg = EpisodeConfig(window=6, commit=0.55, release=4)
+    cfg = EpisodeConfig(window=6, commit=0.55, release=4, min_samples=least)
     n, T, C = 30, 400, len(model.faults)
     rng = np.random.default_rng(7)
     arr = EpisodeArrays(cfg, model, 3, n)

@@ -124,7 +124,7 @@ class EpisodeArrays:
         r = np.arange(J.size)
         lead = score[r, best]
         unnamed = self.named[J] < 0
-        commit = unnamed & (n == self.W) & (lead >= self.config.commit)
+        commit = unnamed & (n >= self.config.commit_after) & (lead >= self.config.commit)
         self.named[J[commit]] = best[commit]
         self.changes[J[commit]] += 1
         k = self.named[J]

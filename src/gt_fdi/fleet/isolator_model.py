@@ -101,6 +101,9 @@ def load_isolator_model(model_dir: str | Path | None = None, isolator: str = "de
                              paper=IsolatorConfig(vote_window=vote_window, release=release))
     direction, meta = load_direction_model(path.with_name(ISOLATOR_FILE))
     chosen = meta.get("extra", {}).get("episode", {}).get("chosen", {})
-    ep = EpisodeConfig(window=window or int(chosen.get("window", 50)),
-                       commit=commit or float(chosen.get("commit", 0.9)), release=release)
+    window = window or int(chosen.get("window", 50))
+    least = chosen.get("min_samples")  # None: the full window
+    ep = EpisodeConfig(window=window, commit=commit or float(chosen.get("commit", 0.9)),
+                       release=release,
+                       min_samples=None if least is None else min(int(least), window))
     return IsolatorModel("default", direction=direction, episode=ep)

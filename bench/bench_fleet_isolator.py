@@ -8,7 +8,7 @@ turbine-sample, with the ratio loop / batched. Also the share of turbine-samples
 per-turbine Python step, and the isolator's memory per turbine (tracemalloc, after the timed
 samples).
 
-    ./gt run python bench/bench_fleet_isolator.py                      # N = 1000, both kinds
+    ./gt run python bench/bench_fleet_isolator.py   # N = 1000, both kinds, 1 % and 10 %
     ./gt run python bench/bench_fleet_isolator.py --n 100 1000 --json bench/results/x.json
 
 ``isolator_cost()`` is the function other benches call (bench/bench_fleet_core.py).
@@ -124,7 +124,7 @@ def isolator_cost(kind: str = "default", n: int = 1000, samples: int = 50,
             tl.append(_loop(model, x, n, WARMUP) / per * 1e6)
     out = {"kind": kind, "n": n, "samples_timed": samples, "rounds": rounds,
            "in_episode_fraction": in_episode,
-           "stepped_fraction": statistics.median(share),
+           "stepped_fraction": statistics.median(share),  # detected or inside an episode
            "batched_us_per_turbine_sample": statistics.median(tb),
            "bytes_per_turbine": isolator_memory(model, n, x)}
     if loop:
@@ -139,21 +139,22 @@ def main() -> int:
     ap.add_argument("--n", type=int, nargs="+", default=[1000])
     ap.add_argument("--kind", nargs="+", default=["default", "paper"])
     ap.add_argument("--samples", type=int, default=50, help="timed samples per round")
-    ap.add_argument("--in-episode", type=float, default=0.01)
+    ap.add_argument("--in-episode", type=float, nargs="+", default=[0.01, 0.1],
+                    help="fractions of turbines inside an episode")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--json", type=Path, help="write the figures to this file")
     a = ap.parse_args()
     rows = []
-    for kind in a.kind:
-        for n in a.n:
-            r = isolator_cost(kind, n, a.samples, a.in_episode, a.rounds)
-            rows.append(r)
-            print(f"{kind:7s} N={n:5d}: batched {r['batched_us_per_turbine_sample']:.2f} µs, "
-                  f"loop {r['loop_us_per_turbine_sample']:.2f} µs per turbine-sample "
-                  f"(x{r['ratio_loop_over_batched']:.1f}); stepped "
-                  f"{100 * r['stepped_fraction']:.1f} % of turbine-samples; "
-                  f"{r['bytes_per_turbine'] / 1024:.1f} KiB per turbine "
-                  f"(medians of {r['rounds']} rounds of {r['samples_timed']} samples)")
+    for kind, n, frac in ((k, n, f) for k in a.kind for n in a.n for f in a.in_episode):
+        r = isolator_cost(kind, n, a.samples, frac, a.rounds)
+        rows.append(r)
+        print(f"{kind:7s} N={n:5d}, {100 * frac:g} % in episodes: batched "
+              f"{r['batched_us_per_turbine_sample']:.2f} µs, "
+              f"loop {r['loop_us_per_turbine_sample']:.2f} µs per turbine-sample "
+              f"(x{r['ratio_loop_over_batched']:.1f}); detected or in an episode: "
+              f"{100 * r['stepped_fraction']:.1f} % of turbine-samples; "
+              f"{r['bytes_per_turbine'] / 1024:.1f} KiB per turbine "
+              f"(medians of {r['rounds']} rounds of {r['samples_timed']} samples)")
     if a.json:
         a.json.parent.mkdir(parents=True, exist_ok=True)
         a.json.write_text(json.dumps({"isolator_cost": rows}, indent=1) + "\n")

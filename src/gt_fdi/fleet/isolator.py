@@ -320,7 +320,6 @@ class BatchedIsolator:
             self._voting[i] = len(v.votes) > 0
 
 
-
 # The single isolators evaluate one row at a time; a matrix product over many rows may round
 # differently from a one-row product, so the products below are one-row products stacked over
 # the turbines (numpy runs the same one-row kernel per turbine): bit-equal to the single class.

@@ -137,9 +137,9 @@ class FdiResidualNode(ManagedFdiNode):
         # the fields that change only with a parameter, set once; rclpy serialises a message
         # when it is published, so one message object is refilled per sample
         self._msg = Residuals(lower=self.lower, upper=self.upper, beta=self.beta,
-                             mode=self.scheme.mode, ff_lower=self.ff_band[0],
-                             ff_upper=self.ff_band[1], detector=self.det_name,
-                             false_alarms_per_day=self.budget)
+                              mode=self.scheme.mode, ff_lower=self.ff_band[0],
+                              ff_upper=self.ff_band[1], detector=self.det_name,
+                              false_alarms_per_day=self.budget)
 
     def _on_measurement(self, m: GasTurbineMeasurement, info) -> None:
         t = now_ns()

@@ -298,7 +298,8 @@ def test_beta_changes_the_fuel_band_and_a_scheme_without_the_file_has_no_channel
     assert steps[-1].ready and not any(s.ff_ready or s.ff_alarm for s in steps)
     # a present but damaged file is an error naming it, not a silent absence
     (tmp_path / FUEL_PATH_FILE).write_text("{}")
-    with pytest.raises(ModelFileError, match="fuel_path.json: not a gt_fdi.fuel_path file of version 1"):
+    with pytest.raises(ModelFileError,
+                       match="fuel_path.json: not a gt_fdi.fuel_path file of version 1"):
         load_scheme(tmp_path)
 
 

@@ -12,11 +12,11 @@ def test_defaults_are_valid_and_described():
             assert p.description and p.validate(name, p.default) is None, name
 
 
-def test_site_and_fleet_checks():
+def test_site_and_fleet_checks(tmp_path):
     assert "not a site name" in FDI["site"].validate("site", "north/7")
     assert SIM["sites"].validate("sites", "north, south") is None
     assert site_list(" north, south,") == ["north", "south"]
-    assert "does not exist" in SIM["fleet"].validate("fleet", "/nonexistent/fleet.toml")
+    assert "does not exist" in SIM["fleet"].validate("fleet", str(tmp_path / "missing.toml"))
 
 
 def test_thresholds_and_isolator_settings_are_live():

@@ -54,7 +54,7 @@ def test_repeated_ids_rejected() -> None:
 
 
 def test_noise_across_the_single_simulators_chunk() -> None:
-    """The fleet draws noise block by block; the single Simulator in 4096-sample chunks."""
+    """Block-wise noise draws past 4096 samples equal one whole-run draw."""
     doc = {"name": "t", "seed": 9, "sites": [{"name": "a", "turbines": 1, "duration": 4400}]}
     t = fleet_from_dict(doc).turbines
     r = simulate(t[0].scenario)

@@ -22,25 +22,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from gt_fdi.fleet.spec import TurbineSpec
-from gt_fdi.plant import kernel as K
 from gt_fdi.plant.runner import MEASURED, PlantEnvelopeError, Simulator
 
 __all__ = ["FIELDS", "SiteSample", "FleetSimulator"]
 
 #: columns of ``SiteSample.values`` (the GasTurbineMeasurement order)
 FIELDS = MEASURED
-
-
-class _ExactNoise:
-    """Sensor noise drawn exactly as needed (the same rows as the chunked stream it replaces)."""
-
-    def __init__(self, rng: np.random.Generator | None) -> None:
-        self.rng = rng
-
-    def take(self, n: int) -> np.ndarray:
-        if self.rng is None:
-            return np.zeros((n, 2 * K.NCH))
-        return self.rng.standard_normal((n, 2 * K.NCH))
 
 
 @dataclass
@@ -82,8 +69,6 @@ class FleetSimulator:
                 self.errors[t.id] = exc
                 self.sims.append(None)
                 continue
-            if len(sim._noise.buf) == 0:  # nothing drawn yet: same stream, no 4096-row chunk
-                sim._noise = _ExactNoise(sim._noise.rng)
             self.sims.append(sim)
         self._values = np.full((0, n, len(FIELDS)), np.nan)
         self._fault = np.zeros((0, n), np.uint8)

@@ -51,7 +51,6 @@ UNITS = {
     "acc_e_in": "J", "acc_e_fuel": "J", "acc_e_out": "J", "acc_e_shaft": "J", "e_kin": "J",
     "pamb_true": "Pa", "tamb_true": "K", "wovb": "kg/s",
 }
-NOISE_CHUNK = 4096
 
 
 class PlantEnvelopeError(RuntimeError):
@@ -199,23 +198,16 @@ def steady_state(av: float, params: PlantParameters = DEFAULT, load: float | Non
 
 
 class _NoiseStream:
-    """Sequential standard-normal rows drawn in fixed chunks (block and step runs agree)."""
+    """Sequential standard-normal rows, drawn as they are needed: numpy's generator gives the
+    same rows however the draws are split, so block and step runs agree."""
 
     def __init__(self, rng: np.random.Generator | None) -> None:
-        self.rng, self.buf, self.pos = rng, np.zeros((0, 2 * K.NCH)), 0
+        self.rng = rng
 
     def take(self, n: int) -> np.ndarray:
         if self.rng is None:
             return np.zeros((n, 2 * K.NCH))
-        out = np.empty((n, 2 * K.NCH))
-        i = 0
-        while i < n:
-            if self.pos >= len(self.buf):
-                self.buf, self.pos = self.rng.standard_normal((NOISE_CHUNK, 2 * K.NCH)), 0
-            m = min(n - i, len(self.buf) - self.pos)
-            out[i:i + m] = self.buf[self.pos:self.pos + m]
-            i, self.pos = i + m, self.pos + m
-        return out
+        return self.rng.standard_normal((n, 2 * K.NCH))
 
 
 class Simulator:

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from gt_fdi.detect import DetectionRule
-from gt_fdi.ident.bank import _Layout
+from gt_fdi.ident.bank import BankLayout
 from gt_fdi.ident.predictor import NNARXPredictor, check_mode
 from gt_fdi.ident.regressors import regressor_layout
 from gt_fdi.ingest import RESTART_BACK
@@ -85,7 +85,7 @@ class MaskedBank:
 
     def __init__(self, predictors: Sequence[NNARXPredictor], n: int, mode: str) -> None:
         self.mode = check_mode(mode)
-        self._lay = lay = _Layout(predictors, None)
+        self._lay = lay = BankLayout(predictors, None)
         self.warmup = lay.warmup
         self.n_in, self.n_out = lay.n_in, lay.n_out
         self._hist = np.full((n, lay.n_in + lay.n_out, lay.L), np.nan)

@@ -38,7 +38,9 @@ from gt_fdi.ident.regressors import regressor_layout
 __all__ = ["PredictorBank", "BatchedPredictorBank"]
 
 
-class _Layout:
+class BankLayout:
+    """Shared layout of a fused bank: delay-line lengths, normalisation and weights of its
+    predictors (used by the single, batched and fleet banks)."""
     def __init__(self, predictors: Sequence[NNARXPredictor], warmup: int | None) -> None:
         if not predictors:
             raise ValueError("a bank needs at least one predictor")
@@ -102,7 +104,7 @@ class PredictorBank:
     def __init__(self, predictors: Sequence[NNARXPredictor], mode: str = "one_step", *,
                  warmup: int | None = None) -> None:
         self.mode = check_mode(mode)
-        self._lay = lay = _Layout(predictors, warmup)
+        self._lay = lay = BankLayout(predictors, warmup)
         self.names = lay.names
         self.warmup = lay.warmup
         self._hist = np.full((lay.n_in + lay.n_out, lay.L), np.nan)
@@ -159,7 +161,7 @@ class BatchedPredictorBank:
         if n_streams < 1:
             raise ValueError("n_streams must be >= 1")
         self.mode = check_mode(mode)
-        self._lay = lay = _Layout(predictors, warmup)
+        self._lay = lay = BankLayout(predictors, warmup)
         self.names = lay.names
         self.warmup = lay.warmup
         self.n_streams = n_streams

@@ -3,11 +3,13 @@
 rclpy's own signal handlers (installed by ``rclpy.init``) turn SIGINT and SIGTERM into a
 shutdown of the context, which ends the spin; the runner then destroys the nodes and exits 0.
 A node that cannot start prints one line, ``<executable>: refusing to start: <reason>``, and
-the process exits with status 2 (no traceback).
+the process exits with status 2 (no traceback). SIGUSR1 prints every thread's Python stack to
+stderr and the node goes on (to see where a process that does not stop is waiting).
 """
 
 from __future__ import annotations
 
+import faulthandler
 import signal
 import sys
 from collections.abc import Callable, Sequence
@@ -40,6 +42,8 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = 
     of stopping, and further signals are ignored while the nodes clean up (a recorder finishes
     its file).
     """
+    if hasattr(signal, "SIGUSR1"):
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args if args is not None else sys.argv)
     executor = SingleThreadedExecutor()
     nodes: list[Node] = []

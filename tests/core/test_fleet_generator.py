@@ -44,23 +44,27 @@ def _compare(scheme, k, v, p) -> dict[str, int]:
     for t in range(T):
         step = gen.push(k[t], v[t], p[t])
         assert step.sample.tolist() == k[t].tolist()
-        for i in range(n):
-            st = singles[i].push(int(k[t, i]), v[t, i, :6]) if p[t, i] else None
-            if st is None:
-                assert not step.valid[i]
-                assert step.reason[i] == (DROPPED_REASON if p[t, i] else ABSENT)
-                assert np.all(np.isnan(step.residual[i])) and not step.detected[i]
-                seen["dropped"] += bool(p[t, i])
-                continue
-            assert step.valid[i] and step.reason[i] == st.reason, (t, i)
-            for f in FLAGS:
-                assert np.array_equal(getattr(step, f)[i], getattr(st, f)), (t, i, f)
-            for f, atol in FLOATS.items():
-                _close(getattr(step, f)[i], getattr(st, f), atol)
-            seen["valid"] += 1
-            seen["detected"] += bool(st.detected)
-            seen["rejected"] += st.reason.startswith("rejected")
-            seen["restarted"] += bool(st.restarted)
+        steps = [singles[i].push(int(k[t, i]), v[t, i, :6]) if p[t, i] else None
+                 for i in range(n)]
+        ok = np.array([st is not None for st in steps])
+        for i in np.flatnonzero(~ok):
+            assert step.reason[i] == (DROPPED_REASON if p[t, i] else ABSENT), (t, i)
+        assert np.array_equal(step.valid, ok), t
+        assert np.all(np.isnan(step.residual[~ok])) and not step.detected[~ok].any(), t
+        seen["dropped"] += int((p[t] & ~ok).sum())
+        got = [st for st in steps if st is not None]
+        if not got:
+            continue
+        assert [step.reason[i] for i in np.flatnonzero(ok)] == [st.reason for st in got], t
+        for f in FLAGS:
+            assert np.array_equal(getattr(step, f)[ok],
+                                  np.array([getattr(st, f) for st in got])), (t, f)
+        for f, atol in FLOATS.items():
+            _close(getattr(step, f)[ok], [getattr(st, f) for st in got], atol)
+        seen["valid"] += len(got)
+        seen["detected"] += sum(bool(st.detected) for st in got)
+        seen["rejected"] += sum(st.reason.startswith("rejected") for st in got)
+        seen["restarted"] += sum(bool(st.restarted) for st in got)
     for i, s in enumerate(singles):
         got = {name: int(c[i]) for name, c in gen.counts.items()}
         assert got == {"processed": s.count.processed, "rejected": s.count.rejected,

@@ -30,15 +30,16 @@ def two_runs(tmp_path_factory):
     outs = []
     for i in range(2):
         d = tmp_path_factory.mktemp(f"rep{i}")
-        rc = main(["reproduce", "--quick", "--out", str(d / "REPORT.md"), "--json",
+        rc = main(["reproduce", "--tiny", "--out", str(d / "REPORT.md"), "--json",
                    str(d / "r.json"), "--quiet"])
         assert rc == 0
         outs.append(d)
     return outs, before
 
 
-#: two quick reproductions (training, calibration, every suite) on two shared cores
-TWO_RUNS = pytest.mark.timeout(1800)
+#: two tiny reproductions (training, calibration, every suite: the whole pipeline of a full
+#: or quick one, on fewer and shorter runs) on two shared cores
+TWO_RUNS = pytest.mark.timeout(900)
 
 
 @TWO_RUNS
@@ -69,7 +70,7 @@ def test_report_holds_every_table_the_paper_beside_and_the_suite(two_runs):
         assert title in text, title
     # every delay statistic says how many runs never confirmed
     assert text.count("(missed ") >= 20
-    # the quick models are not the shipped (full) ones: the check compares and says so
+    # the tiny models are not the shipped (full) ones: the check compares and says so
     assert "The retrained models differ from the shipped `models/`" in text
     # the paper's numbers are printed beside ours
     for _, delay, far, tdr in PAPER_TABLE4.values():
@@ -80,7 +81,7 @@ def test_report_holds_every_table_the_paper_beside_and_the_suite(two_runs):
     assert "sizes 0.33 × nominal" in text and "seeds 37" in text
     data = json.loads((a / "r.json").read_text())
     names = {r["scenario"] for r in data["suites"]["nominal"]["scenarios"]}
-    assert names == {p.stem for p in suite_paths("quick")["nominal"]}
+    assert names == {p.stem for p in suite_paths("tiny")["nominal"]}
     assert data["identical_to_shipped"] is False
     assert "residual_bank.json" in data["comparison"]["differences"]
     # calibration on validation runs only, and the rule chosen there
@@ -91,13 +92,25 @@ def test_report_holds_every_table_the_paper_beside_and_the_suite(two_runs):
     assert "3/5" in data["suites_by_rule"]
     # the summary the README quotes is written beside the report
     summ = json.loads((a / "report_summary.json").read_text())
-    assert summ["mlp"]["1/1"]["long"]["runs"] == 5
+    assert summ["mlp"]["1/1"]["long"]["runs"] == 2
     # figures were written beside the report and are referenced by it
     figs = sorted((a / "figures").glob("report_*.png"))
     assert len(figs) >= 8
     for f in figs:
         assert f"figures/{f.name}" in text
         assert f.stat().st_size < 150_000
+
+
+@pytest.mark.parametrize("level", ["quick", "full"])
+def test_every_suite_file_of_the_larger_levels_loads(level):
+    """The quick and full reproductions run the same pipeline as the tiny one above, on these
+    files: each one exists and is a valid scenario."""
+    from gt_fdi.scenario import load_scenario
+
+    suites = suite_paths(level)
+    assert len(suites["nominal"]) > 5 and suites["small"]
+    for path in suites["nominal"] + suites["small"]:
+        assert load_scenario(path).duration > 0, path
 
 
 def test_model_comparison_covers_weights_and_metadata(tmp_path):

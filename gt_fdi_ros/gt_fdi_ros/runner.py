@@ -4,12 +4,15 @@ rclpy's own signal handlers (installed by ``rclpy.init``) turn SIGINT and SIGTER
 shutdown of the context, which ends the spin; the runner then destroys the nodes and exits 0.
 A node that cannot start prints one line, ``<executable>: refusing to start: <reason>``, and
 the process exits with status 2 (no traceback). SIGUSR1 prints every thread's Python stack to
-stderr and the node goes on (to see where a process that does not stop is waiting).
+stderr and the node goes on (to see where a process that does not stop is waiting). A node
+started by :class:`gt_fdi.launch.Graph` gets SIGTERM (a clean stop) when its launcher dies.
 """
 
 from __future__ import annotations
 
+import ctypes
 import faulthandler
+import os
 import signal
 import sys
 from collections.abc import Callable, Sequence
@@ -21,6 +24,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos_overriding_options import InvalidQosOverridesError
 
+from gt_fdi.launch import PARENT_ENV
 from gt_fdi_ros.params import StartupError
 
 #: Errors raised while a node is built that mean "this configuration cannot start".
@@ -31,6 +35,19 @@ STARTUP_ERRORS = (StartupError, ValueError, OSError, InvalidParameterTypeExcepti
 def _program(args: Sequence[str] | None) -> str:
     argv = list(args) if args else sys.argv
     return Path(argv[0]).name if argv and argv[0] else "gt_fdi"
+
+
+def _stop_with_launcher() -> bool:
+    """When started by a :class:`gt_fdi.launch.Graph`, have the kernel send SIGTERM when the
+    launcher dies (prctl PR_SET_PDEATHSIG, Linux). False if the launcher is already gone."""
+    launcher = os.environ.get(PARENT_ENV, "")
+    if not launcher.isdigit() or not sys.platform.startswith("linux"):
+        return True
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0)
+    except (OSError, AttributeError):
+        return True  # no prctl: the launcher's own stop is the only one
+    return os.getppid() == int(launcher)
 
 
 def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> int:
@@ -44,6 +61,10 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = 
     """
     if hasattr(signal, "SIGUSR1"):
         faulthandler.register(signal.SIGUSR1, all_threads=True)
+    if not _stop_with_launcher():
+        print(f"{_program(args)}: its launcher has already exited; not starting",
+              file=sys.stderr, flush=True)
+        return 0
     rclpy.init(args=args if args is not None else sys.argv)
     executor = SingleThreadedExecutor()
     nodes: list[Node] = []

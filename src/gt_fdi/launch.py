@@ -2,7 +2,8 @@
 
 Executables are resolved through the ament index exactly as ``ros2 run`` does; each process
 runs in its own process group with its output in a log file, and :meth:`Graph.stop` ends them
-with SIGINT, then SIGTERM, then SIGKILL, whatever happened before. :meth:`Graph.launch`
+with SIGINT, then SIGTERM, then SIGKILL, whatever happened before; a node also stops (SIGTERM)
+when the launching process dies without stopping it (:data:`PARENT_ENV`). :meth:`Graph.launch`
 starts a node of :data:`gt_fdi.graph.GRAPH`'s plan with the same parameter files and
 parameters the launch file gives it; :func:`run_recorded` runs one scenario through a planned
 graph with a recorder (what ``gt-fdi demo`` and ``gt-fdi bags`` do).
@@ -21,6 +22,10 @@ from pathlib import Path
 
 from gt_fdi import SAMPLE_TIME, ament
 from gt_fdi.graph import NodeLaunch
+
+#: set by :meth:`Graph.start` to the launcher's pid: the node runner asks the kernel for SIGTERM
+#: when that process dies (Linux), so a killed launcher leaves no node behind
+PARENT_ENV = "GT_FDI_PARENT_PID"
 
 
 def ros_value(v) -> str:
@@ -106,7 +111,8 @@ class Graph:
             key = f"{namespace.strip('/').replace('/', '.')}.{name}"
         log = self.log_dir / f"{key}.log"
         with log.open("w") as fh:
-            p = subprocess.Popen(argv, stdout=fh, stderr=subprocess.STDOUT, env=self.env,
+            p = subprocess.Popen(argv, stdout=fh, stderr=subprocess.STDOUT,
+                                 env={**self.env, PARENT_ENV: str(os.getpid())},
                                  start_new_session=True)
         self.procs[key] = Proc(key, p, log)
         return self.procs[key]

@@ -14,6 +14,11 @@ message is ``flush_interval_s`` old, when it holds ``flush_every_messages`` mess
 all read back (``BagReader(..., allow_partial=True)``). On an ``OSError`` (disk full, quota,
 I/O error) the file is cut back to the end of the last complete chunk (it reads with
 ``allow_partial=True``) and :class:`BagWriteError` is raised.
+
+Interruptions: any other exception that escapes a call half-way (KeyboardInterrupt, an error
+inside the library) is undone by the next call (:mod:`gt_fdi.bag.rewind`): the file goes back
+to its last commit and the messages accepted since (every ``write`` that returned) are
+written again, so the summary written at close always matches the data.
 """
 
 from __future__ import annotations
@@ -22,7 +27,9 @@ import os
 import threading
 import time
 import warnings
+from collections import Counter
 from collections.abc import Mapping, Sequence
+from operator import itemgetter
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -33,6 +40,7 @@ from gt_fdi import __version__
 from gt_fdi.bag.errors import BagWriteError
 from gt_fdi.bag.msgdef import resolve_definition, split_type_name
 from gt_fdi.bag.qos import render_qos_yaml
+from gt_fdi.bag.rewind import Committed, index_counts, rewind
 from gt_fdi.bag.rosbag2 import TopicRecord, bag_metadata, dump_metadata_yaml
 
 __all__ = ["BagWriter", "available_compressions"]
@@ -84,6 +92,17 @@ class _Sink:
 
     def flush(self) -> None:
         """Nothing to do: :meth:`BagWriter._commit` writes to the file."""
+
+
+class _Open:
+    """The messages accepted since the commit ``base`` (the chunk in progress)."""
+
+    __slots__ = ("base", "messages", "opened")
+
+    def __init__(self, base: Committed) -> None:
+        self.base = base
+        self.messages: list[tuple[int, int, bytes, int, int]] = []  # add_message arguments
+        self.opened = time.monotonic()
 
 
 class _Topic:
@@ -157,13 +176,10 @@ class BagWriter:
         self._state = _OPEN
         self._topics: dict[str, _Topic] = {}
         self._schemas: dict[str, tuple[int, str, bytes]] = {}  # type -> (id, encoding, text)
-        self._count = 0  # messages in complete chunks on disk
-        self._channel_counts: dict[int, int] = {}
-        self._start, self._end = _MAX_U64, 0
-        self._pending: dict[int, int] = {}  # channel id -> messages in the open chunk
-        self._pending_n = 0
-        self._pstart, self._pend = _MAX_U64, 0
-        self._opened = time.monotonic()
+        self._done = Committed()  # what the file holds at the last commit
+        self._open = _Open(self._done)
+        self._busy = False  # a call is under way (still True after one was interrupted)
+        self._before_summary: Committed | None = None  # set by close before the summary
         self._sink = _Sink()
         self._mcap = Writer(self._sink, chunk_size=chunk_size, compression=kind)
         self._mcap.start(profile="ros2", library=LIBRARY)
@@ -189,12 +205,13 @@ class BagWriter:
     @property
     def message_count(self) -> int:
         """Messages accepted so far (flushed or pending)."""
-        return self._count + self._pending_n
+        done, open_ = self._done, self._open
+        return done.messages + (len(open_.messages) if open_.base is done else 0)
 
     @property
     def flushed_message_count(self) -> int:
         """Messages already in complete chunks on disk (survive a crash)."""
-        return self._count
+        return self._done.messages
 
     @property
     def closed(self) -> bool:
@@ -226,6 +243,8 @@ class BagWriter:
         else:
             qos_yaml = render_qos_yaml(qos_profiles_yaml)
         with self._lock:
+            if self._busy:
+                self._recover()
             self._check_open()
             known = self._topics.get(topic)
             if known is not None:
@@ -239,18 +258,21 @@ class BagWriter:
                 definition_text = resolve_definition(type_name)
             data = definition_text.encode("utf-8")
             schema = self._schemas.get(type_name)
+            if schema is not None and schema[1:] != (definition_encoding, data):
+                raise ValueError(f"type {type_name} already added with another definition")
+            self._busy = True
             if schema is None:
                 sid = self._mcap.register_schema(type_name, definition_encoding, data)
                 self._schemas[type_name] = (sid, definition_encoding, data)
-            elif schema[1:] != (definition_encoding, data):
-                raise ValueError(f"type {type_name} already added with another definition")
             else:
                 sid = schema[0]
             cid = self._mcap.register_channel(
                 topic, "cdr", sid,
                 {"offered_qos_profiles": qos_yaml, "topic_type_hash": type_description_hash})
             self._topics[topic] = _Topic(cid, topic, type_name, qos_yaml, type_description_hash)
-            self._channel_counts[cid] = 0
+            if self._sink.buf:  # the definitions completed a chunk (size reached)
+                self._commit()
+            self._busy = False
             return cid
 
     def write(
@@ -267,6 +289,8 @@ class BagWriter:
         ``publish_time_ns`` defaults to the log time; ``sequence`` to a per-topic counter.
         """
         with self._lock:
+            if self._busy:
+                self._recover()
             if self._state != _OPEN:
                 self._check_open()
             t = self._topics.get(topic)
@@ -279,44 +303,54 @@ class BagWriter:
                 raise ValueError(f"publish_time_ns out of range: {pub}")
             seq = (t.sequence if sequence is None else sequence) & 0xFFFFFFFF
             t.sequence = (seq + 1) & 0xFFFFFFFF
-            if not self._pending_n:
-                self._opened = time.monotonic()
-            self._mcap.add_message(t.channel_id, log_time_ns, bytes(cdr_bytes), pub, seq)
-            cid = t.channel_id
-            self._pending[cid] = self._pending.get(cid, 0) + 1
-            self._pending_n += 1
-            self._pstart, self._pend = min(self._pstart, log_time_ns), max(self._pend, log_time_ns)
+            args = (t.channel_id, log_time_ns, bytes(cdr_bytes), pub, seq)
+            self._busy = True
+            open_ = self._open
+            accepted = open_.messages
+            if not accepted:
+                open_.opened = time.monotonic()
+            self._mcap.add_message(*args)
+            accepted.append(args)
             if self._sink.buf:  # the library completed a chunk (size reached)
                 self._commit()
-            elif (self._every and self._pending_n >= self._every) or (
+            elif (self._every and len(accepted) >= self._every) or (
                     self._interval is not None
-                    and time.monotonic() - self._opened >= self._interval):
+                    and time.monotonic() - open_.opened >= self._interval):
                 self._flush_chunk()
+            self._busy = False
 
     def flush(self) -> None:
         """Write the pending chunk now (no-op when empty or closed)."""
         with self._lock:
+            self._begin()
             if self._state == _OPEN:
                 self._flush_chunk()
+            self._busy = False
 
     def close(self) -> None:
         """Flush, write the summary and footer (and ``metadata.yaml``). Idempotent; after a
-        write error it does nothing (the error was already raised)."""
+        write error it does nothing (the error was already raised). A close interrupted by
+        another exception is finished by calling it again."""
         with self._lock:
+            self._begin()
             if self._state != _OPEN:
+                self._busy = False
                 return
-            try:
-                self._flush_chunk()
-                meta = dump_metadata_yaml(self._metadata_info(), wrapped=False)
-                self._mcap.add_metadata("rosbag2", {"serialized_metadata": meta})
-                self._mcap.finish()
-                self._commit()
-            finally:
-                if self._state == _OPEN:
-                    self._state = _CLOSED
-                    self._fh.close()
-            if self._dir is not None:
-                self._write_metadata_yaml()
+            self._flush_chunk()
+            meta = dump_metadata_yaml(self._metadata_info(), wrapped=False)
+            self._mcap.add_metadata("rosbag2", {"serialized_metadata": meta})
+            self._mcap.finish()
+            self._before_summary = self._done
+            self._commit()
+            self._closed()
+
+    def _closed(self) -> None:
+        """The summary is on disk: the file is complete."""
+        self._state = _CLOSED
+        self._busy = False
+        self._fh.close()
+        if self._dir is not None:
+            self._write_metadata_yaml()
 
     def __enter__(self) -> BagWriter:
         return self
@@ -339,8 +373,14 @@ class BagWriter:
         if self._state == _CLOSED:
             raise BagWriteError(f"{self._path}: writer is closed")
 
+    def _begin(self) -> None:
+        """Start a call that changes the library's state (undoing an interrupted one first)."""
+        if self._busy:
+            self._recover()
+        self._busy = True
+
     def _flush_chunk(self) -> None:
-        if self._pending_n:
+        if self._open.messages:
             self._mcap.flush()
             self._commit()
 
@@ -348,7 +388,8 @@ class BagWriter:
         """Append what the library produced to the file as one unit, or roll back and fail.
 
         Called after the header, after each completed chunk and after the summary: every
-        message accepted so far is then in a chunk on disk."""
+        message accepted so far is then in a chunk on disk. The commit takes effect with
+        the one assignment of ``_done``; interrupted before it, :meth:`_recover` undoes it."""
         blob = bytes(self._sink.buf)
         self._sink.buf.clear()
         try:
@@ -359,26 +400,66 @@ class BagWriter:
                 os.fsync(self._fh.fileno())
         except OSError as err:
             self._fail(err)
-        self._sink.good += len(blob)
-        if self._pending_n:
-            self._count += self._pending_n
-            for cid, k in self._pending.items():
-                self._channel_counts[cid] += k
-            self._start, self._end = min(self._start, self._pstart), max(self._end, self._pend)
-            self._pending, self._pending_n = {}, 0
-            self._pstart, self._pend = _MAX_U64, 0
+        done, added = self._done, self._open.messages
+        messages, counts, start, end = done.messages, done.counts, done.start, done.end
+        if added:
+            messages += len(added)
+            counts = Counter(counts)
+            counts.update(map(itemgetter(0), added))
+            times = list(map(itemgetter(1), added))
+            lo, hi = min(times), max(times)
+            start = min(start, lo) if done.messages else lo
+            end = max(end, hi)
+        new = Committed(done.size + len(blob), messages, counts, start, end,
+                        *index_counts(self._mcap))
+        self._done = new  # the commit point
+        self._sink.good = new.size
+        self._open = _Open(new)
+
+    def _recover(self) -> None:
+        """Undo what an interrupted call left half done: the file and the library go back
+        to the last commit, then the messages accepted since are added again and flushed."""
+        done = self._done
+        if self._state != _OPEN:
+            self._busy = False
+            return
+        if self._before_summary is not None and self._before_summary is not done:
+            # close was interrupted after the summary was committed: only finish closing
+            self._closed()
+            return
+        if self._open.base is not done:  # interrupted after the commit point
+            self._open = _Open(done)
+        self._sink.buf.clear()
+        self._sink.good = done.size
+        try:
+            self._fh.truncate(done.size)
+            self._fh.seek(done.size)
+        except OSError as err:
+            self._fail(err)
+        rewind(self._mcap, done, {s[0] for s in self._schemas.values()},
+               {t.channel_id for t in self._topics.values()})
+        again = _Open(done)
+        for args in self._open.messages:
+            self._mcap.add_message(*args)
+            again.messages.append(args)
+        self._open = again
+        if again.messages:
+            self._mcap.flush()
+        if self._sink.buf:
+            self._commit()
+        self._busy = False
 
     def _fail(self, err: OSError) -> None:
         self._state = _FAILED
         good = self._sink.good
-        lost = self._pending_n
+        lost = self.message_count - self._done.messages
         if good == 0:  # not even the header: leave no file behind
             kept = "nothing was written and the file was removed"
             self._close_quietly()
             self._path.unlink(missing_ok=True)
         else:
-            kept = (f"file kept up to byte {good} with {self._count} message(s) in complete "
-                    "chunks (read it with allow_partial=True)")
+            kept = (f"file kept up to byte {good} with {self._done.messages} message(s) in "
+                    "complete chunks (read it with allow_partial=True)")
             try:
                 self._fh.truncate(good)
             except OSError as cut:  # pragma: no cover - truncate of a regular file rarely fails
@@ -394,11 +475,11 @@ class BagWriter:
             pass
 
     def _metadata_info(self) -> dict[str, Any]:
-        topics = [TopicRecord(t.name, t.type_name, self._channel_counts[t.channel_id],
+        done = self._done
+        topics = [TopicRecord(t.name, t.type_name, done.counts.get(t.channel_id, 0),
                               t.qos_yaml, t.type_hash) for t in self._topics.values()]
         return bag_metadata(file_names=[self._path.name], topics=topics,
-                            start_ns=self._start if self._count else 0, end_ns=self._end,
-                            message_count=self._count)
+                            start_ns=done.start, end_ns=done.end, message_count=done.messages)
 
     def _write_metadata_yaml(self) -> None:
         assert self._dir is not None

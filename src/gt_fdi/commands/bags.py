@@ -27,7 +27,7 @@ import numpy as np
 
 from gt_fdi import FAULT_LABELS
 from gt_fdi.ament import AmentLookupError
-from gt_fdi.bag import BagReader
+from gt_fdi.bag import BagReader, BagReadError
 from gt_fdi.commands.demo import summarize
 from gt_fdi.graph import GRAPH
 from gt_fdi.launch import Graph, run_recorded
@@ -115,7 +115,15 @@ def record_live(scen_path: Path, scen: Scenario, bag: Path, speed: float, log_di
 
 
 def check_complete(bag: Path, duration: int) -> Outcome:
-    """Every data topic holds samples 0..duration-1 once each, logged at plant (sim) time."""
+    """The bag reads strictly and every data topic holds samples 0..duration-1 once each,
+    logged at plant (sim) time."""
+    try:
+        return _check_complete(bag, duration)
+    except BagReadError as exc:
+        return Outcome(False, f"the bag does not read back: {exc}")
+
+
+def _check_complete(bag: Path, duration: int) -> Outcome:
     with BagReader(bag) as r:
         names = {t.name: t for t in r.topics}
         for rel in DATA_TOPICS:

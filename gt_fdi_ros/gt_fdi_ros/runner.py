@@ -2,6 +2,9 @@
 
 rclpy's own signal handlers (installed by ``rclpy.init``) turn SIGINT and SIGTERM into a
 shutdown of the context, which ends the spin; the runner then destroys the nodes and exits 0.
+Python's own SIGINT handler is replaced by one that does nothing: it would raise
+KeyboardInterrupt wherever the main thread is, half-way through a callback (a recorder
+between writing a chunk and indexing it), instead of between callbacks.
 A node that cannot start prints one line, ``<executable>: refusing to start: <reason>``, and
 the process exits with status 2 (no traceback).
 """
@@ -10,6 +13,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -40,6 +44,8 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = 
     of stopping, and further signals are ignored while the nodes clean up (a recorder finishes
     its file).
     """
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, _stop_between_callbacks)
     rclpy.init(args=args if args is not None else sys.argv)
     executor = SingleThreadedExecutor()
     nodes: list[Node] = []
@@ -72,6 +78,10 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = 
         finally:
             rclpy.try_shutdown()
     return 0
+
+
+def _stop_between_callbacks(signum: int, frame: object) -> None:
+    """Python's part of SIGINT: nothing (rclpy's handler shuts the context down)."""
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:

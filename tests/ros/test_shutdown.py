@@ -62,3 +62,45 @@ def test_replay_as_fast_as_possible_stops_cleanly(tmp_path, sig):
         rc, log = _stop(g, "replay", sig)
     assert rc == 0, log[-2000:]
     assert "Traceback" not in log, log[-3000:]
+
+
+BUSY_NODE = '''
+import sys, time
+from rclpy.node import Node
+from gt_fdi_ros.runner import run_node
+
+class Busy(Node):
+    def __init__(self):
+        super().__init__("busy")
+        self.timer = self.create_timer(0.05, self.tick)
+
+    def tick(self):
+        self.timer.cancel()
+        print("callback started", flush=True)
+        t0, spins = time.monotonic(), 0
+        while time.monotonic() - t0 < 1.5:  # pure Python work, as a recorder writing a chunk
+            spins += 1
+        print("callback finished", flush=True)
+
+    def destroy_node(self):
+        print("node destroyed", flush=True)
+        super().destroy_node()
+
+sys.exit(run_node(Busy))
+'''
+
+
+def test_sigint_lets_the_running_callback_finish(procs, tmp_path):
+    """SIGINT stops the spin between callbacks: it never raises KeyboardInterrupt inside one
+    (a recorder interrupted half-way through a chunk would write a summary that contradicts
+    its data)."""
+    import sys
+
+    script = tmp_path / "busy.py"
+    script.write_text(BUSY_NODE)
+    p = procs.start([sys.executable, "-u", str(script)])
+    assert p.stdout.readline().strip() == "callback started", p.stderr.read()
+    os.killpg(p.pid, signal.SIGINT)
+    out, err = p.communicate(timeout=30)
+    assert p.returncode == 0, err
+    assert out.splitlines() == ["callback finished", "node destroyed"], (out, err)

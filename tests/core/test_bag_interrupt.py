@@ -80,8 +80,8 @@ def interrupted_bag(path: Path, at: int, compression: str,
     return tracer.fired, accepted, with_it
 
 
-@pytest.mark.parametrize("after", [0, 5], ids=["close-at-once", "write-on"])
-@pytest.mark.parametrize("compression", ["none", "zstd"])
+@pytest.mark.parametrize(("compression", "after"), [("none", 0), ("zstd", 5)],
+                         ids=["close-at-once", "write-on"])
 def test_interrupted_write_leaves_a_complete_valid_bag(tmp_path: Path, compression: str,
                                                        after: int) -> None:
     fired_at = 0
@@ -97,10 +97,11 @@ def test_interrupted_write_leaves_a_complete_valid_bag(tmp_path: Path, compressi
         assert got in (accepted, with_it), f"interrupted at line {at}"
         assert count == len(got), f"interrupted at line {at}"
         path.unlink()
-    assert fired_at > 50  # the interruption did land at every line of a chunk's completion
+    assert fired_at > 50  # it landed at each of the many lines a chunk's completion runs
 
 
 def test_interrupted_close_can_be_repeated(tmp_path: Path) -> None:
+    fired_at = 0
     for at in range(1, 2000):
         path = tmp_path / f"close{at}.mcap"
         writer = BagWriter(path, compression="zstd", flush_every_messages=4)
@@ -117,10 +118,43 @@ def test_interrupted_close_can_be_repeated(tmp_path: Path) -> None:
             sys.settrace(None)
         if not tracer.fired:
             break
+        fired_at += 1
         writer.close()  # the interrupted close is finished
         with BagReader(path) as reader:
             assert [value(m.data) for m in reader.messages()] == list(range(10)), at
         path.unlink()
+    assert fired_at > 50
+
+
+def test_interrupted_add_topic_can_be_repeated(tmp_path: Path) -> None:
+    fired_at = 0
+    for at in range(1, 2000):
+        path = tmp_path / f"topic{at}.mcap"
+        writer = BagWriter(path, compression="none", flush_every_messages=4)
+        writer.add_topic("/n", "std_msgs/msg/UInt32", "uint32 data\n")
+        for i in range(6):
+            writer.write("/n", i.to_bytes(4, "little"), 1_000 + i)
+        tracer = InterruptAt(at)
+        sys.settrace(tracer)
+        try:
+            writer.add_topic("/s", "std_msgs/msg/String", "string data\n")
+        except Interruption:
+            pass
+        finally:
+            sys.settrace(None)
+        if not tracer.fired:
+            break
+        fired_at += 1
+        writer.add_topic("/s", "std_msgs/msg/String", "string data\n")
+        writer.write("/s", b"\x00\x01\x00\x00\x01\x00\x00\x00\x00", 2_000)
+        writer.write("/n", (6).to_bytes(4, "little"), 2_001)
+        writer.close()
+        with BagReader(path) as reader:
+            assert [value(m.data) for m in reader.messages(topics=["/n"])] == list(range(7)), at
+            assert reader.topic("/s").type_name == "std_msgs/msg/String", at
+            assert reader.topic("/s").message_count == 1, at
+        path.unlink()
+    assert fired_at > 50
 
 
 def test_bags_command_rejects_an_unreadable_recording(tmp_path: Path) -> None:

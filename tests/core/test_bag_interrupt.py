@@ -10,6 +10,7 @@ back strictly, holding exactly the messages whose ``write`` returned, in order (
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -50,17 +51,35 @@ def value(data: bytes) -> int:
     return int.from_bytes(data, "little")
 
 
+def uint_bag(path: Path, compression: str, n: int) -> BagWriter:
+    """A writer on ``/n`` (chunks of 4 messages) that has written 0..n-1."""
+    writer = BagWriter(path, compression=compression, flush_every_messages=4)
+    writer.add_topic("/n", "std_msgs/msg/UInt32", "uint32 data\n")
+    for i in range(n):
+        writer.write("/n", i.to_bytes(4, "little"), 1_000 + i)
+    return writer
+
+
+def interrupted(at: int, call: Callable[[], object]) -> bool:
+    """Run ``call()`` interrupted at the ``at``-th traced line; whether that line was reached."""
+    tracer = InterruptAt(at)
+    sys.settrace(tracer)
+    try:
+        call()
+    except Interruption:
+        pass
+    finally:
+        sys.settrace(None)
+    return tracer.fired
+
+
 def interrupted_bag(path: Path, at: int, compression: str,
                     after: int) -> tuple[bool, list[int], list[int]]:
     """Write 0..5, then 6, 7 (which completes the second chunk of 4) and 8 under the tracer,
     then ``after`` more messages; close. Returns whether it fired, the values whose ``write``
     returned and the same with the interrupted one in its place."""
-    accepted: list[int] = []
-    writer = BagWriter(path, compression=compression, flush_every_messages=4)
-    writer.add_topic("/n", "std_msgs/msg/UInt32", "uint32 data\n")
-    for i in range(6):
-        writer.write("/n", i.to_bytes(4, "little"), 1_000 + i)
-        accepted.append(i)
+    accepted = list(range(6))
+    writer = uint_bag(path, compression, 6)
     tracer = InterruptAt(at)
     sys.settrace(tracer)
     try:
@@ -104,19 +123,8 @@ def test_interrupted_close_can_be_repeated(tmp_path: Path) -> None:
     fired_at = 0
     for at in range(1, 2000):
         path = tmp_path / f"close{at}.mcap"
-        writer = BagWriter(path, compression="zstd", flush_every_messages=4)
-        writer.add_topic("/n", "std_msgs/msg/UInt32", "uint32 data\n")
-        for i in range(10):
-            writer.write("/n", i.to_bytes(4, "little"), 1_000 + i)
-        tracer = InterruptAt(at)
-        sys.settrace(tracer)
-        try:
-            writer.close()
-        except Interruption:
-            pass
-        finally:
-            sys.settrace(None)
-        if not tracer.fired:
+        writer = uint_bag(path, "zstd", 10)
+        if not interrupted(at, writer.close):
             break
         fired_at += 1
         writer.close()  # the interrupted close is finished
@@ -130,19 +138,9 @@ def test_interrupted_add_topic_can_be_repeated(tmp_path: Path) -> None:
     fired_at = 0
     for at in range(1, 2000):
         path = tmp_path / f"topic{at}.mcap"
-        writer = BagWriter(path, compression="none", flush_every_messages=4)
-        writer.add_topic("/n", "std_msgs/msg/UInt32", "uint32 data\n")
-        for i in range(6):
-            writer.write("/n", i.to_bytes(4, "little"), 1_000 + i)
-        tracer = InterruptAt(at)
-        sys.settrace(tracer)
-        try:
-            writer.add_topic("/s", "std_msgs/msg/String", "string data\n")
-        except Interruption:
-            pass
-        finally:
-            sys.settrace(None)
-        if not tracer.fired:
+        writer = uint_bag(path, "none", 6)
+        if not interrupted(at, lambda w=writer: w.add_topic("/s", "std_msgs/msg/String",
+                                                             "string data\n")):
             break
         fired_at += 1
         writer.add_topic("/s", "std_msgs/msg/String", "string data\n")

@@ -2,6 +2,9 @@
 
 rclpy's own signal handlers (installed by ``rclpy.init``) turn SIGINT and SIGTERM into a
 shutdown of the context, which ends the spin; the runner then destroys the nodes and exits 0.
+Python's own SIGINT handler is replaced by one that does nothing: it would raise
+KeyboardInterrupt wherever the main thread is, half-way through a callback (a recorder
+between writing a chunk and indexing it), instead of between callbacks.
 A node that cannot start prints one line, ``<executable>: refusing to start: <reason>``, and
 the process exits with status 2 (no traceback). SIGUSR1 prints every thread's Python stack to
 stderr and the node goes on (to see where a process that does not stop is waiting). A node
@@ -15,6 +18,7 @@ import faulthandler
 import os
 import signal
 import sys
+import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -65,6 +69,8 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = 
         print(f"{_program(args)}: its launcher has already exited; not starting",
               file=sys.stderr, flush=True)
         return 0
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, _stop_between_callbacks)
     rclpy.init(args=args if args is not None else sys.argv)
     executor = SingleThreadedExecutor()
     nodes: list[Node] = []
@@ -97,6 +103,10 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = 
         finally:
             rclpy.try_shutdown()
     return 0
+
+
+def _stop_between_callbacks(signum: int, frame: object) -> None:
+    """Python's part of SIGINT: nothing (rclpy's handler shuts the context down)."""
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:

@@ -47,6 +47,21 @@ def test_block_size_does_not_change_the_samples() -> None:
         np.testing.assert_array_equal(sa.present, sb.present)
 
 
+def test_refills_are_staggered_over_the_block() -> None:
+    """After the first step, each step simulates ahead n / block turbines, not all every
+    block steps (a publishing stall)."""
+    doc = {"name": "t", "seed": 3, "sites": [{"name": "a", "turbines": 8, "duration": 400}]}
+    turbines = fleet_from_dict(doc).turbines
+    sim = FleetSimulator(turbines, block=4)
+    sim.step()
+    assert sim.refilled == 8
+    counts = []
+    for _ in range(40):
+        sim.step()
+        counts.append(sim.refilled)
+    assert counts == [2] * 40
+
+
 def test_repeated_ids_rejected() -> None:
     t = _turbines()[0]
     with pytest.raises(ValueError, match="unique"):

@@ -1,11 +1,13 @@
 """Every turbine of a site simulated ahead in blocks, stepped sample by sample as arrays.
 
-Each turbine runs its own :class:`gt_fdi.plant.runner.Simulator`; every ``block`` samples all
-running turbines advance ``block`` samples in one kernel call each, and :meth:`step` hands out
-one row per turbine. Block-wise runs continue a run exactly, so turbine i's rows equal
-``simulate(scenario_i)`` sample by sample. A turbine is absent (``present`` False, values NaN)
-once its scenario has ended or its plant left the envelope (the samples before the violation
-are still published).
+Each turbine runs its own :class:`gt_fdi.plant.runner.Simulator` and advances ``block``
+samples in one kernel call whenever its buffered samples run out; :meth:`step` hands out one
+row per turbine. The turbines' refills are staggered (turbine i of n first simulates
+``block - i * block // n`` samples), so every step refills about ``n / block`` turbines
+instead of all of them stalling one step in ``block``. Block-wise runs continue a run exactly,
+so turbine i's rows equal ``simulate(scenario_i)`` sample by sample, whatever the block. A
+turbine is absent (``present`` False, values NaN) once its scenario has ended or its plant
+left the envelope (the samples before the violation are still published).
 
 Memory: a single Simulator draws its sensor noise in chunks of 4096 samples (512 KiB per
 turbine); here each turbine draws exactly the block it simulates instead. numpy's Generator
@@ -70,12 +72,15 @@ class FleetSimulator:
                 self.sims.append(None)
                 continue
             self.sims.append(sim)
-        self._values = np.full((0, n, len(FIELDS)), np.nan)
-        self._fault = np.zeros((0, n), np.uint8)
-        self._size = np.zeros((0, n))
-        self._rows = np.zeros(n, np.int64)  # valid rows of each turbine in the buffer
-        self._pos = 0
+        b = self.block
+        self._values = np.full((b, n, len(FIELDS)), np.nan)  # ring: sample k at row k % b
+        self._fault = np.zeros((b, n), np.uint8)
+        self._size = np.zeros((b, n))
+        self._phase = (np.arange(n, dtype=np.int64) * b) // max(n, 1)
+        self._until = np.zeros(n, np.int64)  # each turbine's samples are buffered up to here
+        self._ended = np.array([s is None for s in self.sims], bool)
         self.sample = 0  #: index of the next sample
+        self.refilled = 0  #: turbines the last :meth:`step` simulated ahead
 
     def __len__(self) -> int:
         return len(self.ids)
@@ -83,40 +88,46 @@ class FleetSimulator:
     @property
     def done(self) -> bool:
         """Every turbine has ended (or failed)."""
-        return not np.any(self._rows > self._pos) and all(
+        return not np.any(self._until > self.sample) and all(
             s is None or s.remaining == 0 or s.failed is not None for s in self.sims)
 
-    def _refill(self) -> None:
-        n, b = len(self.ids), self.block
-        vals = np.full((b, n, len(FIELDS)), np.nan)
-        fault = np.zeros((b, n), np.uint8)
-        size = np.zeros((b, n))
-        rows = np.zeros(n, np.int64)
-        for i, sim in enumerate(self.sims):
-            m = 0 if sim is None or sim.failed is not None else min(b, sim.remaining)
+    def _refill(self, k: int) -> None:
+        """Simulate ahead the turbines whose buffer ends at sample ``k``: up to their next
+        refill point (``(k + phase) % block == 0``), at most ``block`` samples."""
+        b = self.block
+        due = np.flatnonzero((self._until == k) & ~self._ended).tolist()
+        self.refilled = 0
+        for i in due:
+            sim = self.sims[i]
+            m = 0 if sim.failed is not None else min(b - (k + int(self._phase[i])) % b,
+                                                     sim.remaining)
             if m == 0:
+                self._ended[i] = True
                 continue
+            self.refilled += 1
             try:
                 res = sim.run(m)
             except PlantEnvelopeError as exc:
                 self.errors[self.ids[i]] = exc
                 res = exc.result
-            k = len(res) if res is not None else 0
-            if k:
-                vals[:k, i] = np.column_stack([res[c] for c in FIELDS])
-                fault[:k, i] = res.fault
-                size[:k, i] = res.fault_size
-            rows[i] = k
-        self._values, self._fault, self._size, self._rows = vals, fault, size, rows
-        self._pos = 0
+            rows = len(res) if res is not None else 0
+            if rows:
+                at = (k + np.arange(rows)) % b
+                self._values[at, i] = np.column_stack([res[c] for c in FIELDS])
+                self._fault[at, i] = res.fault
+                self._size[at, i] = res.fault_size
+            self._until[i] = k + rows
+            if rows < m:
+                self._ended[i] = True
 
     def step(self) -> SiteSample:
         """The next sample of every turbine (absent ones: ``present`` False, NaN values)."""
-        if self._pos >= len(self._values):
-            self._refill()
-        p = self._pos
-        self._pos += 1
         k = self.sample
+        self._refill(k)
         self.sample += 1
-        return SiteSample(k, self.ids, self._rows > p, self._values[p].copy(),
-                          self._fault[p].copy(), self._size[p].copy())
+        row = k % self.block
+        present = self._until > k
+        values, fault, size = (self._values[row].copy(), self._fault[row].copy(),
+                               self._size[row].copy())
+        values[~present], fault[~present], size[~present] = np.nan, 0, 0.0
+        return SiteSample(k, self.ids, present, values, fault, size)

@@ -4,10 +4,17 @@ rclpy's own signal handlers (installed by ``rclpy.init``) turn SIGINT and SIGTER
 shutdown of the context, which ends the spin; the runner then destroys the nodes and exits 0.
 A node that cannot start prints one line, ``<executable>: refusing to start: <reason>``, and
 the process exits with status 2 (no traceback).
+
+Once the nodes are built, everything allocated so far (Python, rclpy, numpy, torch, the models:
+a few hundred thousand objects) is moved out of the garbage collector's reach
+(:func:`gc.freeze`): a full collection then only walks what the node allocated since, instead
+of stopping the executor for a good part of a second (docs/fleet.md, "Where the latency
+goes").
 """
 
 from __future__ import annotations
 
+import gc
 import signal
 import sys
 from collections.abc import Callable, Sequence
@@ -49,6 +56,7 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = 
             nodes.append(factory())
             executor.add_node(nodes[-1])
         started = True
+        freeze_startup_objects()
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -72,6 +80,12 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = 
         finally:
             rclpy.try_shutdown()
     return 0
+
+
+def freeze_startup_objects() -> None:
+    """Collect once, then exempt every object alive now from later collections."""
+    gc.collect()
+    gc.freeze()
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:

@@ -13,9 +13,12 @@ Three parts, one after the other in the same run (the same machine load):
     site's measurement array and fault array is counted (lost = measured - decided); the
     resident memory of every process is sampled every ``--sample-every`` s.
 
-Latency, in both (b) and (c), is measured in this process the same way: receive time of the
-decision for sample k minus receive time of measurement k (one monotonic clock; the probe
-subscribes to both topics). Fleet ingest = decided turbine-samples per second, compared with
+Latency, in both (b) and (c), is measured in this process the same way: the middleware's
+receive timestamp of the decision for sample k minus that of measurement k (the probe
+subscribes to both topics; the timestamps are taken by the middleware's receive thread, so the
+probe's own Python pauses do not enter; the latency between the probe's callbacks is kept as
+``latency_callback``). The fleet's latency is also split into stages (:data:`STAGES`) from the
+messages' source timestamps. Fleet ingest = decided turbine-samples per second, compared with
 the bare lossless rate (messages per second). Writes ``bench/results/fleet.json`` (``--out``)
 and, with ``--publish``, its block in docs/fleet.md.
 
@@ -26,6 +29,7 @@ Usage: nice -n 10 ./gt run python bench/bench_fleet.py [--minutes 10] [--publish
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import subprocess
@@ -172,6 +176,11 @@ class Probe:
         while time.monotonic() < end:
             self.ex.spin_once(timeout_sec=0.02)
 
+    def freeze(self) -> None:
+        """Exempt this process's objects so far from garbage collection (no probe pauses)."""
+        gc.collect()
+        gc.freeze()
+
     def close(self) -> None:
         self.ex.shutdown()
         self.node.destroy_node()
@@ -211,14 +220,19 @@ def baseline(seconds: float, out: Path) -> dict:
     scen, n = write_scenario(out, (seconds + 60) / 3600, 7)
     plan = {p.spec.name: p for p in GRAPH.plan({"namespace": ns, "scenario": str(scen)})}
     probe = Probe()
-    t_meas: dict[int, float] = {}
-    t_dec: dict[int, float] = {}
+    t_meas: dict[int, tuple[int, int]] = {}  # sample: (receive, callback) time [ns]
+    t_dec: dict[int, tuple[int, int]] = {}
+
+    def recorder(times: dict):
+        def cb(m, info) -> None:
+            times.setdefault(m.sample, (info["received_timestamp"], time.time_ns()))
+        return cb
+
     probe.node.create_subscription(GasTurbineMeasurement, f"{ns}/gt/measurements",
-                                   lambda m: t_meas.setdefault(m.sample, time.monotonic()),
+                                   recorder(t_meas), DATA_QOS)
+    probe.node.create_subscription(FaultIsolation, f"{ns}/fdi/fault", recorder(t_dec),
                                    DATA_QOS)
-    probe.node.create_subscription(FaultIsolation, f"{ns}/fdi/fault",
-                                   lambda m: t_dec.setdefault(m.sample, time.monotonic()),
-                                   DATA_QOS)
+    probe.freeze()
     try:
         with Graph(ns, log_dir=out / "single") as g:
             g.launch(plan["fdi_classifier_node"])
@@ -236,9 +250,55 @@ def baseline(seconds: float, out: Path) -> dict:
     finally:
         probe.close()
     both = sorted(set(t_meas) & set(t_dec))
-    lat = [t_dec[k] - t_meas[k] for k in both]
     return {"seconds": seconds, "measurements": len(t_meas), "decisions": len(t_dec),
-            "latency": _percentiles(lat)}
+            "latency": _percentiles([(t_dec[k][0] - t_meas[k][0]) * 1e-9 for k in both]),
+            "latency_callback": _percentiles([(t_dec[k][1] - t_meas[k][1]) * 1e-9
+                                              for k in both])}
+
+
+#: Stages of a site-sample's way, from the probe's view (message-info timestamps, system clock):
+#: simulator lateness (publish time minus stamp, less its median), simulator publish to the FDI's
+#: publication of the decision (transport in, queue, compute, residual array out), decision
+#: transport to the probe, the probe's own queue; and the measurement's way to the probe.
+STAGES = ("sim_late", "sim_to_decision", "decision_to_probe", "probe_decision_queue",
+          "measurement_to_probe", "probe_measurement_queue")
+
+
+def stage_breakdown(keys, st_meas: dict, st_dec: dict) -> dict:
+    """Percentiles of each stage in :data:`STAGES` [ms] over ``keys``, and each stage's mean
+    over the samples whose latency is at or above its p99 (where the tail comes from)."""
+    rows = [(*st_meas[k], *st_dec[k]) for k in keys if k in st_meas and k in st_dec]
+    if not rows:
+        return {}
+    a = np.asarray(rows, np.int64)
+    stamp, m_src, m_rx, m_cb, d_src, d_rx, d_cb = a.T
+    lag = m_src - stamp
+    parts = {"sim_late": lag - np.median(lag), "sim_to_decision": d_src - m_src,
+             "decision_to_probe": d_rx - d_src, "probe_decision_queue": d_cb - d_rx,
+             "measurement_to_probe": m_rx - m_src, "probe_measurement_queue": m_cb - m_rx}
+    total = (d_rx - m_rx) * 1e-6  # the latency (probe receive times)
+    tail = total >= np.percentile(total, 99)
+    out = {"count": int(len(a)), "total": _pct(total), "tail_count": int(tail.sum())}
+    for name in STAGES:
+        v = parts[name] * 1e-6
+        out[name] = {**_pct(v), "tail_mean_ms": float(v[tail].mean())}
+    return out
+
+
+def _pct(v: np.ndarray) -> dict:
+    return {"p50_ms": float(np.percentile(v, 50)), "p99_ms": float(np.percentile(v, 99)),
+            "max_ms": float(v.max())}
+
+
+def print_stages(st: dict) -> None:
+    if not st:
+        return
+    print(f"  stages over {st['count']:,} site-samples (ms; tail = the {st['tail_count']} at or "
+          f"above the p99 of {st['total']['p99_ms']:.1f} ms):", flush=True)
+    for name in STAGES:
+        v = st[name]
+        print(f"    {name:24s} p50 {v['p50_ms']:7.2f}  p99 {v['p99_ms']:7.2f}  max "
+              f"{v['max_ms']:7.1f}  tail mean {v['tail_mean_ms']:7.2f}", flush=True)
 
 
 # ---------------------------------------------------------------------------- (b) fleet
@@ -262,31 +322,45 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
     t_dec: dict[tuple[str, int], float] = {}
     counts = {s: {"measured": 0, "decided": 0, "arrays_in": 0, "arrays_out": 0} for s in sites}
 
+    #: per site-sample, system-clock ns: stamp, source and probe-receive timestamps, callback
+    st_meas: dict[tuple[str, int], tuple[int, int, int, int]] = {}
+    st_dec: dict[tuple[str, int], tuple[int, int, int]] = {}
+
     def key(site: str, m) -> tuple[str, int] | None:
         return (site, int(m.sample[0])) if len(m.sample) else None
 
-    def on_meas(site: str, m) -> None:  # every listed turbine has a sample
-        if (k := key(site, m)) is not None:
-            t_meas.setdefault(k, time.monotonic())
+    def on_meas(site: str, m, info) -> None:  # every listed turbine has a sample
+        t, wall = time.monotonic(), time.time_ns()
+        if (k := key(site, m)) is not None and k not in t_meas:
+            t_meas[k] = t
+            st_meas[k] = (m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec,
+                          info["source_timestamp"], info["received_timestamp"], wall)
         counts[site]["arrays_in"] += 1
         counts[site]["measured"] += len(m.ids)
 
     last_dec = [0.0]
 
-    def on_dec(site: str, m) -> None:  # one decision per listed turbine
-        last_dec[0] = time.monotonic()
-        if (k := key(site, m)) is not None:
-            t_dec.setdefault(k, last_dec[0])
+    def on_dec(site: str, m, info) -> None:  # one decision per listed turbine
+        last_dec[0], wall = time.monotonic(), time.time_ns()
+        if (k := key(site, m)) is not None and k not in t_dec:
+            t_dec[k] = last_dec[0]
+            st_dec[k] = (info["source_timestamp"], info["received_timestamp"], wall)
         counts[site]["arrays_out"] += 1
         counts[site]["decided"] += len(m.ids)
 
+    def subscriber(fn, site: str):
+        def cb(m, info) -> None:
+            fn(site, m, info)
+        return cb
+
     for s in sites:
         probe.node.create_subscription(GasTurbineMeasurementArray, f"/{s}/gt/measurement_array",
-                                       lambda m, s=s: on_meas(s, m), DATA_QOS)
+                                       subscriber(on_meas, s), DATA_QOS)
         probe.node.create_subscription(FaultIsolationArray, f"/{s}/fdi/fault_array",
-                                       lambda m, s=s: on_dec(s, m), DATA_QOS)
+                                       subscriber(on_dec, s), DATA_QOS)
     mem: dict[str, list] = {}
     t_mem: list[float] = []
+    probe.freeze()
     try:
         with Graph("", log_dir=out / "fleet") as g:
             for node in plan[:-1]:
@@ -336,9 +410,12 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
     # samples measured after the warm-up and before the run's end (the probe stops spinning
     # while the simulator is stopped)
     steady = [k for k in t_meas if t0 + warmup <= t_meas[k] < t0 + wall and k in t_dec]
-    lat = [t_dec[k] - t_meas[k] for k in steady]
+    lat = [(st_dec[k][1] - st_meas[k][2]) * 1e-9 for k in steady]  # probe receive times
+    lat_cb = [(st_dec[k][2] - st_meas[k][3]) * 1e-9 for k in steady]  # probe callbacks
+    stages = stage_breakdown(steady, st_meas, st_dec)
     np.savez(out / "fleet" / "latency.npz", site=[k[0] for k in steady],
-             sample=[k[1] for k in steady], latency_s=lat)  # for a look at the spikes
+             sample=[k[1] for k in steady], latency_s=lat,  # for a look at the spikes
+             meas_ns=[st_meas[k] for k in steady], dec_ns=[st_dec[k] for k in steady])
     measured = sum(c["measured"] for c in counts.values())
     decided = sum(c["decided"] for c in counts.values())
     memory = _memory(t_mem, mem)
@@ -352,7 +429,8 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
             "measured_per_s": at_stop["measured"] / wall if wall else 0.0,
             "ingest_per_s": at_stop["decided"] / wall if wall else 0.0,
             "warmup_s": warmup, "sim_block": block or None, "latency": _percentiles(lat),
-            "memory": memory, "fdi_kb_per_turbine": fdi_last / n_turbines, "dead": dead,
+            "latency_callback": _percentiles(lat_cb), "stages": stages, "memory": memory,
+            "fdi_kb_per_turbine": fdi_last / n_turbines, "dead": dead,
             "memory_trace": {"t_s": t_mem, **mem}}
 
 
@@ -399,6 +477,7 @@ def main() -> int:
         print(f"(b) fleet {a.fleet} at 12.5 Hz for {a.minutes:g} min", flush=True)
         result["fleet"] = fleet(Path(a.fleet).resolve(), a.minutes, a.sample_every, a.warmup,
                                 logs, a.sim_block)
+        print_stages(result["fleet"]["stages"])
     result["load_average"]["end"] = list(os.getloadavg())
     from fleet_doc import summary
 

@@ -73,6 +73,42 @@ def _goals(s: dict) -> str:
     return "; ".join(out)
 
 
+#: the stages of bench_fleet.STAGES, as the block names them
+STAGE_NAMES = {
+    "sim_late": "simulator publishing late (publish time minus stamp, less its median)",
+    "sim_to_decision": "simulator publish to the FDI's fault array publish (transport in, "
+                       "queue, compute, residual array out)",
+    "decision_to_probe": "fault array publish to its receipt at the probe",
+    "probe_decision_queue": "probe: fault array receipt to its callback",
+    "measurement_to_probe": "simulator publish to the measurement's receipt at the probe",
+    "probe_measurement_queue": "probe: measurement receipt to its callback",
+}
+
+
+def _callback(f: dict) -> str:
+    cb = f.get("latency_callback")
+    if not cb:
+        return ""
+    return (f" (between the probe's callbacks instead of the middleware's receive times: p50 "
+            f"{_f(cb['p50_ms'])} ms, p99 {_f(cb['p99_ms'])} ms)")
+
+
+def _stages(f: dict) -> list[str]:
+    """The stage breakdown of the fleet's latency (runs that recorded it)."""
+    st = f.get("stages")
+    if not st:
+        return []
+    out = [f"- Where the latency goes ({st['count']:,} site arrays; the tail = the "
+           f"{st['tail_count']:,} whose latency is at or above its p99, "
+           f"{st['total']['p99_ms']:.1f} ms): time of each stage in ms.", "",
+           "| stage | p50 | p99 | mean over the tail |", "|---|---|---|---|"]
+    for key, name in STAGE_NAMES.items():
+        v = st[key]
+        out.append(f"| {name} | {v['p50_ms']:.1f} | {v['p99_ms']:.1f} | "
+                   f"{v['tail_mean_ms']:.1f} |")
+    return out
+
+
 def render(r: dict) -> str:
     """The docs/fleet.md block for one run."""
     s = r["summary"]
@@ -106,7 +142,7 @@ def render(r: dict) -> str:
             f"- Latency (samples measured after the first {f['warmup_s']:g} s, "
             f"{f['latency']['count']:,} site arrays): p50 {_f(f['latency']['p50_ms'])} ms, p99 "
             f"{_f(f['latency']['p99_ms'])} ms = {_f(s.get('p99_ratio'), '.2f')}× the "
-            f"single-turbine graph's p99. Ingest {f['ingest_per_s']:,.0f} decided "
+            f"single-turbine graph's p99{_callback(f)}. Ingest {f['ingest_per_s']:,.0f} decided "
             f"turbine-samples/s = {_f(s.get('ingest_ratio'), '.2f')}× the bare lossless "
             f"message rate.",
             f"- Memory: the FDI processes hold {f['fdi_kb_per_turbine']:.1f} kB per turbine at "
@@ -115,6 +151,7 @@ def render(r: dict) -> str:
             f"{_growth(s, 1)} kB per turbine over the second (least-squares trend after the "
             f"first 10 %: {_f(s.get('fdi_slope_kb_per_hour_per_turbine'), '.1f')} kB per "
             f"turbine per hour).",
+            *_stages(f),
             "", "Goals (issue): " + _goals(s) + ".",
             "", "| process | RSS first | RSS last | RSS peak | slope |", "|---|---|---|---|---|"]
         for k, m in f["memory"].items():

@@ -2,8 +2,9 @@
 
 diagnostic_updater is not available as a wheel, so :class:`Diagnostics` publishes
 ``diagnostic_msgs/DiagnosticArray`` itself, about once a second, from a status callback. Other
-parts of a node add their own key/values with :meth:`Diagnostics.add_values`; bad inputs and
-incompatible QoS on the node's topics are counted here and raise the level to WARN.
+parts of a node add their own key/values with :meth:`Diagnostics.add_values`, and statuses of
+their components (a fleet node's turbines) with :meth:`Diagnostics.add_statuses`; bad inputs
+and incompatible QoS on the node's topics are counted here and raise the level to WARN.
 """
 
 from __future__ import annotations
@@ -23,6 +24,11 @@ OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.E
 
 Status = tuple[int, str, dict[str, Any]]
 
+#: Component statuses per DiagnosticArray. Building and publishing those of a 250-turbine
+#: site at once held a fleet FDI process for several of its sample callbacks once a second,
+#: which delayed the sample that arrived meanwhile (docs/fleet.md, "Where the latency goes").
+STATUSES_PER_ARRAY = 50
+
 
 class Diagnostics:
     """Publish one ``DiagnosticStatus`` on ``/diagnostics`` about once per ``period`` seconds.
@@ -38,9 +44,12 @@ class Diagnostics:
         self._status = status
         self._hardware_id = hardware_id
         self._sources: list[Callable[[], dict[str, Any]]] = []
-        self._statuses: Callable[[], list[DiagnosticStatus]] | None = None
+        self._statuses: Callable[[int, int], list[DiagnosticStatus]] | None = None
+        self._chunks: list[tuple[int, int]] = [(0, 0)]  # component rows per array
+        self._ticks = 0
+        self._period = float(period)
         self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self._timer = node.create_timer(period, self.publish, clock=STEADY)
+        self._timer = node.create_timer(period, self._tick, clock=STEADY)
         self.last_problem = ""
         self.problems = 0
         self.qos_incompatible: dict[str, str] = {}
@@ -49,10 +58,21 @@ class Diagnostics:
         """Add ``source()``'s key/values to every status from now on."""
         self._sources.append(source)
 
-    def add_statuses(self, source: Callable[[], list[DiagnosticStatus]]) -> None:
-        """Publish ``source()``'s statuses (e.g. one per monitored turbine) after the node's
-        own in every array from now on."""
+    def add_statuses(self, source: Callable[[int, int], list[DiagnosticStatus]], count: int,
+                     per_array: int = STATUSES_PER_ARRAY) -> None:
+        """Publish the statuses of ``count`` components (e.g. one per monitored turbine) from
+        now on, each once per period: ``source(start, stop)`` gives those of components
+        ``start .. stop - 1``. Up to ``per_array`` of them go out after the node's own status
+        in its array; more are split into arrays of at most ``per_array`` spread evenly over
+        the period, so that no single publication holds the executor for all of them."""
+        count, per_array = max(0, int(count)), max(1, int(per_array))
         self._statuses = source
+        self._chunks = [(lo, min(lo + per_array, count))
+                        for lo in range(0, count, per_array)] or [(0, 0)]
+        self._ticks = 0
+        self._node.destroy_timer(self._timer)
+        self._timer = self._node.create_timer(self._period / len(self._chunks), self._tick,
+                                              clock=STEADY)
 
     def problem(self, text: str) -> None:
         """Log a problem with an input (bad message, bad parameter) and count it."""
@@ -96,7 +116,25 @@ class Diagnostics:
                 level, message = WARN, "incompatible QoS: " + ", ".join(self.qos_incompatible)
         return level, message, values
 
+    def _tick(self) -> None:
+        j = self._ticks % len(self._chunks)
+        self._ticks += 1
+        if j == 0:
+            self.publish()
+        else:
+            arr = DiagnosticArray()
+            try:
+                arr.status = self._statuses(*self._chunks[j])
+            except Exception as exc:  # a status bug must not kill the node
+                arr.status = [DiagnosticStatus(
+                    level=ERROR, name=self._node.get_fully_qualified_name(),
+                    message=f"component statuses failed: {exc}",
+                    hardware_id=self._hardware_id)]
+            if arr.status:
+                self._send(arr)
+
     def publish(self) -> None:
+        """Publish the node's status now, with the first array's component statuses."""
         level, message, values = self.collect()
         st = DiagnosticStatus(
             level=level,
@@ -108,8 +146,11 @@ class Diagnostics:
         arr = DiagnosticArray(status=[st])
         if self._statuses is not None:
             try:
-                arr.status.extend(self._statuses())
+                arr.status.extend(self._statuses(*self._chunks[0]))
             except Exception as exc:  # a status bug must not kill the node
                 st.level, st.message = ERROR, f"component statuses failed: {exc}"
+        self._send(arr)
+
+    def _send(self, arr: DiagnosticArray) -> None:
         arr.header.stamp = self._node.get_clock().now().to_msg()
         self._pub.publish(arr)

@@ -121,7 +121,7 @@ class FleetFdiNode(ManagedFdiNode):
             "iso": data_publisher(self, FaultIsolationArray, FAULT_ARRAY, self.diag,
                                   lifecycle=True),
             "status": data_publisher(self, FleetStatus, STATUS, self.diag, lifecycle=True)}
-        self.diag.add_statuses(self._turbine_statuses)
+        self.diag.add_statuses(self._turbine_statuses, len(self.ids))
         self.status_timer = self.create_timer(p["status_period"], self._publish_status,
                                               clock=STEADY)
 
@@ -241,16 +241,17 @@ class FleetFdiNode(ManagedFdiNode):
         self.pubs["status"].publish(out)
 
     # -- diagnostics ---------------------------------------------------------------------
-    def _turbine_statuses(self) -> list[DiagnosticStatus]:
+    def _turbine_statuses(self, start: int, stop: int) -> list[DiagnosticStatus]:
+        """The statuses of the site's turbines ``start .. stop - 1``."""
         if self.monitor is None or self.state != "active":
             return []
         name = self.get_fully_qualified_name()
         counts = self.monitor.counts()
+        rows = self.tally.turbine_statuses(counts, start, stop)
         return [DiagnosticStatus(level=bytes([level]), name=f"{name}/{tid}", message=msg,
                                  hardware_id=tid,
                                  values=[KeyValue(key=k, value=str(v)) for k, v in vals.items()])
-                for tid, (level, msg, vals) in zip(self.ids, self.tally.turbine_statuses(counts),
-                                                   strict=True)]
+                for tid, (level, msg, vals) in zip(self.ids[start:stop], rows, strict=True)]
 
     def node_status(self):
         rep = self.ingest.report(now_ns())

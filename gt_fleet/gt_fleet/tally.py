@@ -81,13 +81,14 @@ class SiteTally:
                 "n_fault": int(np.sum(named)), "n_unknown": int(np.sum(s == UNKNOWN)),
                 "n_no_data": int(np.sum(s == NO_DATA))}
 
-    def turbine_statuses(self, counts: dict[str, np.ndarray]
-                         ) -> list[tuple[int, str, dict[str, object]]]:
-        """``(level, message, values)`` of every turbine, with its ``counts`` (the monitor's
-        per-turbine counters); then starts a new period for the recent-rejects count, which
-        raises an ok turbine to warn."""
+    def turbine_statuses(self, counts: dict[str, np.ndarray], start: int = 0,
+                         stop: int | None = None) -> list[tuple[int, str, dict[str, object]]]:
+        """``(level, message, values)`` of turbines ``start .. stop - 1`` (default every
+        turbine), with their ``counts`` (the monitor's per-turbine counters); then starts a new
+        period for their recent-rejects count, which raises an ok turbine to warn."""
+        stop = len(self.ids) if stop is None else min(stop, len(self.ids))
         out = []
-        for i in range(len(self.ids)):
+        for i in range(start, stop):
             s = int(self.state[i])
             level, name = STATE_LEVEL[s], STATE_NAMES[s]
             msg = name if self.seen[i] else "no sample received yet"
@@ -103,5 +104,5 @@ class SiteTally:
                 values.update(confidence=f"{self.confidence[i]:.3f}",
                               size=f"{self.size[i]:.4g}", size_unit=self.unit[i])
             out.append((level, msg, values))
-        self._recent_rejects[:] = 0
+        self._recent_rejects[start:stop] = 0
         return out

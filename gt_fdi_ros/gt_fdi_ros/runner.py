@@ -9,12 +9,19 @@ A node that cannot start prints one line, ``<executable>: refusing to start: <re
 the process exits with status 2 (no traceback). SIGUSR1 prints every thread's Python stack to
 stderr and the node goes on (to see where a process that does not stop is waiting). A node
 started by :class:`gt_fdi.launch.Graph` gets SIGTERM (a clean stop) when its launcher dies.
+
+Once the nodes are built, everything allocated so far (Python, rclpy, numpy, torch, the models:
+a few hundred thousand objects) is moved out of the garbage collector's reach
+(:func:`gc.freeze`): a full collection then only walks what the node allocated since, instead
+of stopping the executor for a good part of a second (docs/fleet.md, "Where the latency
+goes").
 """
 
 from __future__ import annotations
 
 import ctypes
 import faulthandler
+import gc
 import os
 import signal
 import sys
@@ -80,6 +87,7 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = 
             nodes.append(factory())
             executor.add_node(nodes[-1])
         started = True
+        freeze_startup_objects()
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -107,6 +115,12 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = 
 
 def _stop_between_callbacks(signum: int, frame: object) -> None:
     """Python's part of SIGINT: nothing (rclpy's handler shuts the context down)."""
+
+
+def freeze_startup_objects() -> None:
+    """Collect once, then exempt every object alive now from later collections."""
+    gc.collect()
+    gc.freeze()
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:

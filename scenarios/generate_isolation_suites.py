@@ -8,13 +8,17 @@ Three roles, each in its own folder of ``scenarios/isolation/``:
   profile kind (constant, steps, ramps, random, table);
 * ``validation/`` (role ``validation``, suite ``isolation-validation``): 10 runs per fault, two
   per profile kind, and 10 fault-free runs of 4000 samples (two per kind);
-* ``test/`` (role ``test``, suite ``isolation-test``): as validation, other seeds.
+* ``test/`` (role ``test``, suite ``isolation-test``): as validation, other seeds;
+* ``validation2/`` (role ``validation``, suite ``isolation-validation2``): a second
+  validation suite drawn the same way with its own seeds, so that the settings chosen on
+  validation runs rest on twice as many runs.
 
 Per fault the sizes (0.3-2x nominal), ramps (0-1500 samples, the first abrupt) and inceptions
 (200-1500) are evenly spaced and shuffled independently with the suite's generator, so every
 suite spans the whole range. A run lasts until 1000 samples after the fault reaches full size.
-Seeds: 61000 + 100 f + i (train), 62000 + ... (validation), 63000 + ... (test); fault-free
-62900 + i and 63900 + i. The generator load is the default random schedule.
+Seeds: 61000 + 100 f + i (train), 62000 + ... (validation), 63000 + ... (test), 64000 + ...
+(validation2); fault-free 62900 + i, 63900 + i and 64900 + i. The generator load is the
+default random schedule.
 """
 
 from __future__ import annotations
@@ -25,7 +29,12 @@ import numpy as np
 from generate_suites import KINDS, _profiles, _write
 
 HERE = Path(__file__).resolve().parent / "isolation"
-ROLES = {"train": (61000, 3), "validation": (62000, 2), "test": (63000, 2)}
+ROLES = {"train": (61000, 3), "validation": (62000, 2), "test": (63000, 2),
+         "validation2": (64000, 2)}
+#: the scenario role of a folder whose name is not a role
+ROLE_OF = {"validation2": "validation"}
+#: file-name prefix of a folder (``iso_<prefix>_...``)
+PREFIX = {"train": "train", "validation": "valid", "test": "test", "validation2": "valb"}
 SIZE = (0.3, 2.0)
 RAMP = (0, 1500)
 INCEPTION = (200, 1500)
@@ -44,9 +53,11 @@ def _spread(rng: np.random.Generator, lo: float, hi: float, n: int) -> np.ndarra
     return rng.permutation(np.linspace(lo, hi, n))
 
 
-def fault_suite(role: str) -> None:
-    base, per_kind = ROLES[role]
-    folder = HERE / role
+def fault_suite(folder_name: str) -> None:
+    base, per_kind = ROLES[folder_name]
+    role = ROLE_OF.get(folder_name, folder_name)
+    suite = f"isolation-{folder_name}"
+    folder = HERE / folder_name
     folder.mkdir(parents=True, exist_ok=True)
     for old in folder.glob("*.toml"):
         old.unlink()
@@ -61,10 +72,10 @@ def fault_suite(role: str) -> None:
             seed = base + 100 * f + i
             k0, ramp, size = int(incs[i]), int(ramps[i]), round(float(sizes[i]), 3)
             duration = k0 + ramp + HOLD
-            name = f"iso_{role[:5]}_f{f}_{kind}_{i:02d}"
+            name = f"iso_{PREFIX[folder_name]}_f{f}_{kind}_{i:02d}"
             head = {"name": name, "description": f"f{f} x{size}, inception {k0}, ramp {ramp}, "
                     f"{kind} profile", "seed": seed, "duration": duration, "role": role,
-                    "suite": f"isolation-{role}"}
+                    "suite": suite}
             _write_here(folder / f"{name}.toml", head,
                         _profiles(seed, duration, (i // len(KINDS)) % 2)[kind],
                         {"type": f"f{f}", "inception": k0, "ramp": ramp, "size": size})
@@ -73,16 +84,16 @@ def fault_suite(role: str) -> None:
     for i in range(2 * len(KINDS)):
         kind = KINDS[i % len(KINDS)]
         seed = base + 900 + i
-        name = f"iso_{role[:5]}_ff_{kind}_{i:02d}"
+        name = f"iso_{PREFIX[folder_name]}_ff_{kind}_{i:02d}"
         head = {"name": name, "description": f"fault-free, {kind} profile", "seed": seed,
-                "duration": FREE, "role": role, "suite": f"isolation-{role}"}
+                "duration": FREE, "role": role, "suite": suite}
         _write_here(folder / f"{name}.toml", head,
                     _profiles(seed, FREE, i // len(KINDS))[kind], {"type": "none"})
 
 
 def main() -> None:
-    for role in ROLES:
-        fault_suite(role)
+    for folder_name in ROLES:
+        fault_suite(folder_name)
 
 
 if __name__ == "__main__":

@@ -19,14 +19,15 @@ import bench_isolation  # noqa: E402
 import generate_isolation_suites as gen  # noqa: E402
 
 
-def _load(role: str) -> list:
-    return [load_scenario(p) for p in sorted((SUITES / role).glob("*.toml"))]
+def _load(folder: str) -> list:
+    return [load_scenario(p) for p in sorted((SUITES / folder).glob("*.toml"))]
 
 
-@pytest.mark.parametrize("role", ["train", "validation", "test"])
-def test_each_role_spans_the_space(role):
-    sc = _load(role)
-    assert sc and all(s.role == role for s in sc)
+@pytest.mark.parametrize("folder", ["train", "validation", "test", "validation2"])
+def test_each_role_spans_the_space(folder):
+    sc = _load(folder)
+    role = gen.ROLE_OF.get(folder, folder)
+    assert sc and all(s.role == role and s.suite == f"isolation-{folder}" for s in sc)
     faulty = [s for s in sc if s.fault.code]
     for f in (1, 2, 3, 4):
         mine = [s for s in faulty if s.fault.code == f]
@@ -40,6 +41,13 @@ def test_each_role_spans_the_space(role):
         assert all(s.duration == s.fault.inception + s.fault.ramp + gen.HOLD for s in mine)
     if role != "train":
         assert len(sc) - len(faulty) == 2 * len(gen.KINDS)
+
+
+def test_training_reads_both_validation_suites_and_no_test_suite():
+    from gt_fdi.training.isolator import VALIDATION_DIRS
+
+    assert {ROOT / d for d in VALIDATION_DIRS} == {SUITES / f for f in gen.ROLES
+                                                    if gen.ROLE_OF.get(f, f) == "validation"}
 
 
 def test_isolation_seeds_are_used_by_no_other_scenario():

@@ -48,7 +48,7 @@ def test_small_training_writes_a_model_chosen_on_validation(small):
                c["paper_mlp_25_15_2"]["validation_accuracy"])
     assert c[c["more_accurate"]]["validation_accuracy"] == best
     assert rec["reject"]["min_norm_quantile"] in MIN_NORM_QUANTILES
-    assert np.isfinite(model.max_distance) and model.min_norm > 0
+    assert np.isfinite(model.max_distance) and model.min_norm >= 0
     grid = rec["episode"]["grid"]
     chosen = next(g for g in grid if g["window"] == rec["episode"]["chosen"]["window"]
                   and g["commit"] == rec["episode"]["chosen"]["commit"]
@@ -67,3 +67,23 @@ def test_training_refuses_a_test_role_run(small, tmp_path):
     with pytest.raises(TestScenarioError, match="iso_test_f1_random_03"):
         train_isolator(tmp_path / "out", train_dir=tr, validation_dir=d / "validation",
                        unknown_dir=None)
+
+
+def test_batched_scoring_equals_the_episode_isolator_run_by_run():
+    """The grid search scores settings with all runs stepped together; every run's published
+    classes equal isolate_episodes on that run alone."""
+    from gt_fdi.isolate.episode import EpisodeConfig, isolate_episodes
+    from gt_fdi.training.isolator import gate_scheme, load_suite, prepare, published
+
+    model, _ = load_direction_model(project_root() / "models" / "isolator.json")
+    sc = [s for s in load_suite(SUITES / "validation2")
+          if s.name.endswith(("f1_steps_01", "f4_random_08", "ff_table_04"))]
+    runs = prepare(gate_scheme(project_root() / "models"), sc)
+    assert len(runs) == 3 and all(r.detected.any() for r in runs[:2])
+    for cfg in (EpisodeConfig(window=25, commit=0.8, min_samples=5),
+                EpisodeConfig(window=100, commit=0.95)):
+        got = published(model, runs, cfg)
+        for r, f in zip(runs, got, strict=True):
+            want = isolate_episodes(model, r.residual, r.detected, r.ready, cfg).fault
+            np.testing.assert_array_equal(f, want)
+        assert any(np.isin(f, (1, 2, 3, 4)).any() for f in got)

@@ -2,11 +2,12 @@
 
     gt-fdi train --isolator-only     # writes models/isolator.json from scenarios/isolation/
 
-Data: ``scenarios/isolation/train`` (patterns, class Gaussians, size gains) and
-``scenarios/isolation/validation`` (temperature, reject levels, episode settings, the choice
-between candidates); test-role runs are refused. Residuals come from the shipped MLP bank in its
-default mode; patterns only from samples where the fault is present and detected by
-:func:`detection`, the one place that says which detector gates the patterns.
+Data: ``scenarios/isolation/train`` (patterns, class Gaussians, size gains) and the two
+validation suites ``scenarios/isolation/validation`` and ``validation2`` (temperature, reject
+levels, episode settings, the choice between candidates); test-role runs are refused.
+Residuals come from the shipped MLP bank in its default mode; patterns only from samples
+where the fault is present and detected by :func:`detection`, the one place that says which
+detector gates the patterns.
 
 Candidates compared on the validation runs (accuracy on every present-and-detected sample):
 the paper's 25-15-2 coded MLP trained on the same patterns, and the nearest signature
@@ -17,7 +18,7 @@ in the model's metadata.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +26,7 @@ import numpy as np
 
 from gt_fdi import FAULT_LABELS, NONE, UNKNOWN
 from gt_fdi.dataset import RunData, _simulate, check_not_test
+from gt_fdi.fleet.episodes import EpisodeArrays
 from gt_fdi.isolate.direction import (
     DirectionModel,
     fit_direction_model,
@@ -34,7 +36,8 @@ from gt_fdi.isolate.direction import (
     save_direction_model,
     size_relative_error,
 )
-from gt_fdi.isolate.episode import EpisodeConfig, isolate_episodes
+from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.isolate.online import batch_inputs
 from gt_fdi.isolate.patterns import LabelledRun, select_patterns
 from gt_fdi.isolate.symptoms import SymptomConfig, compute_symptoms
 from gt_fdi.paths import project_root
@@ -46,17 +49,26 @@ ISOLATOR_FILE = "isolator.json"
 #: the fault's own unit and the factor from the plant's magnitude to it
 UNITS = {1: ("% flow capacity", 100.0), 2: ("K", 1.0), 3: ("% efficiency", 100.0),
          4: ("% of stroke", 100.0)}
-#: candidate minimum evidence: quantiles of |v| on validation fault-free detected samples
-MIN_NORM_QUANTILES = (0.9, 0.97, 0.99)
+#: candidate minimum evidence: quantiles of |v| on validation fault-free alarm samples; 0 is
+#: no floor (the noise widening alone keeps weak evidence flat): the sequential detector
+#: detects a fuel actuator friction while its symptom is still well under the band rule's
+#: chance alarms, so a floor set from those alarms rejects the first hundreds of f4 samples
+MIN_NORM_QUANTILES = (0.0, 0.5, 0.9)
 WINDOWS = (25, 50, 100)
 #: fewest detected samples before naming (None = the full window): a short wait names the
 #: class sooner, and the noise-widened posterior keeps weak early evidence from committing
-MIN_SAMPLES = (5, 20, None)
+MIN_SAMPLES = (5, 20, 40, None)
 #: held-out library faults left out of the reject calibration, and why: a toc sensor bias is
 #: an offset of the thermocouple that f2 (thermocouple drift) names, same sensor and sign; only
 #: the time course differs, which the symptom direction does not see
 SAME_SIGNATURE = {"toc_bias": "same sensor and sign as f2 (thermocouple drift)"}
-COMMITS = (0.8, 0.9, 0.95, 0.98)
+COMMITS = (0.8, 0.9, 0.95)
+#: the maximum distance is calibrated on samples whose |v| exceeds this quantile of the
+#: fault-free alarm evidence (weaker directions say little about the kind of fault)
+DISTANCE_NORM_QUANTILE = 0.9
+#: the validation suites (each a folder of ``scenarios/isolation``): the choice is scored on
+#: each and ranked by the worse of them, so it must hold on both
+VALIDATION_DIRS = ("scenarios/isolation/validation", "scenarios/isolation/validation2")
 
 
 #: the detector whose decision gates patterns and decisions: the nodes' default (the
@@ -188,61 +200,119 @@ def fit_sizes(model: DirectionModel, train: Sequence[PreparedRun],
     return {"gain": gains.tolist(), "validation_relative_rms": rel.tolist()}
 
 
+def published(model: DirectionModel, runs: Sequence[PreparedRun],
+              config: EpisodeConfig) -> list[np.ndarray]:
+    """The published class per sample of every run, all runs stepped together through the
+    fleet's batched episode recursion (equal, sample by sample, to
+    :func:`gt_fdi.isolate.episode.isolate_episodes` on each run)."""
+    if not runs:
+        return []
+    scfg = model.symptom_config or SymptomConfig()
+    n, T = len(runs), max(len(r.residual) for r in runs)
+    C = len(model.faults)
+    valid = np.zeros((n, T), bool)
+    det = np.zeros((n, T), bool)
+    count = np.zeros((n, T), np.int64)
+    post, proj = np.zeros((n, T, C)), np.zeros((n, T, C))
+    acc = np.zeros((n, T), bool)
+    for i, r in enumerate(runs):
+        _, d, v, c = batch_inputs(r.residual, r.detected, r.ready)
+        ev = model.evaluate(r.symptoms)
+        N = len(d)
+        valid[i, :N], det[i, :N], count[i, :N], acc[i, :N] = v, d, c, ev.accepted
+        post[i, :N], proj[i, :N] = ev.posterior, ev.projection
+    st = EpisodeArrays(config, model, config.warmup_samples(scfg), n)
+    out = np.full((n, T), NONE, np.int64)
+    for k in range(T):
+        st.clear(np.flatnonzero(~valid[:, k] & st.active))
+        a = np.flatnonzero(valid[:, k])
+        if not a.size:
+            continue
+        d, nv = det[a, k], count[a, k]
+        rows = st.evidence_rows(d, nv)
+        out[a, k] = st.step(a, d, nv, post[a, k], acc[a, k], proj[a[rows], k])[0]
+    return [out[i, :len(r.residual)] for i, r in enumerate(runs)]
+
+
 def score_runs(model: DirectionModel, runs: Sequence[PreparedRun],
                config: EpisodeConfig) -> dict[str, Any]:
-    """Episode decisions on prepared runs: per-run final class, confident false alarms."""
+    """Episode decisions on prepared runs: per-run final class, confident false alarms,
+    accuracy per validation suite and class (UNKNOWN counts as not right)."""
     per_run = []
     fa_named = fa_samples = 0
-    for r in runs:
-        d = isolate_episodes(model, r.residual, r.detected, r.ready, config)
+    acc: dict[str, dict[int, list[int]]] = {}
+    for r, fault in zip(runs, published(model, runs, config), strict=True):
         f = r.code
-        named = d.fault[(d.fault != NONE) & (d.fault != UNKNOWN)]
+        detected = r.detected & r.ready
         pre = r.truth == NONE
-        fa = pre & d.detected
+        fa = pre & detected
         fa_samples += int(fa.sum())
-        fa_named += int(((d.fault != NONE) & (d.fault != UNKNOWN) & fa).sum())
-        post = (r.truth != NONE) & d.detected
+        fa_named += int((np.isin(fault, FAULTS) & fa).sum())
+        post = (r.truth != NONE) & detected
+        named = fault[np.isin(fault, FAULTS)]
+        if f in FAULTS and post.any():
+            a = acc.setdefault(r.run.scenario.suite, {}).setdefault(f, [0, 0])
+            a[0] += int((post & (fault == f)).sum())
+            a[1] += int(post.sum())
         per_run.append({"run": r.run.name, "fault": f, "detected": bool(post.any()),
                         "final": int(named[-1]) if named.size else UNKNOWN,
-                        "named_right": int((post & (d.fault == f)).sum()),
-                        "named_wrong": int((post & (d.fault != f) & (d.fault != UNKNOWN)).sum()),
+                        "named_right": int((post & (fault == f)).sum()),
+                        "named_wrong": int((post & (fault != f) & (fault != UNKNOWN)).sum()),
                         "present_detected": int(post.sum())})
     faulty = [p for p in per_run if p["fault"] != NONE and p["detected"]]
+    suite_acc = {s: float(np.mean([v[0] / v[1] for v in a.values()])) for s, a in acc.items()}
     return {"runs": per_run,
             "final_right": sum(p["final"] == p["fault"] for p in faulty),
             "final_wrong": sum(p["final"] not in (p["fault"], UNKNOWN) for p in faulty),
             "detected_runs": len(faulty),
             "named_wrong": sum(p["named_wrong"] for p in faulty),
             "named_right": sum(p["named_right"] for p in faulty),
-            "false_alarm_samples": fa_samples, "false_alarm_named": fa_named}
+            "false_alarm_samples": fa_samples, "false_alarm_named": fa_named,
+            "suite_accuracy": suite_acc,
+            "worst_suite_accuracy": min(suite_acc.values()) if suite_acc else 0.0}
+
+
+def stand_in_alarms(scheme: ResidualScheme,
+                    runs: Sequence[PreparedRun]) -> list[PreparedRun]:
+    """Fault-free runs with the band rule's chance alarms as the detection: false alarms to
+    score the episode settings on, since the calibrated detector raises too few of its own."""
+    return [replace(r, detected=r.ready & scheme.band.alarms(r.residual).any(axis=1))
+            for r in runs if r.code == NONE]
 
 
 def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
-                   free_norm: np.ndarray) -> dict[str, Any]:
+                   free_norm: np.ndarray,
+                   stand_in: Sequence[PreparedRun] = ()) -> dict[str, Any]:
     """Minimum evidence and episode settings from the grid, on validation runs only: the
-    fewest wrong final classes (an unknown fault ending on f1-f4 is wrong) plus named false
-    alarms, then the most runs ending right, then the most rightly minus wrongly named
-    samples.
-    ``free_norm``: evidence lengths of detected fault-free validation samples. Sets the
-    chosen ``min_norm`` on ``model``."""
+    fewest wrong final classes (an unknown fault ending on f1-f4 is wrong) plus false-alarm
+    samples named (the detector's and the band rule's chance alarms ``stand_in``), then the
+    most runs ending right, then the highest accuracy of the worse validation suite (the mean
+    of its per-class accuracies), so that the choice holds on each suite, not on their sum.
+    ``free_norm``: evidence lengths of fault-free alarm samples. Sets the chosen
+    ``min_norm`` on ``model``."""
     rows = []
     for q in MIN_NORM_QUANTILES:
-        model.min_norm = float(np.quantile(free_norm, q))
+        model.min_norm = float(np.quantile(free_norm, q)) if q > 0 else 0.0
         for w in WINDOWS:
             for m in MIN_SAMPLES:
                 if m is not None and m >= w:
                     continue
                 for c in COMMITS:
-                    s = score_runs(model, validation,
-                                   EpisodeConfig(window=w, commit=c, min_samples=m))
+                    cfg = EpisodeConfig(window=w, commit=c, min_samples=m)
+                    s = score_runs(model, validation, cfg)
+                    fa = score_runs(model, stand_in, cfg)
                     rows.append({"min_norm_quantile": q, "min_norm": model.min_norm,
                                  "window": w, "min_samples": m, "commit": c,
                                  **{k: s[k] for k in (
                                      "final_right", "final_wrong", "detected_runs",
-                                     "named_wrong", "named_right", "false_alarm_named")}})
-    best = min(rows, key=lambda r: (r["final_wrong"] + r["false_alarm_named"],
+                                     "named_wrong", "named_right", "false_alarm_named",
+                                     "suite_accuracy", "worst_suite_accuracy")},
+                                 "stand_in_alarm_named": fa["false_alarm_named"],
+                                 "stand_in_alarm_samples": fa["false_alarm_samples"]})
+    best = min(rows, key=lambda r: (r["final_wrong"] + r["false_alarm_named"]
+                                    + r["stand_in_alarm_named"],
                                     r["detected_runs"] - r["final_right"],
-                                    r["named_wrong"] - r["named_right"]))
+                                    -r["worst_suite_accuracy"]))
     model.min_norm = best["min_norm"]
     return {"grid": rows, "chosen": {"window": best["window"], "commit": best["commit"],
                                      "min_samples": best["min_samples"]},
@@ -262,14 +332,15 @@ def compare_paper_mlp(X: np.ndarray, y: np.ndarray, Xv: np.ndarray, yv: np.ndarr
 
 def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
                    train_dir: str | Path = "scenarios/isolation/train",
-                   validation_dir: str | Path = "scenarios/isolation/validation",
+                   validation_dir: str | Path | Sequence[str | Path] = VALIDATION_DIRS,
                    unknown_dir: str | Path | None = "scenarios/unknown",
                    per_class: int = 1500,
                    seed: int = 0, mlp_epochs: int = 100,
                    progress: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
     """Fit, calibrate, compare and save the default isolator; returns its record."""
     scheme = gate_scheme(model_dir)
-    tr_sc, va_sc = load_suite(train_dir), load_suite(validation_dir)
+    dirs = [validation_dir] if isinstance(validation_dir, (str, Path)) else validation_dir
+    tr_sc, va_sc = load_suite(train_dir), [s for d in dirs for s in load_suite(d)]
     lib = load_suite(unknown_dir, role="validation") if unknown_dir else []
     un_sc = [s for s in lib if not set(s.fault_labels) & set(SAME_SIGNATURE)]
     left_sc = [s for s in lib if set(s.fault_labels) & set(SAME_SIGNATURE)]
@@ -317,14 +388,14 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     # reject levels: evidence strength from fault-free false alarms, distance from unknowns
     Xf, which = _chance_alarm_symptoms(scheme, free_runs)
     free_norm = model.evaluate(Xf).norm
-    known_d = ev.distance[ev.norm >= np.quantile(free_norm, MIN_NORM_QUANTILES[0])]
+    known_d = ev.distance[ev.norm >= np.quantile(free_norm, DISTANCE_NORM_QUANTILE)]
     reject: dict[str, Any] = {"min_norm_rule": f"quantile of |v| on {len(Xf)} {which} "
                                                "fault-free validation samples, chosen with "
                                                "the episode settings"}
     if unknown:
         Xu, _ = _present_detected(unknown)
         eu = model.evaluate(Xu)
-        du = eu.distance[eu.norm >= np.quantile(free_norm, MIN_NORM_QUANTILES[0])]
+        du = eu.distance[eu.norm >= np.quantile(free_norm, DISTANCE_NORM_QUANTILE)]
         cands = np.quantile(known_d, np.linspace(0.80, 0.999, 60))
         # the level that best separates known (accept) from unknown (reject) evidence
         bal = [0.5 * (np.mean(known_d <= c) + np.mean(du > c)) for c in cands]
@@ -337,7 +408,8 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
         model.max_distance = float(np.quantile(known_d, 0.99))
         reject["max_distance_rule"] = "0.99 quantile of known-fault validation distances"
     reject["max_distance"] = model.max_distance
-    episode = choose_episode(model, list(val) + list(unknown), free_norm)
+    episode = choose_episode(model, list(val) + list(unknown), free_norm,
+                             stand_in_alarms(scheme, free_runs))
     reject["min_norm"] = model.min_norm
     reject["min_norm_quantile"] = episode["min_norm_quantile"]
     if left:  # what the left-out library faults get (reported, not used)

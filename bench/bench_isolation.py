@@ -20,7 +20,13 @@ from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.isolation_eval import load_paper, pair_ok, score
 from gt_fdi.paths import models_dir, project_root
-from gt_fdi.training.isolator import ISOLATOR_FILE, gate_scheme, load_suite, prepare
+from gt_fdi.training.isolator import (
+    ISOLATOR_FILE,
+    gate_scheme,
+    load_suite,
+    prepare,
+    stand_in_alarms,
+)
 
 ROOT = project_root()
 
@@ -70,6 +76,11 @@ def table(res: dict) -> str:
     rows.append(f"| false-alarm samples published with a fault name | "
                 f"{_pct(d['false_alarm']['named'], d['false_alarm']['of'])} | "
                 f"{_pct(p['false_alarm']['named'], p['false_alarm']['of'])} |")
+    if "stand_in_false_alarm" in d:
+        sd, sp = d["stand_in_false_alarm"], p["stand_in_false_alarm"]
+        rows.append(f"| band-rule chance alarms on the fault-free test runs (stand-in false "
+                    f"alarms) published with a fault name | {_pct(sd['named'], sd['of'])} | "
+                    f"{_pct(sp['named'], sp['of'])} |")
     per = {kind: _unknown_by_fault(v) for kind, v in (("default", d), ("paper", p))}
     for name, (u, n, e, runs) in per["default"].items():
         pu, pn, pe, pr = per["paper"][name]
@@ -103,8 +114,11 @@ def choices_block(meta: dict) -> str:
         "matching no class (UNKNOWN), estimates the fault size and states a calibrated "
         "confidence.", "",
         f"Calibration: temperature {meta['temperature']:.3g}; minimum evidence |v| "
-        f"{rj['min_norm']:.3g} σ (the {rj['min_norm_quantile']:g} {rj['min_norm_rule']}); "
-        f"maximum distance "
+        + (f"{rj['min_norm']:.3g} σ (the {rj['min_norm_quantile']:g} {rj['min_norm_rule']})"
+           if rj["min_norm_quantile"] > 0 else
+           f"none (of the candidate floors, quantiles {_quantiles(x)} of |v| on "
+           f"{rj['min_norm_rule'].removeprefix('quantile of |v| on ')}, no floor)")
+        + "; maximum distance "
         f"{rj['max_distance']:.3g} ({rj['max_distance_rule']}"
         + (f": {', '.join(rj['unknown_runs'])}" if rj.get("unknown_runs") else "") + ").", "",
         f"Episode: window {ep['window']} detected samples, commit {ep['commit']:g}, a class "
@@ -112,7 +126,8 @@ def choices_block(meta: dict) -> str:
         + (f"{ep['window']} (the full window)" if ep.get("min_samples") is None
            else f"{ep['min_samples']}")
         + f" detected samples (grid {len(x['episode']['grid'])} settings, rule in "
-        "`choose_episode`). Noise widening of the class covariances: "
+        f"`choose_episode`; on the validation runs: {_chosen_row(x)}). Noise widening of the "
+        "class covariances: "
         + ("on (fault-free validation symptoms)" if meta.get("noise_cov") is not None
            else "off") + ".", "",
         "| class | size gain | validation relative RMS error | unit |", "|---|---|---|---|"]
@@ -121,6 +136,25 @@ def choices_block(meta: dict) -> str:
         lines.append(f"| f{f} | {size['gain'][i]:.4g} per σ | "
                      f"{'—' if e is None else f'{100 * e:.1f} %'} | {units[i]} |")
     return "\n".join(lines)
+
+
+def _quantiles(x: dict) -> str:
+    qs = sorted({g["min_norm_quantile"] for g in x["episode"]["grid"]})
+    return ", ".join(f"{q:g}" for q in qs)
+
+
+def _chosen_row(x: dict) -> str:
+    """What the chosen setting did on the validation runs, from the grid record."""
+    ch, rj = x["episode"]["chosen"], x["reject"]
+    g = next(g for g in x["episode"]["grid"] if g["min_norm"] == rj["min_norm"]
+             and all(g[k] == ch[k] for k in ("window", "commit", "min_samples")))
+    acc = ", ".join(f"{s.removeprefix('isolation-')} {100 * a:.1f} %"
+                    for s, a in sorted(g["suite_accuracy"].items()))
+    return (f"{g['final_right']} of {g['detected_runs']} detected runs end on the right class "
+            f"(unknown-fault runs right when UNKNOWN), {g['final_wrong']} on a wrong one; "
+            f"{g['false_alarm_named'] + g['stand_in_alarm_named']} false-alarm samples named, "
+            f"of {g['stand_in_alarm_samples']} band-rule chance alarms on the fault-free runs "
+            f"and the detector's own; mean per-class accuracy {acc}")
 
 
 def goals_block(res: dict) -> str:
@@ -204,6 +238,12 @@ def main(argv: list[str] | None = None) -> int:
     known_r, unk_r, pair_r = (prepare(scheme, s) for s in (test, unknown, pairs))
     res = {kind: score(kind, known_r, unk_r, pair_r, model=model, episode=ep, paper=paper)
            for kind in ("default", "paper")}
+    # the calibrated detector raises (almost) no false alarm on the test runs: the band rule's
+    # chance alarms on the same fault-free residuals stand in for them
+    stand_in = stand_in_alarms(scheme, known_r)
+    for kind in res:
+        res[kind]["stand_in_false_alarm"] = score(kind, stand_in, model=model, episode=ep,
+                                                  paper=paper)["false_alarm"]
     res["runs"] = {"test": len(test), "unknown": len(unknown), "pairs": len(pairs)}
     res["episode"] = meta["extra"]["episode"]["chosen"]
     print(f"test runs: {len(test)} (scenarios/isolation/test), unknown-fault runs: "

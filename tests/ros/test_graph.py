@@ -17,6 +17,11 @@ from gt_fdi.scenario import builtin_dir
 from gt_sim_node.node import GtSimNode
 
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+#: the simulator's rate factor: 125 samples/s, well inside what the three nodes and the
+#: collector handle in one executor thread on a shared core. At 25x (312/s) the graph ran
+#: near that limit, a backlog beyond the nodes' queue depth (200) dropped samples, and a run
+#: could end short of its 2000 decisions.
+SPEED = 10.0
 SCENARIOS = {0: "fault_free.toml", 1: "f1_nominal.toml", 2: "f2_nominal.toml",
              3: "f3_nominal.toml", 4: "f4_nominal.toml"}
 
@@ -36,7 +41,7 @@ def _graph(ros, scenario: str):
     ros.add(FdiResidualNode(**kw))
     sim = ros.add(GtSimNode(**kw, parameter_overrides=[
         Parameter("scenario", value=str(builtin_dir() / scenario)),
-        Parameter("speed", value=25.0), Parameter("wait_for_subscribers", value=1)]))
+        Parameter("speed", value=SPEED), Parameter("wait_for_subscribers", value=1)]))
     n = sim.scenario.duration
     assert ros.spin_until(lambda: len(col.iso) >= n, timeout=240), (
         f"{len(col.res)} residuals, {len(col.iso)} decisions of {n}")

@@ -116,26 +116,35 @@ class Diagnostics:
                 level, message = WARN, "incompatible QoS: " + ", ".join(self.qos_incompatible)
         return level, message, values
 
+    def _components(self, j: int) -> tuple[list[DiagnosticStatus], str]:
+        """The component statuses of array ``j``, or none and why they failed (a status bug
+        must not kill the node)."""
+        if self._statuses is None:
+            return [], ""
+        try:
+            return list(self._statuses(*self._chunks[j])), ""
+        except Exception as exc:
+            return [], f"component statuses failed: {exc}"
+
     def _tick(self) -> None:
         j = self._ticks % len(self._chunks)
         self._ticks += 1
         if j == 0:
             self.publish()
-        else:
-            arr = DiagnosticArray()
-            try:
-                arr.status = self._statuses(*self._chunks[j])
-            except Exception as exc:  # a status bug must not kill the node
-                arr.status = [DiagnosticStatus(
-                    level=ERROR, name=self._node.get_fully_qualified_name(),
-                    message=f"component statuses failed: {exc}",
-                    hardware_id=self._hardware_id)]
-            if arr.status:
-                self._send(arr)
+            return
+        statuses, failed = self._components(j)
+        if failed:
+            statuses = [DiagnosticStatus(level=ERROR, name=self._node.get_fully_qualified_name(),
+                                         message=failed, hardware_id=self._hardware_id)]
+        if statuses:
+            self._send(DiagnosticArray(status=statuses))
 
     def publish(self) -> None:
         """Publish the node's status now, with the first array's component statuses."""
         level, message, values = self.collect()
+        statuses, failed = self._components(0)
+        if failed:
+            level, message = ERROR, failed
         st = DiagnosticStatus(
             level=level,
             name=self._node.get_fully_qualified_name(),
@@ -143,13 +152,7 @@ class Diagnostics:
             hardware_id=self._hardware_id,
             values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()],
         )
-        arr = DiagnosticArray(status=[st])
-        if self._statuses is not None:
-            try:
-                arr.status.extend(self._statuses(*self._chunks[0]))
-            except Exception as exc:  # a status bug must not kill the node
-                st.level, st.message = ERROR, f"component statuses failed: {exc}"
-        self._send(arr)
+        self._send(DiagnosticArray(status=[st, *statuses]))
 
     def _send(self, arr: DiagnosticArray) -> None:
         arr.header.stamp = self._node.get_clock().now().to_msg()

@@ -48,6 +48,9 @@ def _program(args: Sequence[str] | None) -> str:
     return Path(argv[0]).name if argv and argv[0] else "gt_fdi"
 
 
+PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+
+
 def _stop_with_launcher() -> bool:
     """When started by a :class:`gt_fdi.launch.Graph`, have the kernel send SIGTERM when the
     launcher dies (prctl PR_SET_PDEATHSIG, Linux). False if the launcher is already gone."""
@@ -55,7 +58,8 @@ def _stop_with_launcher() -> bool:
     if not launcher.isdigit() or not sys.platform.startswith("linux"):
         return True
     try:
-        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0)
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM),
+                                                0, 0, 0)
     except (OSError, AttributeError):
         return True  # no prctl: the launcher's own stop is the only one
     return os.getppid() == int(launcher)

@@ -9,6 +9,11 @@ relative to the node's namespace and prefixed by the site's name, so in the root
 ``north`` publishes ``/north/gt/measurement_array``, where that site's ``fleet_fdi_node`` (in
 namespace ``/north``) listens. A turbine whose run has ended or whose plant left its envelope
 is no longer listed; the node stops publishing a site once all its turbines have ended.
+
+Sites are sampled at instants spread evenly over the sample period (``stagger_sites``, the
+default): site j of K publishes sample k stamped ``k * Ts + j * Ts / K``, as sites with their
+own data-acquisition clocks would, so the sites' FDI processes are not all woken by the same
+instant. ``stagger_sites:=false`` samples every site at ``k * Ts`` (lockstep).
 """
 
 from __future__ import annotations
@@ -41,6 +46,9 @@ PARAMS = {
     "publish_clock": Param(False, "publish /clock even at speed 1", read_only=True),
     "block": Param(125, "samples each turbine is simulated ahead per plant call", 1, 10_000,
                    read_only=True),
+    "stagger_sites": Param(True, "spread the sites' sample instants evenly over the sample "
+                           "period (site j of K at j/K of it); false: every site at once",
+                           read_only=True),
     "exit_on_end": Param(False, "shut down when every turbine's run has ended"),
     "wait_for_subscribers": Param(0, "hold the first sample until every site's measurement "
                                   "array has this many subscribers (at most 30 s)", 0, 100,
@@ -73,12 +81,17 @@ class FleetSimNode(Node):
                           if speed != 1.0 or self.p["publish_clock"] else None)
         self.running = {s.name: True for s in self.sites}
         self.failed_reported: set[str] = set()
-        self.sample = 0
+        #: sites sampled per instant: one (staggered) or all (lockstep); a slot is one instant
+        self.groups = ([[s] for s in self.sites] if self.p["stagger_sites"]
+                       else [list(self.sites)])
+        self.slot = 0  #: next slot: sample slot // len(groups), group slot % len(groups)
+        self.sample = 0  #: samples published for every site
         self.published = 0  #: turbine-samples published
         self.state = "waiting" if self.p["wait_for_subscribers"] else "running"
         self.origin_ns = time.time_ns()
         self.t0 = time.monotonic()
-        self.timer = self.create_timer(max(SAMPLE_TIME / speed, 0.004), self._tick)
+        self.slot_time = SAMPLE_TIME / len(self.groups)  #: plant time between slots [s]
+        self.timer = self.create_timer(max(self.slot_time / speed, 0.004), self._tick)
         n = sum(len(s.turbines) for s in self.sites)
         self.get_logger().info(
             f"fleet '{self.fleet.name}': {n} turbines on sites "
@@ -96,19 +109,22 @@ class FleetSimNode(Node):
             self.state, self.t0 = "running", time.monotonic()
         if self.state != "running":
             return
-        due = int((time.monotonic() - self.t0) / SAMPLE_TIME * self.p["speed"]) + 1
-        for _ in range(min(due - self.sample, self.max_burst)):
+        due = int((time.monotonic() - self.t0) / self.slot_time * self.p["speed"]) + 1
+        for _ in range(min(due - self.slot, self.max_burst * len(self.groups))):
             if not any(self.running.values()):
                 self._finish()
                 return
             self._step()
 
     def _step(self) -> None:
-        """Publish sample ``self.sample`` of every running site (and /clock with it)."""
-        k = self.sample
-        stamp = self._stamp(k)
+        """Publish the sample of the running sites of slot ``self.slot`` (and /clock)."""
+        k, g = divmod(self.slot, len(self.groups))
+        self.slot += 1
+        if g == len(self.groups) - 1:
+            self.sample = k + 1
+        stamp = self._stamp(self.slot - 1)
         out = []
-        for site in self.sites:
+        for site in self.groups[g]:
             if not self.running[site.name]:
                 continue
             sim = self.sims[site.name]
@@ -134,7 +150,6 @@ class FleetSimNode(Node):
             pm.publish(m)
             pt.publish(t)
             self.published += len(m.ids)
-        self.sample += 1
 
     def _report_failures(self, sim: FleetSimulator) -> None:
         for tid, exc in sim.errors.items():
@@ -143,8 +158,8 @@ class FleetSimNode(Node):
                 self.get_logger().error(f"turbine {tid}: run stopped at sample {self.sample}: "
                                         f"{exc}")
 
-    def _stamp(self, k: int):
-        ns = self.origin_ns + int(round(k * SAMPLE_TIME * 1e9))
+    def _stamp(self, slot: int):
+        ns = self.origin_ns + int(round(slot * self.slot_time * 1e9))
         msg = Clock().clock
         msg.sec, msg.nanosec = divmod(ns, 1_000_000_000)
         return msg

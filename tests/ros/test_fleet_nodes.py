@@ -289,7 +289,12 @@ def test_bad_array_messages_stay_local_and_live_budget(ros, tmp_path):
     assert list(stat[-1].state) == [status.OK] * 3 and stat[-1].n_ok == 3
 
 
-def test_sim_node_publishes_every_site_as_the_fleet_simulator(ros, tmp_path):
+def _ns(stamp) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+@pytest.mark.parametrize("stagger", [True, False])
+def test_sim_node_publishes_every_site_as_the_fleet_simulator(ros, tmp_path, stagger):
     text = """name = "two"
 seed = 3
 [[sites]]
@@ -318,7 +323,7 @@ duration = 50
     io.create_subscription(Clock, "/clock", clock.append, QOS)
     node = ros.add(FleetSimNode(context=ros.context, namespace=ros.ns, parameter_overrides=[
         Parameter("fleet", value=str(path)), Parameter("speed", value=10.0),
-        Parameter("wait_for_subscribers", value=1)]))
+        Parameter("wait_for_subscribers", value=1), Parameter("stagger_sites", value=stagger)]))
     assert ros.spin_until(lambda: node.state == "finished", timeout=60)
     ros.spin_for(0.3)
     for s in fleet.sites:
@@ -332,7 +337,15 @@ duration = 50
             for j, f in enumerate(FIELDS):
                 np.testing.assert_array_equal(np.asarray(getattr(m, f)), r.values[:, j])
             assert list(t.fault) == r.fault.tolist() and list(t.size) == r.fault_size.tolist()
-    assert len(clock) == 90 and clock[-1].clock == got["east"][-1].header.stamp
+    # sample instants: 80 ms apart per site; staggered, west (site 2 of 2) half a period after
+    # east, and /clock ticks at every instant a site is sampled; lockstep, one instant for both
+    east, west = ([_ns(m.header.stamp) for m in got[s]] for s in ("east", "west"))
+    assert set(np.diff(east)) == {80_000_000}
+    offset = 40_000_000 if stagger else 0
+    assert [w - e for e, w in zip(east, west, strict=False)] == [offset] * 50
+    ticks = [_ns(c.clock) for c in clock]
+    assert ticks == sorted(set(east) | set(west))
+    assert len(clock) == (140 if stagger else 90)
 
 
 def test_simulator_to_fleet_fdi_isolates_and_reports_status(ros, tmp_path):

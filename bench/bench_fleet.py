@@ -11,7 +11,11 @@ Three parts, one after the other in the same run (the same machine load):
 (b) fleet: ``gt_fdi.fleet_graph.FLEET_GRAPH`` on ``--fleet`` (default the 1,000-turbine
     fleet, one FDI process per site) at 12.5 Hz for ``--minutes``. Every turbine-sample of every
     site's measurement array and fault array is counted (lost = measured - decided); the
-    resident memory of every process is sampled every ``--sample-every`` s.
+    resident memory of every process is sampled every ``--sample-every`` s. The simulator
+    samples the sites at instants spread over the sample period (its default); ``--lockstep``
+    samples every site at once instead.
+(d) with ``--lockstep-minutes M``, after (b): the same fleet for M minutes with every site
+    sampled at once, for comparison (counts and latency).
 
 Latency, in both (b) and (c), is measured in this process the same way: the middleware's
 receive timestamp of the decision for sample k minus that of measurement k (the probe
@@ -303,7 +307,7 @@ def print_stages(st: dict) -> None:
 
 # ---------------------------------------------------------------------------- (b) fleet
 def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
-          out: Path, block: int = 0) -> dict:
+          out: Path, block: int = 0, lockstep: bool = False) -> dict:
     """(b): the fleet graph live at 12.5 Hz; counts, latency (samples measured after
     ``warmup`` s) and memory; after the run, the decisions still due are waited for."""
     from gt_fdi_msgs.msg import FaultIsolationArray, GasTurbineMeasurementArray
@@ -377,7 +381,8 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
             sim = plan[-1]
             g.start(sim.spec.name, sim.spec.package, sim.spec.executable,
                     {**sim.parameters, "wait_for_subscribers": 2,
-                     **({"block": block} if block else {})}, sim.params_files)
+                     **({"block": block} if block else {}),
+                     **({"stagger_sites": False} if lockstep else {})}, sim.params_files)
             # the run starts with the first measurement array (the simulator first loads the
             # fleet and simulates its first block)
             deadline = time.monotonic() + 300
@@ -428,7 +433,8 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
             "drain_s": round(drain, 1),
             "measured_per_s": at_stop["measured"] / wall if wall else 0.0,
             "ingest_per_s": at_stop["decided"] / wall if wall else 0.0,
-            "warmup_s": warmup, "sim_block": block or None, "latency": _percentiles(lat),
+            "warmup_s": warmup, "sim_block": block or None,
+            "sites_sampled": "at once" if lockstep else "staggered", "latency": _percentiles(lat),
             "latency_callback": _percentiles(lat_cb), "stages": stages, "memory": memory,
             "fdi_kb_per_turbine": fdi_last / n_turbines, "dead": dead,
             "memory_trace": {"t_s": t_mem, **mem}}
@@ -450,6 +456,12 @@ def main() -> int:
                     help="fleet latency: skip the samples of the first WARMUP s (default 30)")
     ap.add_argument("--sim-block", type=int, default=0,
                     help="fleet_sim_node's block parameter (0 = its default)")
+    ap.add_argument("--lockstep", action="store_true",
+                    help="sample every site at the same instant (fleet_sim_node stagger_sites "
+                         "false) instead of spread over the sample period")
+    ap.add_argument("--lockstep-minutes", type=float, default=0.0,
+                    help="after the fleet run, run the fleet this long with every site sampled "
+                         "at once, for comparison (default 0: not run)")
     ap.add_argument("--sample-every", type=float, default=10.0, help="RSS sampling period [s]")
     ap.add_argument("--skip", default="", help="parts to skip: bare, baseline, fleet")
     ap.add_argument("--out", default=str(HERE / "results" / "fleet.json"))
@@ -476,8 +488,17 @@ def main() -> int:
     if "fleet" not in skip:
         print(f"(b) fleet {a.fleet} at 12.5 Hz for {a.minutes:g} min", flush=True)
         result["fleet"] = fleet(Path(a.fleet).resolve(), a.minutes, a.sample_every, a.warmup,
-                                logs, a.sim_block)
+                                logs, a.sim_block, a.lockstep)
         print_stages(result["fleet"]["stages"])
+    if a.lockstep_minutes > 0 and not a.lockstep:
+        print(f"(d) fleet with every site sampled at once for {a.lockstep_minutes:g} min",
+              flush=True)
+        lock = fleet(Path(a.fleet).resolve(), a.lockstep_minutes, a.sample_every, a.warmup,
+                     logs / "lockstep", a.sim_block, lockstep=True)
+        print_stages(lock["stages"])
+        result["fleet_lockstep"] = {k: lock[k] for k in (
+            "turbines", "sites", "wall_s", "measured", "decided", "lost", "warmup_s",
+            "sites_sampled", "latency", "stages")}
     result["load_average"]["end"] = list(os.getloadavg())
     from fleet_doc import summary
 

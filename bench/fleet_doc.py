@@ -47,7 +47,35 @@ def summary(r: dict) -> dict:
             s["p99_ratio"] = f["latency"]["p99_ms"] / base
         if bare:
             s["ingest_ratio"] = f["ingest_per_s"] / bare
+    lock = r.get("fleet_lockstep")
+    if lock:
+        s["lockstep_lost"] = lock["lost"]
+        s["lockstep_p99_ms"] = lock["latency"]["p99_ms"]
+        if base and lock["latency"]["p99_ms"] is not None:
+            s["lockstep_p99_ratio"] = lock["latency"]["p99_ms"] / base
     return s
+
+
+def _sampled(f: dict) -> str:
+    """How the run's simulator sampled the sites (runs before the option: at once)."""
+    if f.get("sites_sampled", "at once") == "at once":
+        return "every site sampled at the same instant"
+    return (f"the sites sampled at instants spread over the sample period (site j of "
+            f"{f['sites']} at j/{f['sites']} of it)")
+
+
+def _lockstep(r: dict) -> list[str]:
+    """The comparison run with every site sampled at once (runs that made one)."""
+    lock, s = r.get("fleet_lockstep"), r["summary"]
+    if not lock:
+        return []
+    return [f"- The same fleet with every site sampled at the same instant "
+            f"(`stagger_sites:=false`, {lock['wall_s'] / 60:.1f} min after the run above, "
+            f"latency after its first {lock['warmup_s']:g} s, {lock['latency']['count']:,} site "
+            f"arrays): {lock['decided']:,} of {lock['measured']:,} turbine-samples decided (lost "
+            f"{lock['lost']:,}), latency p50 {_f(lock['latency']['p50_ms'])} ms, p99 "
+            f"{_f(lock['latency']['p99_ms'])} ms = {_f(s.get('lockstep_p99_ratio'), '.2f')}× the "
+            f"single-turbine graph's p99."]
 
 
 def _f(v, fmt: str = ".1f") -> str:
@@ -133,7 +161,7 @@ def render(r: dict) -> str:
         behind = f["at_stop"]["measured"] - f["at_stop"]["decided"]
         lines += [
             f"- Fleet `{f['fleet']}`: {f['turbines']:,} turbines in {f['sites']} site processes "
-            f"for {f['wall_s'] / 60:.1f} min; the simulator published "
+            f"for {f['wall_s'] / 60:.1f} min, {_sampled(f)}; the simulator published "
             f"{f['measured_per_s']:,.0f} turbine-samples/s (12.5 Hz × {f['turbines']:,} = "
             f"{12.5 * f['turbines']:,.0f}/s). {f['decided']:,} of {f['measured']:,} "
             f"turbine-samples measured were decided (lost {f['lost']:,}); when the simulator "
@@ -151,6 +179,7 @@ def render(r: dict) -> str:
             f"{_growth(s, 1)} kB per turbine over the second (least-squares trend after the "
             f"first 10 %: {_f(s.get('fdi_slope_kb_per_hour_per_turbine'), '.1f')} kB per "
             f"turbine per hour).",
+            *_lockstep(r),
             *_stages(f),
             "", "Goals (issue): " + _goals(s) + ".",
             "", "| process | RSS first | RSS last | RSS peak | slope |", "|---|---|---|---|---|"]

@@ -36,6 +36,7 @@ import argparse
 import gc
 import json
 import os
+import struct
 import subprocess
 import sys
 import time
@@ -153,6 +154,21 @@ def bare_rates(rates, seconds: float) -> dict:
 
 
 # ---------------------------------------------------------------------------- probes
+def cdr_head(raw: bytes) -> tuple[int, int]:
+    """(header stamp [ns], number of ids) of a serialized site array (measurement, fault or
+    truth array: ``std_msgs/Header header`` then ``string[] ids``), read from its CDR bytes
+    without deserializing the rest. The fleet probe takes its arrays raw so that it spends
+    almost no processor time beside the processes it measures."""
+    if len(raw) < 20 or raw[1] not in (0, 1):
+        raise ValueError(f"not a CDR message ({len(raw)} bytes)")
+    e = "<" if raw[1] == 1 else ">"
+    sec, nsec, n = struct.unpack_from(e + "iII", raw, 4)
+    off = 16 + n  # the frame_id's bytes, its NUL included; then 4-byte alignment of the body
+    off = 4 + ((off - 4 + 3) & ~3)
+    (count,) = struct.unpack_from(e + "I", raw, off)
+    return sec * 1_000_000_000 + nsec, count
+
+
 def _percentiles(lat: list[float]) -> dict:
     a = np.asarray(lat, float) * 1e3
     if not a.size:
@@ -330,27 +346,42 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
     st_meas: dict[tuple[str, int], tuple[int, int, int, int]] = {}
     st_dec: dict[tuple[str, int], tuple[int, int, int]] = {}
 
-    def key(site: str, m) -> tuple[str, int] | None:
-        return (site, int(m.sample[0])) if len(m.sample) else None
+    # A site-sample is known by its stamp: the decision array carries its measurement's header.
+    # The arrays arrive raw (cdr_head); the first few of each topic are also deserialized to
+    # check what cdr_head reads.
+    checked: dict[str, int] = {}
 
-    def on_meas(site: str, m, info) -> None:  # every listed turbine has a sample
+    def head(topic: str, cls, raw: bytes) -> tuple[int, int]:
+        stamp, n = cdr_head(raw)
+        if checked.get(topic, 0) < 3:
+            from rclpy.serialization import deserialize_message
+
+            m = deserialize_message(raw, cls)
+            want = (m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, len(m.ids))
+            if (stamp, n) != want:
+                raise RuntimeError(f"{topic}: cdr_head read {(stamp, n)}, message has {want}")
+            checked[topic] = checked.get(topic, 0) + 1
+        return stamp, n
+
+    def on_meas(site: str, raw: bytes, info) -> None:  # every listed turbine has a sample
         t, wall = time.monotonic(), time.time_ns()
-        if (k := key(site, m)) is not None and k not in t_meas:
+        stamp, n = head(f"/{site}/gt/measurement_array", GasTurbineMeasurementArray, raw)
+        if n and (k := (site, stamp)) not in t_meas:
             t_meas[k] = t
-            st_meas[k] = (m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec,
-                          info["source_timestamp"], info["received_timestamp"], wall)
+            st_meas[k] = (stamp, info["source_timestamp"], info["received_timestamp"], wall)
         counts[site]["arrays_in"] += 1
-        counts[site]["measured"] += len(m.ids)
+        counts[site]["measured"] += n
 
     last_dec = [0.0]
 
-    def on_dec(site: str, m, info) -> None:  # one decision per listed turbine
+    def on_dec(site: str, raw: bytes, info) -> None:  # one decision per listed turbine
         last_dec[0], wall = time.monotonic(), time.time_ns()
-        if (k := key(site, m)) is not None and k not in t_dec:
+        stamp, n = head(f"/{site}/fdi/fault_array", FaultIsolationArray, raw)
+        if n and (k := (site, stamp)) not in t_dec:
             t_dec[k] = last_dec[0]
             st_dec[k] = (info["source_timestamp"], info["received_timestamp"], wall)
         counts[site]["arrays_out"] += 1
-        counts[site]["decided"] += len(m.ids)
+        counts[site]["decided"] += n
 
     def subscriber(fn, site: str):
         def cb(m, info) -> None:
@@ -359,9 +390,9 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
 
     for s in sites:
         probe.node.create_subscription(GasTurbineMeasurementArray, f"/{s}/gt/measurement_array",
-                                       subscriber(on_meas, s), DATA_QOS)
+                                       subscriber(on_meas, s), DATA_QOS, raw=True)
         probe.node.create_subscription(FaultIsolationArray, f"/{s}/fdi/fault_array",
-                                       subscriber(on_dec, s), DATA_QOS)
+                                       subscriber(on_dec, s), DATA_QOS, raw=True)
     mem: dict[str, list] = {}
     t_mem: list[float] = []
     probe.freeze()
@@ -419,7 +450,7 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
     lat_cb = [(st_dec[k][2] - st_meas[k][3]) * 1e-9 for k in steady]  # probe callbacks
     stages = stage_breakdown(steady, st_meas, st_dec)
     np.savez(out / "fleet" / "latency.npz", site=[k[0] for k in steady],
-             sample=[k[1] for k in steady], latency_s=lat,  # for a look at the spikes
+             stamp_ns=[k[1] for k in steady], latency_s=lat,  # for a look at the spikes
              meas_ns=[st_meas[k] for k in steady], dec_ns=[st_dec[k] for k in steady])
     measured = sum(c["measured"] for c in counts.values())
     decided = sum(c["decided"] for c in counts.values())

@@ -11,7 +11,11 @@ Three parts, one after the other in the same run (the same machine load):
 (b) fleet: ``gt_fdi.fleet_graph.FLEET_GRAPH`` on ``--fleet`` (default the 1,000-turbine
     fleet, one FDI process per site) at 12.5 Hz for ``--minutes``. Every turbine-sample of every
     site's measurement array and fault array is counted (lost = measured - decided); the
-    resident memory of every process is sampled every ``--sample-every`` s.
+    resident memory of every process is sampled every ``--sample-every`` s. The simulator
+    samples the sites at instants spread over the sample period (its default); ``--lockstep``
+    samples every site at once instead.
+(d) with ``--lockstep-minutes M``, after (b): the same fleet for M minutes with every site
+    sampled at once, for comparison (counts and latency).
 
 Latency, in both (b) and (c), is measured in this process the same way: the middleware's
 receive timestamp of the decision for sample k minus that of measurement k (the probe
@@ -32,6 +36,7 @@ import argparse
 import gc
 import json
 import os
+import struct
 import subprocess
 import sys
 import time
@@ -149,6 +154,21 @@ def bare_rates(rates, seconds: float) -> dict:
 
 
 # ---------------------------------------------------------------------------- probes
+def cdr_head(raw: bytes) -> tuple[int, int]:
+    """(header stamp [ns], number of ids) of a serialized site array (measurement, fault or
+    truth array: ``std_msgs/Header header`` then ``string[] ids``), read from its CDR bytes
+    without deserializing the rest. The fleet probe takes its arrays raw so that it spends
+    almost no processor time beside the processes it measures."""
+    if len(raw) < 20 or raw[1] not in (0, 1):
+        raise ValueError(f"not a CDR message ({len(raw)} bytes)")
+    e = "<" if raw[1] == 1 else ">"
+    sec, nsec, n = struct.unpack_from(e + "iII", raw, 4)
+    off = 16 + n  # the frame_id's bytes, its NUL included; then 4-byte alignment of the body
+    off = 4 + ((off - 4 + 3) & ~3)
+    (count,) = struct.unpack_from(e + "I", raw, off)
+    return sec * 1_000_000_000 + nsec, count
+
+
 def _percentiles(lat: list[float]) -> dict:
     a = np.asarray(lat, float) * 1e3
     if not a.size:
@@ -303,7 +323,7 @@ def print_stages(st: dict) -> None:
 
 # ---------------------------------------------------------------------------- (b) fleet
 def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
-          out: Path, block: int = 0) -> dict:
+          out: Path, block: int = 0, lockstep: bool = False) -> dict:
     """(b): the fleet graph live at 12.5 Hz; counts, latency (samples measured after
     ``warmup`` s) and memory; after the run, the decisions still due are waited for."""
     from gt_fdi_msgs.msg import FaultIsolationArray, GasTurbineMeasurementArray
@@ -326,27 +346,42 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
     st_meas: dict[tuple[str, int], tuple[int, int, int, int]] = {}
     st_dec: dict[tuple[str, int], tuple[int, int, int]] = {}
 
-    def key(site: str, m) -> tuple[str, int] | None:
-        return (site, int(m.sample[0])) if len(m.sample) else None
+    # A site-sample is known by its stamp: the decision array carries its measurement's header.
+    # The arrays arrive raw (cdr_head); the first few of each topic are also deserialized to
+    # check what cdr_head reads.
+    checked: dict[str, int] = {}
 
-    def on_meas(site: str, m, info) -> None:  # every listed turbine has a sample
+    def head(topic: str, cls, raw: bytes) -> tuple[int, int]:
+        stamp, n = cdr_head(raw)
+        if checked.get(topic, 0) < 3:
+            from rclpy.serialization import deserialize_message
+
+            m = deserialize_message(raw, cls)
+            want = (m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, len(m.ids))
+            if (stamp, n) != want:
+                raise RuntimeError(f"{topic}: cdr_head read {(stamp, n)}, message has {want}")
+            checked[topic] = checked.get(topic, 0) + 1
+        return stamp, n
+
+    def on_meas(site: str, raw: bytes, info) -> None:  # every listed turbine has a sample
         t, wall = time.monotonic(), time.time_ns()
-        if (k := key(site, m)) is not None and k not in t_meas:
+        stamp, n = head(f"/{site}/gt/measurement_array", GasTurbineMeasurementArray, raw)
+        if n and (k := (site, stamp)) not in t_meas:
             t_meas[k] = t
-            st_meas[k] = (m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec,
-                          info["source_timestamp"], info["received_timestamp"], wall)
+            st_meas[k] = (stamp, info["source_timestamp"], info["received_timestamp"], wall)
         counts[site]["arrays_in"] += 1
-        counts[site]["measured"] += len(m.ids)
+        counts[site]["measured"] += n
 
     last_dec = [0.0]
 
-    def on_dec(site: str, m, info) -> None:  # one decision per listed turbine
+    def on_dec(site: str, raw: bytes, info) -> None:  # one decision per listed turbine
         last_dec[0], wall = time.monotonic(), time.time_ns()
-        if (k := key(site, m)) is not None and k not in t_dec:
+        stamp, n = head(f"/{site}/fdi/fault_array", FaultIsolationArray, raw)
+        if n and (k := (site, stamp)) not in t_dec:
             t_dec[k] = last_dec[0]
             st_dec[k] = (info["source_timestamp"], info["received_timestamp"], wall)
         counts[site]["arrays_out"] += 1
-        counts[site]["decided"] += len(m.ids)
+        counts[site]["decided"] += n
 
     def subscriber(fn, site: str):
         def cb(m, info) -> None:
@@ -355,9 +390,9 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
 
     for s in sites:
         probe.node.create_subscription(GasTurbineMeasurementArray, f"/{s}/gt/measurement_array",
-                                       subscriber(on_meas, s), DATA_QOS)
+                                       subscriber(on_meas, s), DATA_QOS, raw=True)
         probe.node.create_subscription(FaultIsolationArray, f"/{s}/fdi/fault_array",
-                                       subscriber(on_dec, s), DATA_QOS)
+                                       subscriber(on_dec, s), DATA_QOS, raw=True)
     mem: dict[str, list] = {}
     t_mem: list[float] = []
     probe.freeze()
@@ -377,7 +412,8 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
             sim = plan[-1]
             g.start(sim.spec.name, sim.spec.package, sim.spec.executable,
                     {**sim.parameters, "wait_for_subscribers": 2,
-                     **({"block": block} if block else {})}, sim.params_files)
+                     **({"block": block} if block else {}),
+                     **({"stagger_sites": False} if lockstep else {})}, sim.params_files)
             # the run starts with the first measurement array (the simulator first loads the
             # fleet and simulates its first block)
             deadline = time.monotonic() + 300
@@ -414,7 +450,7 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
     lat_cb = [(st_dec[k][2] - st_meas[k][3]) * 1e-9 for k in steady]  # probe callbacks
     stages = stage_breakdown(steady, st_meas, st_dec)
     np.savez(out / "fleet" / "latency.npz", site=[k[0] for k in steady],
-             sample=[k[1] for k in steady], latency_s=lat,  # for a look at the spikes
+             stamp_ns=[k[1] for k in steady], latency_s=lat,  # for a look at the spikes
              meas_ns=[st_meas[k] for k in steady], dec_ns=[st_dec[k] for k in steady])
     measured = sum(c["measured"] for c in counts.values())
     decided = sum(c["decided"] for c in counts.values())
@@ -428,7 +464,8 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
             "drain_s": round(drain, 1),
             "measured_per_s": at_stop["measured"] / wall if wall else 0.0,
             "ingest_per_s": at_stop["decided"] / wall if wall else 0.0,
-            "warmup_s": warmup, "sim_block": block or None, "latency": _percentiles(lat),
+            "warmup_s": warmup, "sim_block": block or None,
+            "sites_sampled": "at once" if lockstep else "staggered", "latency": _percentiles(lat),
             "latency_callback": _percentiles(lat_cb), "stages": stages, "memory": memory,
             "fdi_kb_per_turbine": fdi_last / n_turbines, "dead": dead,
             "memory_trace": {"t_s": t_mem, **mem}}
@@ -450,6 +487,12 @@ def main() -> int:
                     help="fleet latency: skip the samples of the first WARMUP s (default 30)")
     ap.add_argument("--sim-block", type=int, default=0,
                     help="fleet_sim_node's block parameter (0 = its default)")
+    ap.add_argument("--lockstep", action="store_true",
+                    help="sample every site at the same instant (fleet_sim_node stagger_sites "
+                         "false) instead of spread over the sample period")
+    ap.add_argument("--lockstep-minutes", type=float, default=0.0,
+                    help="after the fleet run, run the fleet this long with every site sampled "
+                         "at once, for comparison (default 0: not run)")
     ap.add_argument("--sample-every", type=float, default=10.0, help="RSS sampling period [s]")
     ap.add_argument("--skip", default="", help="parts to skip: bare, baseline, fleet")
     ap.add_argument("--out", default=str(HERE / "results" / "fleet.json"))
@@ -476,8 +519,17 @@ def main() -> int:
     if "fleet" not in skip:
         print(f"(b) fleet {a.fleet} at 12.5 Hz for {a.minutes:g} min", flush=True)
         result["fleet"] = fleet(Path(a.fleet).resolve(), a.minutes, a.sample_every, a.warmup,
-                                logs, a.sim_block)
+                                logs, a.sim_block, a.lockstep)
         print_stages(result["fleet"]["stages"])
+    if a.lockstep_minutes > 0 and not a.lockstep:
+        print(f"(d) fleet with every site sampled at once for {a.lockstep_minutes:g} min",
+              flush=True)
+        lock = fleet(Path(a.fleet).resolve(), a.lockstep_minutes, a.sample_every, a.warmup,
+                     logs / "lockstep", a.sim_block, lockstep=True)
+        print_stages(lock["stages"])
+        result["fleet_lockstep"] = {k: lock[k] for k in (
+            "turbines", "sites", "wall_s", "measured", "decided", "lost", "warmup_s",
+            "sites_sampled", "latency", "stages")}
     result["load_average"]["end"] = list(os.getloadavg())
     from fleet_doc import summary
 

@@ -13,10 +13,17 @@ Three variants handle the same simulated turbines (a generated site, one in four
   messages in and out, in the source and sink too, and the node's own accounting).
 
 Cost = wall time of a pass / (samples x turbines), median over repeats, alternating variants so
-load drifts hit all. Prints a table and, with ``--json PATH``, writes the figures.
+load drifts hit all. On a shared host wall time also counts other processes' turns, so the
+fleet variant also states CPU times per turbine-sample: ``cpu`` (this process, every thread:
+source, node, sink, middleware) and ``node`` (the FDI node's measurement callback alone:
+reading, the monitor, accounting, building and publishing its arrays), and ``timers`` (one
+period of the node's housekeeping timers -- every turbine's ``/diagnostics`` status and one
+``fleet/status`` -- spread over the samples of a second at ``--rate``; the pass runs faster than
+real time, so its own timer calls do not show that share). Prints a table and, with
+``--json PATH``, writes the figures.
 
 Usage: ./gt run python bench/bench_fleet_node.py [--turbines 10,100,250] [--samples 300]
-       [--repeats 3] [--single 3] [--json bench/results/fleet_node.json]
+       [--repeats 3] [--single 3] [--rate 12.5] [--json bench/results/fleet_node.json]
 """
 
 from __future__ import annotations
@@ -78,7 +85,7 @@ def site_data(n: int, samples: int, folder: Path):
     return path, list(site.ids), values
 
 
-def _spin(ctx, nodes, work) -> float:
+def _spin(ctx, nodes, work):
     ex = SingleThreadedExecutor(context=ctx)
     try:
         for node in nodes:
@@ -90,7 +97,29 @@ def _spin(ctx, nodes, work) -> float:
             node.destroy_node()
 
 
-def fleet_pass(path: Path, ids: list[str], values: np.ndarray, ns: str) -> float:
+class TimedFleetFdiNode(FleetFdiNode):
+    """fleet_fdi_node summing the CPU time (thread time) of its measurement callback."""
+
+    cpu = 0.0
+
+    def _on_measurements(self, msg, info) -> None:
+        t0 = time.thread_time()
+        super()._on_measurements(msg, info)
+        self.cpu += time.thread_time() - t0
+
+    def timer_period(self) -> float:
+        """CPU time of one period of the housekeeping timers: every array of turbine
+        statuses (the first with the node's own) and one ``fleet/status``."""
+        t0 = time.thread_time()
+        for _ in range(len(self.diag._chunks)):
+            self.diag._tick()
+        self._publish_status()
+        return time.thread_time() - t0
+
+
+def fleet_pass(path: Path, ids: list[str], values: np.ndarray, ns: str) -> dict[str, float]:
+    """Seconds per turbine-sample: wall, this process's CPU, the node's callback CPU; and
+    the CPU seconds of one period of the node's timers (median of 5)."""
     ctx = rclpy.Context()
     rclpy.init(context=ctx, args=[])
     try:
@@ -100,7 +129,7 @@ def fleet_pass(path: Path, ids: list[str], values: np.ndarray, ns: str) -> float
                                 lambda m: got.append(1), QOS)
         pub = src.create_publisher(GasTurbineMeasurementArray, f"{SITE}/gt/measurement_array",
                                    QOS)
-        dut = FleetFdiNode(context=ctx, namespace=f"{ns}/{SITE}",
+        dut = TimedFleetFdiNode(context=ctx, namespace=f"{ns}/{SITE}",
                            parameter_overrides=[Parameter("fleet", value=str(path))])
         msgs = []
         for k in range(len(values)):
@@ -108,18 +137,23 @@ def fleet_pass(path: Path, ids: list[str], values: np.ndarray, ns: str) -> float
             m.header.frame_id = SITE
             msgs.append(m)
 
-        def work(ex) -> float:
+        def work(ex) -> dict[str, float]:
             while pub.get_subscription_count() < 1 or dut.count_subscribers(
                     "fdi/fault_array") < 1:
                 ex.spin_once(timeout_sec=0.05)
-            t0 = time.perf_counter()
+            dut.cpu = 0.0
+            t0, c0 = time.perf_counter(), time.process_time()
             for i, m in enumerate(msgs):
                 pub.publish(m)
                 while len(got) < i - 20:
                     ex.spin_once(timeout_sec=0.01)
             while len(got) < len(msgs):
                 ex.spin_once(timeout_sec=0.01)
-            return (time.perf_counter() - t0) / (len(msgs) * len(ids))
+            per = len(msgs) * len(ids)
+            out = {"fleet": (time.perf_counter() - t0) / per,
+                   "cpu": (time.process_time() - c0) / per, "node": dut.cpu / per}
+            out["timers"] = statistics.median(dut.timer_period() for _ in range(5))
+            return out
 
         return _spin(ctx, [src, dut], work)
     finally:
@@ -178,6 +212,8 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=300)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--single", type=int, default=3, help="turbines of the single-node variant")
+    ap.add_argument("--rate", type=float, default=12.5,
+                    help="samples per second the timers' period is spread over")
     ap.add_argument("--json", type=Path, help="write the figures to this file")
     a = ap.parse_args()
     sizes = [int(x) for x in a.turbines.split(",")]
@@ -185,10 +221,11 @@ def main() -> None:
     tmp.mkdir()
     result = {"command": "./gt run python bench/bench_fleet_node.py " + " ".join(sys.argv[1:]),
               "samples": a.samples, "repeats": a.repeats, "single_turbines": a.single,
+              "rate": a.rate,
               "sizes": {}}
     data = {n: site_data(n, a.samples, tmp) for n in sorted(set(sizes + [a.single]))}
     single = []
-    times = {n: {"fleet": [], "monitor": []} for n in sizes}
+    times = {n: {k: [] for k in ("fleet", "cpu", "node", "timers", "monitor")} for n in sizes}
     for r in range(a.repeats):
         order = ["single", *sizes] if r % 2 == 0 else [*sizes[::-1], "single"]
         for what in order:
@@ -197,19 +234,30 @@ def main() -> None:
                                           f"/bs{r}"))
                 continue
             path, ids, values = data[what]
-            times[what]["fleet"].append(fleet_pass(path, ids, values, f"/bf{r}_{what}"))
+            for k, v in fleet_pass(path, ids, values, f"/bf{r}_{what}").items():
+                times[what][k].append(v)
             times[what]["monitor"].append(monitor_pass(ids, values))
     base = statistics.median(single) * 1e6
     print(f"samples per pass {a.samples}, repeats {a.repeats} (medians), us per turbine-sample")
     print(f"  single-turbine nodes ({a.single} turbines, residual + classifier): {base:8.1f}")
     result["single_us"] = base
+    print(f"  CPU: cpu = this process (all threads), node = the FDI node's measurement callback, "
+          f"timers = its timers' period over {a.rate:g} samples")
     for n in sizes:
-        fleet = statistics.median(times[n]["fleet"]) * 1e6
-        mon = statistics.median(times[n]["monitor"]) * 1e6
+        med = {k: statistics.median(v) * 1e6 for k, v in times[n].items()}
+        fleet, mon = med["fleet"], med["monitor"]
+        timers = med["timers"] / (a.rate * n)
         print(f"  N = {n:4d}: fleet_fdi_node {fleet:8.1f}   FleetMonitor alone {mon:8.1f}   "
               f"ROS side {fleet - mon:6.1f}   single/fleet {base / fleet:6.1f}x")
+        print(f"          CPU: cpu {med['cpu']:8.1f}   node {med['node']:6.1f}   timers "
+              f"{timers:5.2f} ({med['timers'] / 1e3:.2f} ms a period)   node + timers "
+              f"{med['node'] + timers:6.1f}")
         result["sizes"][str(n)] = {"fleet_us": fleet, "monitor_us": mon,
-                                   "ros_side_us": fleet - mon, "speedup": base / fleet}
+                                   "ros_side_us": fleet - mon, "speedup": base / fleet,
+                                   "cpu_us": med["cpu"], "node_cpu_us": med["node"],
+                                   "timers_cpu_us": timers,
+                                   "timer_period_ms": med["timers"] / 1e3,
+                                   "node_and_timers_cpu_us": med["node"] + timers}
     if a.json:
         a.json.write_text(json.dumps(result, indent=2) + "\n")
         print(f"wrote {a.json}")

@@ -86,6 +86,7 @@ class FleetFdiNode(ManagedFdiNode):
         self.pubs: dict[str, object] = {}
         self.bad_messages = self.unknown_entries = self.repeated_entries = 0
         self.problems_seen = 0
+        self._statuses: list[DiagnosticStatus] | None = None  #: one per turbine, reused
         super().__init__("fleet_fdi_node", PARAMS, **kwargs)
 
     # -- configure / activate ------------------------------------------------------------
@@ -121,6 +122,7 @@ class FleetFdiNode(ManagedFdiNode):
             "iso": data_publisher(self, FaultIsolationArray, FAULT_ARRAY, self.diag,
                                   lifecycle=True),
             "status": data_publisher(self, FleetStatus, STATUS, self.diag, lifecycle=True)}
+        self._statuses = None
         self.diag.add_statuses(self._turbine_statuses, len(self.ids))
         self.status_timer = self.create_timer(p["status_period"], self._publish_status,
                                               clock=STEADY)
@@ -242,16 +244,27 @@ class FleetFdiNode(ManagedFdiNode):
 
     # -- diagnostics ---------------------------------------------------------------------
     def _turbine_statuses(self, start: int, stop: int) -> list[DiagnosticStatus]:
-        """The statuses of the site's turbines ``start .. stop - 1``."""
+        """The statuses of the site's turbines ``start .. stop - 1``: each turbine's message
+        is made once and its fields updated in place (every call overwrites all of them)."""
         if self.monitor is None or self.state != "active":
             return []
-        name = self.get_fully_qualified_name()
-        counts = self.monitor.counts()
-        rows = self.tally.turbine_statuses(counts, start, stop)
-        return [DiagnosticStatus(level=bytes([level]), name=f"{name}/{tid}", message=msg,
-                                 hardware_id=tid,
-                                 values=[KeyValue(key=k, value=str(v)) for k, v in vals.items()])
-                for tid, (level, msg, vals) in zip(self.ids[start:stop], rows, strict=True)]
+        rows = self.tally.turbine_statuses(self.monitor.counts(), start, stop)
+        if self._statuses is None:
+            name = self.get_fully_qualified_name()
+            self._statuses = [DiagnosticStatus(name=f"{name}/{tid}", hardware_id=tid)
+                              for tid in self.ids]
+        out = self._statuses[start:start + len(rows.level)]
+        keys = [*rows.values, *rows.fault]
+        columns = [*rows.values.values(), *rows.fault.values()]
+        short = len(rows.values)  # without the fault's confidence, size and unit
+        for j, st in enumerate(out):
+            st.level, st.message = _LEVEL[rows.level[j]], rows.message[j]
+            want = len(keys) if rows.faulted[j] else short
+            if len(st.values) != want:
+                st.values = [KeyValue(key=k) for k in keys[:want]]
+            for kv, col in zip(st.values, columns[:want], strict=True):
+                kv.value = col[j]
+        return out
 
     def node_status(self):
         rep = self.ingest.report(now_ns())
@@ -274,6 +287,9 @@ class FleetFdiNode(ManagedFdiNode):
             f"detecting, {counts['n_fault']} fault, {counts['n_unknown']} unknown, "
             f"{counts['n_no_data']} no data")
         return (WARN if problems else OK), msg, values
+
+
+_LEVEL = [bytes([level]) for level in range(4)]  #: DiagnosticStatus.level of 0 ok .. 3 stale
 
 
 def _stamp(msg) -> str:

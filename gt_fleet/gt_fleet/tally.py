@@ -10,6 +10,7 @@ turbine.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -41,8 +42,9 @@ class SiteTally:
                states: np.ndarray) -> np.ndarray:
         """Account one sample (``step``/``dec``: the monitor's BatchStep/BatchDecision);
         returns the rows whose measurement was rejected."""
-        rejected = step.valid & np.fromiter((r.startswith("rejected") for r in step.reason),
-                                            bool, len(step.reason))
+        rejected = step.valid & (np.fromiter((r.startswith("rejected") for r in step.reason),
+                                             bool, len(step.reason)) if any(step.reason)
+                                 else False)
         self._recent_rejects += rejected
         self.absent += ~present
         self.last_sample[present] = sample[present]
@@ -57,10 +59,10 @@ class SiteTally:
         self.confidence[got], self.size[got] = dec.confidence[got], dec.size[got]
         self.confidence[~named] = self.size[~named] = np.nan
         if got.any():
-            units = dec.size_units
-            for i in np.flatnonzero(got):
-                self.unit[i] = units[i]
-        for i in np.flatnonzero(moved & ~named):
+            units, fault = dec.units, dec.fault
+            for i in np.flatnonzero(got).tolist():
+                self.unit[i] = units.get(int(fault[i]), "")
+        for i in np.flatnonzero(moved & ~named).tolist():
             self.unit[i] = ""
         return np.flatnonzero(rejected)
 
@@ -71,7 +73,7 @@ class SiteTally:
 
     @property
     def names(self) -> list[str]:
-        return [STATE_NAMES[int(s)] for s in self.state]
+        return _NAMES[self.state].tolist()
 
     def counts(self) -> dict[str, int]:
         """Turbines per state group, by FleetStatus field name."""
@@ -82,27 +84,55 @@ class SiteTally:
                 "n_no_data": int(np.sum(s == NO_DATA))}
 
     def turbine_statuses(self, counts: dict[str, np.ndarray], start: int = 0,
-                         stop: int | None = None) -> list[tuple[int, str, dict[str, object]]]:
-        """``(level, message, values)`` of turbines ``start .. stop - 1`` (default every
-        turbine), with their ``counts`` (the monitor's per-turbine counters); then starts a new
-        period for their recent-rejects count, which raises an ok turbine to warn."""
+                         stop: int | None = None) -> StatusRows:
+        """The health of turbines ``start .. stop - 1`` (default every turbine), with their
+        ``counts`` (the monitor's per-turbine counters), as columns; then starts a new period
+        for their recent-rejects count, which raises an ok turbine to warn."""
         stop = len(self.ids) if stop is None else min(stop, len(self.ids))
-        out = []
-        for i in range(start, stop):
-            s = int(self.state[i])
-            level, name = STATE_LEVEL[s], STATE_NAMES[s]
-            msg = name if self.seen[i] else "no sample received yet"
-            if s in FAULTS:
-                msg = f"{name} (confidence {self.confidence[i]:.2f})"
-            if self._recent_rejects[i]:
-                msg += f"; {self._recent_rejects[i]} rejected measurement(s) in the last period"
-                level = max(level, 1)
-            values: dict[str, object] = {"state": name, "since_sample": int(self.since[i]),
-                                         "last_sample": int(self.last_sample[i])}
-            values.update({k: int(v[i]) for k, v in counts.items()}, absent=int(self.absent[i]))
-            if s in FAULTS:
-                values.update(confidence=f"{self.confidence[i]:.3f}",
-                              size=f"{self.size[i]:.4g}", size_unit=self.unit[i])
-            out.append((level, msg, values))
-        self._recent_rejects[start:stop] = 0
-        return out
+        sl = slice(start, stop)
+        state = self.state[sl]
+        names = _NAMES[state]
+        level = _LEVELS[state]
+        faulted = _FAULTED[state]
+        msgs = np.where(self.seen[sl], names, "no sample received yet")
+        conf = self.confidence[sl]
+        for i in np.flatnonzero(faulted).tolist():
+            msgs[i] = f"{names[i]} (confidence {conf[i]:.2f})"
+        rejects = self._recent_rejects[sl]
+        for i in np.flatnonzero(rejects).tolist():
+            msgs[i] += f"; {rejects[i]} rejected measurement(s) in the last period"
+        level = np.where(rejects > 0, np.maximum(level, 1), level)
+        values = {"state": names.tolist(), "since_sample": _strs(self.since[sl]),
+                  "last_sample": _strs(self.last_sample[sl])}
+        values.update({k: _strs(v[sl]) for k, v in counts.items()},
+                      absent=_strs(self.absent[sl]))
+        fault = {"confidence": [""] * len(state), "size": [""] * len(state),
+                 "size_unit": [""] * len(state)}
+        size = self.size[sl]
+        for i in np.flatnonzero(faulted).tolist():
+            fault["confidence"][i] = f"{conf[i]:.3f}"
+            fault["size"][i] = f"{size[i]:.4g}"
+            fault["size_unit"][i] = self.unit[start + i]
+        self._recent_rejects[sl] = 0
+        return StatusRows(level.tolist(), msgs.tolist(), faulted.tolist(), values, fault)
+
+
+@dataclass
+class StatusRows:
+    """The ``/diagnostics`` content of consecutive turbines, one list entry per turbine."""
+
+    level: list[int]  #: 0 ok, 1 warn, 2 error, 3 stale
+    message: list[str]
+    faulted: list[bool]  #: a named fault: the ``fault`` values follow the others
+    values: dict[str, list[str]]  #: key -> value of every turbine, in the status order
+    fault: dict[str, list[str]]  #: confidence, size, size_unit ("" where not faulted)
+
+
+def _strs(x: np.ndarray) -> list[str]:
+    """Integers as decimal strings."""
+    return list(map(str, x.tolist()))
+
+
+_NAMES = np.array([STATE_NAMES[s] for s in range(len(STATE_NAMES))], dtype=object)
+_LEVELS = np.array([STATE_LEVEL[s] for s in range(len(STATE_NAMES))], np.int64)
+_FAULTED = np.isin(np.arange(len(STATE_NAMES)), FAULTS)

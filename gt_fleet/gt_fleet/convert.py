@@ -49,6 +49,11 @@ def _pick(ids: Sequence[str], rows: np.ndarray) -> list[str]:
     return list(ids) if len(rows) == len(ids) else [ids[i] for i in rows.tolist()]
 
 
+def _rows(ids: Sequence[str], rows: np.ndarray) -> np.ndarray | slice:
+    """``rows`` (sorted row indices) as an index: every row is a slice (no copy)."""
+    return slice(None) if len(rows) == len(ids) else rows
+
+
 def bools(x: np.ndarray) -> list[bool]:
     return np.asarray(x, bool).ravel().tolist()
 
@@ -111,9 +116,9 @@ def residuals_array(ids: Sequence[str], rows: np.ndarray, step, site: SiteSettin
                     ) -> ResidualsArray:
     """The residuals of the turbines ``rows`` (indices into ``ids`` and the BatchStep
     ``step``), with the site-wide ``site`` fields."""
-    r = rows
+    r = _rows(ids, rows)
     return ResidualsArray(
-        ids=_pick(ids, r), sample=u64(step.sample[r]), residual=f64(step.residual[r]),
+        ids=_pick(ids, rows), sample=u64(step.sample[r]), residual=f64(step.residual[r]),
         alarm=bools(step.alarm[r]), fault_detected=bools(step.detected[r]),
         ready=bools(step.ready[r]), ff_residual=f64(step.ff_residual[r]),
         ff_alarm=bools(step.ff_alarm[r]), ff_ready=bools(step.ff_ready[r]),
@@ -127,11 +132,11 @@ def residuals_array(ids: Sequence[str], rows: np.ndarray, step, site: SiteSettin
 def isolation_array(ids: Sequence[str], rows: np.ndarray, sample: np.ndarray, dec,
                     isolator: str) -> FaultIsolationArray:
     """The decisions of the turbines ``rows`` of the BatchDecision ``dec``."""
-    r = rows
+    r = _rows(ids, rows)
     fault = dec.fault[r]
     labels, units = _code_table(FAULT_LABELS, "unknown"), _code_table(dec.units, "")
     return FaultIsolationArray(
-        ids=_pick(ids, r), sample=u64(sample[r]), fault=u8(fault),
+        ids=_pick(ids, rows), sample=u64(sample[r]), fault=u8(fault),
         label=labels[fault].tolist(), output_width=int(dec.output.shape[1]),
         output=f64(dec.output[r]), distance=f64(dec.distance[r]),
         detected=bools(dec.detected[r]), confidence=f64(dec.confidence[r]),

@@ -35,6 +35,7 @@ class SiteRows:
         self.index = {tid: i for i, tid in enumerate(self.ids)}
         self._last_ids: list[str] | None = None
         self._last = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+        self._last_in_order = False  #: ``_last`` lists every turbine in the site's order
 
     def rows(self, ids: Sequence[str]) -> tuple[np.ndarray, np.ndarray, list[str], list[str]]:
         """``(rows, entries, unknown, repeated)``: the site row of each kept entry and the
@@ -55,6 +56,7 @@ class SiteRows:
         out = np.asarray(rows, np.int64), np.asarray(entries, np.int64)
         if len(rows) == len(ids):
             self._last_ids, self._last = list(ids), out
+            self._last_in_order = rows == list(range(len(self.ids)))
         return *out, unknown, repeated
 
     def place(self, ids: Sequence[str], sample: np.ndarray, values: np.ndarray) -> Placed:
@@ -62,6 +64,10 @@ class SiteRows:
         rows, entries, unknown, repeated = self.rows(ids)
         n = len(self.ids)
         values = np.asarray(values, np.float64)
+        if rows is self._last[0] and self._last_in_order:  # the site's ids, in order
+            site_sample = int(sample.max())
+            return Placed(np.array(sample, np.int64), values.copy(), np.ones(n, bool),
+                          site_sample, unknown, repeated)
         out = Placed(np.zeros(n, np.int64), np.full((n, values.shape[1]), np.nan),
                      np.zeros(n, bool), None, unknown, repeated)
         if len(entries):

@@ -53,6 +53,10 @@ class BatchedOrder:
 
     def check(self, k: np.ndarray, mask: np.ndarray) -> np.ndarray:
         last, has = self.last, self.has_last
+        if mask.all() and has.all() and (k == last + 1).all():  # every turbine's next sample
+            self.jump[:] = 0
+            self.last[:] = k
+            return np.full(k.shape, NEXT, np.int8)
         v = np.full(k.shape, NEXT, np.int8)
         v[~has] = FIRST
         gap = has & (k > last + 1)
@@ -250,12 +254,14 @@ class BatchedSequential:
             return stat, det, restarted
         self._was_ready |= ok
         w, p = self.whitening, self._p
-        idx = np.flatnonzero(ok)
+        every = bool(ok.all())  # the usual sample: views of the state, no gathers
+        idx = slice(None) if every else np.flatnonzero(ok)
         e = (R[idx] - w.mu) / w.sigma
         hist = self._hist[idx]
         filling = self._filled[idx] < p
-        run = ~filling
-        if run.any():
+        some_filling = bool(filling.any())
+        run = ~filling if some_filling else slice(None)
+        if not some_filling or not filling.all():
             acc = e[run]
             h = hist[run]
             for j in range(p):
@@ -264,15 +270,17 @@ class BatchedSequential:
             v = x[:, 0:1] * w.W[:, 0]
             for j in range(1, w.width):
                 v = v + x[:, j:j + 1] * w.W[:, j]
-            ir = idx[run]
+            ir = run if every else idx[run]
             s = self._update(ir, v)
             stat[ir] = s
             det[ir] = self._latch(ir, s)
         if p:
             hist[:, :, 1:] = hist[:, :, :-1]
             hist[:, :, 0] = e
-            self._hist[idx] = hist
-        self._filled[idx[filling]] += 1
+            if not every:
+                self._hist[idx] = hist
+        if some_filling:
+            self._filled[np.flatnonzero(ok)[filling]] += 1
         return stat, det, restarted
 
     def _update(self, ir: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -22,6 +22,7 @@ from gt_fdi_msgs.msg import (
 )
 
 from gt_fdi import FAULT_LABELS
+from gt_fdi.fleet.batch import code_table
 
 #: value columns of a measurement array, in the GasTurbineMeasurement order
 FIELDS = ("av", "ff", "qoc", "toc", "pocc", "pccb", "tamb", "pamb")
@@ -134,7 +135,7 @@ def isolation_array(ids: Sequence[str], rows: np.ndarray, sample: np.ndarray, de
     """The decisions of the turbines ``rows`` of the BatchDecision ``dec``."""
     r = _rows(ids, rows)
     fault = dec.fault[r]
-    labels, units = _code_table(FAULT_LABELS, "unknown"), _code_table(dec.units, "")
+    labels, units = code_table(FAULT_LABELS, "unknown"), code_table(dec.units, "")
     return FaultIsolationArray(
         ids=_pick(ids, rows), sample=u64(sample[r]), fault=u8(fault),
         label=labels[fault].tolist(), output_width=int(dec.output.shape[1]),
@@ -142,21 +143,6 @@ def isolation_array(ids: Sequence[str], rows: np.ndarray, sample: np.ndarray, de
         detected=bools(dec.detected[r]), confidence=f64(dec.confidence[r]),
         size=f64(dec.size[r]), size_uncertainty=f64(dec.size_sd[r]),
         size_unit=units[fault].tolist(), isolator=isolator)
-
-
-def _code_table(names: dict[int, str], missing: str) -> np.ndarray:
-    """``names`` as an object array indexed by fault code (0-255), ``missing`` elsewhere."""
-    key = tuple(sorted(names.items()))
-    table = _TABLES.get((key, missing))
-    if table is None:
-        table = np.full(256, missing, dtype=object)
-        for code, name in key:
-            table[int(code)] = name
-        _TABLES[(key, missing)] = table
-    return table
-
-
-_TABLES: dict[tuple, np.ndarray] = {}
 
 
 def fleet_status(site: str, ids: Sequence[str], state: np.ndarray, names: Sequence[str],

@@ -235,7 +235,7 @@ class FleetFdiNode(ManagedFdiNode):
             return
         ta = self.tally
         out = fleet_status(self.site, self.ids, ta.state, ta.names, ta.since, ta.last_sample,
-                           ta.confidence, ta.size, ta.unit, ta.counts())
+                           ta.confidence, ta.size, ta.unit.tolist(), ta.counts())
         if getattr(self, "header", None) is not None:
             out.header = self.header
         else:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gt_fdi.fleet.batch import code_table
 from gt_fdi.fleet.status import DETECTING, FAULTS, NO_DATA, OK, STATE_NAMES, UNKNOWN
 
 #: health level of every operator state: 0 ok, 1 warn, 2 error, 3 stale (the DiagnosticStatus
@@ -34,7 +35,7 @@ class SiteTally:
         self.seen = np.zeros(n, bool)  #: a sample of the turbine has arrived
         self.confidence = np.full(n, np.nan)
         self.size = np.full(n, np.nan)
-        self.unit = [""] * n
+        self.unit = np.full(n, "", dtype=object)  #: size unit of the named fault
         self.changed = False  #: a state changed since :meth:`take_changed` was last called
         self._recent_rejects = np.zeros(n, np.int64)
 
@@ -59,11 +60,8 @@ class SiteTally:
         self.confidence[got], self.size[got] = dec.confidence[got], dec.size[got]
         self.confidence[~named] = self.size[~named] = np.nan
         if got.any():
-            units, fault = dec.units, dec.fault
-            for i in np.flatnonzero(got).tolist():
-                self.unit[i] = units.get(int(fault[i]), "")
-        for i in np.flatnonzero(moved & ~named).tolist():
-            self.unit[i] = ""
+            self.unit[got] = code_table(dec.units, "")[dec.fault[got]]
+        self.unit[moved & ~named] = ""
         return np.flatnonzero(rejected)
 
     def take_changed(self) -> bool:

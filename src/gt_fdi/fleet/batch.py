@@ -14,7 +14,7 @@ import numpy as np
 
 from gt_fdi import FAULT_LABELS
 
-__all__ = ["BatchStep", "BatchDecision", "ABSENT", "DROPPED_REASON"]
+__all__ = ["BatchStep", "BatchDecision", "ABSENT", "DROPPED_REASON", "code_table"]
 
 ABSENT = "absent"  #: reason of a row whose turbine sent nothing
 DROPPED_REASON = "dropped"  #: reason of a duplicate or late sample (nothing published)
@@ -86,3 +86,19 @@ class BatchDecision:
     def size_units(self) -> tuple[str, ...]:
         """Unit of every row's size (empty where the fault has none)."""
         return tuple(self.units.get(int(f), "") for f in self.fault)
+
+
+def code_table(names: dict[int, str], missing: str) -> np.ndarray:
+    """``names`` as an object array indexed by fault code (0-255), ``missing`` elsewhere:
+    ``code_table(FAULT_LABELS, "unknown")[fault]`` names every row's code at once."""
+    key = (tuple(sorted(names.items())), missing)
+    table = _TABLES.get(key)
+    if table is None:
+        table = np.full(256, missing, dtype=object)
+        for code, name in key[0]:
+            table[int(code)] = name
+        _TABLES[key] = table
+    return table
+
+
+_TABLES: dict[tuple, np.ndarray] = {}

@@ -114,10 +114,13 @@ class BatchedResidualGenerator:
         v = np.asarray(values, np.float64)[:, :_N_IN + _N_OUT]
         p = np.asarray(present, bool)
         verdict = self.order.check(k, p)
-        act = p & (verdict != DUPLICATE) & (verdict != LATE)
-        jump = act & ((verdict == GAP) | (verdict == RESTART))
-        self._restart_lines(jump)
-        self.counts["gaps"] += act & (verdict == GAP)
+        if self.order.steady:  # every turbine sent its next sample
+            act, jump = np.ones(n, bool), np.zeros(n, bool)
+        else:
+            act = p & (verdict != DUPLICATE) & (verdict != LATE)
+            jump = act & ((verdict == GAP) | (verdict == RESTART))
+            self._restart_lines(jump)
+            self.counts["gaps"] += act & (verdict == GAP)
         good = act & plausible(v)
         bad = act & ~good
         self.counts["rejected"] += bad

@@ -45,6 +45,7 @@ class BatchedOrder:
         self.last = np.zeros(n, np.int64)
         self.has_last = np.zeros(n, bool)
         self.jump = np.zeros(n, np.int64)
+        self.steady = False  #: the last check saw every turbine's next sample
         self.counts = {k: np.zeros(n, np.int64) for k in
                        ("duplicates", "late", "gaps", "restarts", "skipped_samples")}
 
@@ -53,7 +54,8 @@ class BatchedOrder:
 
     def check(self, k: np.ndarray, mask: np.ndarray) -> np.ndarray:
         last, has = self.last, self.has_last
-        if mask.all() and has.all() and (k == last + 1).all():  # every turbine's next sample
+        self.steady = bool(mask.all() and has.all() and (k == last + 1).all())
+        if self.steady:  # every turbine's next sample: nothing to count
             self.jump[:] = 0
             self.last[:] = k
             return np.full(k.shape, NEXT, np.int8)
@@ -103,9 +105,11 @@ class MaskedBank:
              ) -> tuple[np.ndarray, np.ndarray]:
         lay = self._lay
         n = len(self.count)
-        out = np.full((n, lay.n_out), np.nan)
-        rdy = np.zeros(n, bool)
-        sel = slice(None) if mask.all() else np.flatnonzero(mask)
+        every = bool(mask.all())
+        if not every:
+            out = np.full((n, lay.n_out), np.nan)
+            rdy = np.zeros(n, bool)
+        sel = slice(None) if every else np.flatnonzero(mask)
         H = self._hist[sel]
         H[:, :, 1:] = H[:, :, :-1]
         H[:, : lay.n_in, 0] = U[sel]
@@ -124,10 +128,13 @@ class MaskedBank:
             H[:, yrow, 0] = np.where(ready[:, None], Yn, Ymeas)
         else:
             H[:, yrow, 0] = Ymeas
-        self._hist[sel] = H
+        if not every:  # H is a copy of the masked rows (else a view: written in place)
+            self._hist[sel] = H
         self.count[sel] = cnt + 1
         yh = Yn * lay.y_std + lay.y_mean
         yh[~ready] = np.nan
+        if every:
+            return yh, ready
         out[sel], rdy[sel] = yh, ready
         return out, rdy
 
@@ -162,8 +169,8 @@ class MaskedStream:
     def push(self, mask: np.ndarray, U: np.ndarray, y: np.ndarray
              ) -> tuple[np.ndarray, np.ndarray]:
         n = len(self.count)
-        out, rdy = np.full(n, np.nan), np.zeros(n, bool)
-        sel = slice(None) if mask.all() else np.flatnonzero(mask)
+        every = bool(mask.all())
+        sel = slice(None) if every else np.flatnonzero(mask)
         H = self._hist[sel]
         H[:, :, 1:] = H[:, :, :-1]
         H[:, 1:, 0] = U[sel]
@@ -178,9 +185,14 @@ class MaskedStream:
         yn = np.where(ready, yn, np.nan)
         ymeas = (y[sel] - self._y_mean) / self._y_std
         H[:, 0, 0] = np.where(ready, yn, ymeas) if self.mode == "free_run" else ymeas
-        self._hist[sel] = H
+        if not every:  # H is a copy of the masked rows (else a view: written in place)
+            self._hist[sel] = H
         self.count[sel] = cnt + 1
-        out[sel], rdy[sel] = np.where(ready, yn * self._y_std + self._y_mean, np.nan), ready
+        yh = np.where(ready, yn * self._y_std + self._y_mean, np.nan)
+        if every:
+            return yh, ready
+        out, rdy = np.full(n, np.nan), np.zeros(n, bool)
+        out[sel], rdy[sel] = yh, ready
         return out, rdy
 
 
@@ -243,7 +255,7 @@ class BatchedSequential:
         """Advance the masked turbines: ``(statistic, detected, restarted)``, each (N,)."""
         n = len(self._filled)
         stat, det, restarted = np.full(n, np.nan), np.zeros(n, bool), np.zeros(n, bool)
-        ok = mask & ready & np.all(np.isfinite(R), axis=1)
+        ok = mask & ready & np.isfinite(R).all(axis=1)
         bad = mask & ~ok
         if bad.any():
             restarted = bad & self._was_ready

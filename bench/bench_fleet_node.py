@@ -22,15 +22,26 @@ period of the node's housekeeping timers -- every turbine's ``/diagnostics`` sta
 real time, so its own timer calls do not show that share). Prints a table and, with
 ``--json PATH``, writes the figures.
 
+``--against DIR`` instead compares this checkout's fleet_fdi_node with the one of another
+checkout ``DIR`` (e.g. ``git worktree add DIR main``; its ``src``, ``gt_fleet``, ``gt_fdi_ros`` and
+node packages go first on the path): one worker process each, the node in-process without
+transport (callbacks called directly, discovery off), fed the same samples alternately, one
+sample at a time, so load drifts hit both alike; CPU time (thread time) of the measurement
+callback per turbine-sample and of a timers' period, medians, and the median of the per-sample
+ratios.
+
 Usage: ./gt run python bench/bench_fleet_node.py [--turbines 10,100,250] [--samples 300]
        [--repeats 3] [--single 3] [--rate 12.5] [--json bench/results/fleet_node.json]
+       ./gt run python bench/bench_fleet_node.py --against DIR [--turbines 250] [--json PATH]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -54,6 +65,7 @@ from gt_fdi.fleet.monitor import FleetMonitor
 from gt_fdi.fleet.simulator import FleetSimulator
 from gt_fdi.fleet.spec import load_fleet
 from gt_fdi.scheme import load_scheme
+from gt_fdi_ros.topics import now_ns
 from gt_fleet.convert import FIELDS, measurement_array
 from gt_fleet.fdi_node import FleetFdiNode
 
@@ -206,6 +218,80 @@ def monitor_pass(ids: list[str], values: np.ndarray) -> float:
     return (time.perf_counter() - t0) / (len(values) * len(ids))
 
 
+def worker(n: int, samples: int, folder: Path) -> None:
+    """``--worker``: one node in-process, driven over stdin: ``s`` feeds it the next sample,
+    ``t`` runs one period of its timers; each answers the CPU seconds it took."""
+    path, ids, values = site_data(n, samples, folder)
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, args=[])
+    node = TimedFleetFdiNode(context=ctx, namespace=f"/bw{os.getpid()}/{SITE}",
+                             parameter_overrides=[Parameter("fleet", value=str(path))])
+    msgs = [measurement_array(ids, np.full(n, k), values[k]) for k in range(samples)]
+    print("ready", flush=True)
+    k = 0
+    for line in sys.stdin:
+        if line.startswith("s"):
+            t0 = time.thread_time()
+            node._on_measurements(msgs[k], {"received_timestamp": now_ns(),
+                                            "publication_sequence_number": k + 1})
+            cpu = time.thread_time() - t0
+            k += 1
+        else:
+            cpu = node.timer_period()
+        print(cpu, flush=True)
+    node.destroy_node()
+    rclpy.try_shutdown(context=ctx)
+
+
+def against(other: Path, n: int, samples: int, rate: float, folder: Path) -> dict:
+    """This checkout's node against ``other``'s, alternating sample by sample."""
+    other = other.resolve()
+    if not (other / "gt_fleet" / "gt_fleet" / "fdi_node.py").is_file():
+        raise SystemExit(f"--against {other}: not a gt-fdi checkout (no gt_fleet/gt_fleet)")
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="OFF")
+    first = [str(other / d) for d in ("src", "gt_fleet", "gt_fdi_ros", "fdi_residual_node",
+                                      "fdi_classifier_node")]
+    envs = {"this": env, "other": dict(env, PYTHONPATH=os.pathsep.join(
+        [*first, env.get("PYTHONPATH", "")]))}
+    argv = [sys.executable, __file__, "--worker", str(n), "--samples", str(samples),
+            "--folder", str(folder)]
+    procs = {k: subprocess.Popen(argv, env=e, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                 stderr=subprocess.DEVNULL, text=True)
+             for k, e in envs.items()}
+    try:
+        for p in procs.values():
+            if p.stdout.readline().strip() != "ready":
+                raise SystemExit(f"a worker failed to start (exit {p.wait()})")
+
+        def ask(what: str, count: int) -> dict[str, list[float]]:
+            got = {k: [] for k in procs}
+            for i in range(count):
+                for k in (list(procs) if i % 2 == 0 else list(procs)[::-1]):
+                    procs[k].stdin.write(what + "\n")
+                    procs[k].stdin.flush()
+                    got[k].append(float(procs[k].stdout.readline()))
+            return got
+
+        cb, tm = ask("s", samples), ask("t", 11)
+    finally:
+        for p in procs.values():
+            p.stdin.close()
+            p.wait(timeout=60)
+    out = {"turbines": n, "samples": samples, "rate": rate, "other": str(other)}
+    for k in procs:
+        out[k] = {"callback_us": statistics.median(cb[k]) / n * 1e6,
+                  "timer_period_ms": statistics.median(tm[k]) * 1e3}
+        out[k]["node_and_timers_us"] = (out[k]["callback_us"]
+                                        + out[k]["timer_period_ms"] * 1e3 / (rate * n))
+    out["callback_ratio"] = statistics.median(a / b for a, b in zip(
+        cb["this"], cb["other"], strict=True))
+    out["timer_ratio"] = statistics.median(a / b for a, b in zip(
+        tm["this"], tm["other"], strict=True))
+    out["node_and_timers_ratio"] = (out["this"]["node_and_timers_us"]
+                                    / out["other"]["node_and_timers_us"])
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--turbines", default="10,100,250", help="site sizes, comma-separated")
@@ -215,10 +301,18 @@ def main() -> None:
     ap.add_argument("--rate", type=float, default=12.5,
                     help="samples per second the timers' period is spread over")
     ap.add_argument("--json", type=Path, help="write the figures to this file")
+    ap.add_argument("--against", type=Path, metavar="DIR",
+                    help="compare with the node of the checkout DIR instead (see above)")
+    ap.add_argument("--worker", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--folder", type=Path, help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.worker:
+        return worker(a.worker, a.samples, a.folder)
     sizes = [int(x) for x in a.turbines.split(",")]
     tmp = Path(f"/tmp/bench_fleet_node_{time.time_ns()}")
     tmp.mkdir()
+    if a.against is not None:
+        return compare(a, sizes, tmp)
     result = {"command": "./gt run python bench/bench_fleet_node.py " + " ".join(sys.argv[1:]),
               "samples": a.samples, "repeats": a.repeats, "single_turbines": a.single,
               "rate": a.rate,
@@ -258,6 +352,27 @@ def main() -> None:
                                    "timers_cpu_us": timers,
                                    "timer_period_ms": med["timers"] / 1e3,
                                    "node_and_timers_cpu_us": med["node"] + timers}
+    if a.json:
+        a.json.write_text(json.dumps(result, indent=2) + "\n")
+        print(f"wrote {a.json}")
+
+
+
+def compare(a: argparse.Namespace, sizes: list[int], tmp: Path) -> None:
+    """``--against``: print (and with ``--json`` write) the paired comparison."""
+    result = {"command": "./gt run python bench/bench_fleet_node.py " + " ".join(sys.argv[1:]),
+              "sizes": {}}
+    print(f"this checkout against {a.against}: CPU per turbine-sample of the measurement "
+          f"callback, ms per timers' period, both at {a.rate:g} samples/s (medians)")
+    for n in sizes:
+        r = against(a.against, n, a.samples, a.rate, tmp)
+        result["sizes"][str(n)] = r
+        t, o = r["this"], r["other"]
+        print(f"  N = {n:4d}: callback {t['callback_us']:6.2f} vs {o['callback_us']:6.2f} us "
+              f"(x{r['callback_ratio']:.2f})   timers {t['timer_period_ms']:6.2f} vs "
+              f"{o['timer_period_ms']:6.2f} ms (x{r['timer_ratio']:.2f})   node + timers "
+              f"{t['node_and_timers_us']:6.2f} vs {o['node_and_timers_us']:6.2f} us "
+              f"(x{r['node_and_timers_ratio']:.2f})")
     if a.json:
         a.json.write_text(json.dumps(result, indent=2) + "\n")
         print(f"wrote {a.json}")

@@ -7,7 +7,8 @@ Three variants handle the same simulated turbines (a generated site, one in four
   GasTurbineMeasurement messages (the graph before fleets; cost per turbine-sample does not
   depend on the number of turbines, so ``--single`` of them are run);
 * ``fleet``: one fleet_fdi_node fed one GasTurbineMeasurementArray per sample for the site's
-  N turbines; a sink takes its residual and fault arrays;
+  N turbines; a sink takes its fault arrays and ``/diagnostics`` (nobody takes the residual
+  arrays and ``fleet/status``, as in bench_fleet.py's graph: the node skips building those);
 * ``monitor``: FleetMonitor.push alone on the same arrays (no ROS): what the node costs at
   least; the difference to ``fleet`` is the ROS side (publishing, taking and converting the
   messages in and out, in the source and sink too, and the node's own accounting).
@@ -28,11 +29,13 @@ node packages go first on the path): one worker process each, the node in-proces
 transport (callbacks called directly, discovery off), fed the same samples alternately, one
 sample at a time, so load drifts hit both alike; CPU time (thread time) of the measurement
 callback per turbine-sample and of a timers' period, medians, and the median of the per-sample
-ratios.
+ratios. ``--listen all`` (default): a sink in the worker takes every output of the node;
+``--listen fault``: only the fault arrays and ``/diagnostics``, as in the fleet pass.
 
 Usage: ./gt run python bench/bench_fleet_node.py [--turbines 10,100,250] [--samples 300]
        [--repeats 3] [--single 3] [--rate 12.5] [--json bench/results/fleet_node.json]
-       ./gt run python bench/bench_fleet_node.py --against DIR [--turbines 250] [--json PATH]
+       ./gt run python bench/bench_fleet_node.py --against DIR [--listen all|fault]
+       [--turbines 250] [--json PATH]
 """
 
 from __future__ import annotations
@@ -48,11 +51,14 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from gt_fdi_msgs.msg import (
     FaultIsolation,
     FaultIsolationArray,
+    FleetStatus,
     GasTurbineMeasurement,
     GasTurbineMeasurementArray,
+    ResidualsArray,
 )
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
@@ -139,6 +145,7 @@ def fleet_pass(path: Path, ids: list[str], values: np.ndarray, ns: str) -> dict[
         got = []
         src.create_subscription(FaultIsolationArray, f"{SITE}/fdi/fault_array",
                                 lambda m: got.append(1), QOS)
+        src.create_subscription(DiagnosticArray, "/diagnostics", lambda m: None, QOS)
         pub = src.create_publisher(GasTurbineMeasurementArray, f"{SITE}/gt/measurement_array",
                                    QOS)
         dut = TimedFleetFdiNode(context=ctx, namespace=f"{ns}/{SITE}",
@@ -218,14 +225,27 @@ def monitor_pass(ids: list[str], values: np.ndarray) -> float:
     return (time.perf_counter() - t0) / (len(values) * len(ids))
 
 
-def worker(n: int, samples: int, folder: Path) -> None:
+#: what the sink of ``--against`` subscribes to: ``all`` the node's outputs, or ``fault`` as the
+#: fleet pass above and bench_fleet.py's graph (fault arrays; /diagnostics for the timers)
+LISTEN = {"all": [(ResidualsArray, "fdi/residual_array"), (FaultIsolationArray, "fdi/fault_array"),
+                  (FleetStatus, "fleet/status"), (DiagnosticArray, "/diagnostics")],
+          "fault": [(FaultIsolationArray, "fdi/fault_array"), (DiagnosticArray, "/diagnostics")]}
+
+
+def worker(n: int, samples: int, folder: Path, listen: str) -> None:
     """``--worker``: one node in-process, driven over stdin: ``s`` feeds it the next sample,
     ``t`` runs one period of its timers; each answers the CPU seconds it took."""
     path, ids, values = site_data(n, samples, folder)
     ctx = rclpy.Context()
     rclpy.init(context=ctx, args=[])
-    node = TimedFleetFdiNode(context=ctx, namespace=f"/bw{os.getpid()}/{SITE}",
+    ns = f"/bw{os.getpid()}/{SITE}"
+    node = TimedFleetFdiNode(context=ctx, namespace=ns,
                              parameter_overrides=[Parameter("fleet", value=str(path))])
+    sink = rclpy.create_node("sink", context=ctx, namespace=ns)
+    for msg_type, topic in LISTEN[listen]:
+        sink.create_subscription(msg_type, topic, lambda m: None, QOS)
+    while sum(node.count_subscribers(t) for _, t in LISTEN[listen]) < len(LISTEN[listen]):
+        time.sleep(0.05)
     msgs = [measurement_array(ids, np.full(n, k), values[k]) for k in range(samples)]
     print("ready", flush=True)
     k = 0
@@ -240,10 +260,12 @@ def worker(n: int, samples: int, folder: Path) -> None:
             cpu = node.timer_period()
         print(cpu, flush=True)
     node.destroy_node()
+    sink.destroy_node()
     rclpy.try_shutdown(context=ctx)
 
 
-def against(other: Path, n: int, samples: int, rate: float, folder: Path) -> dict:
+def against(other: Path, n: int, samples: int, rate: float, folder: Path, listen: str
+            ) -> dict:
     """This checkout's node against ``other``'s, alternating sample by sample."""
     other = other.resolve()
     if not (other / "gt_fleet" / "gt_fleet" / "fdi_node.py").is_file():
@@ -254,7 +276,7 @@ def against(other: Path, n: int, samples: int, rate: float, folder: Path) -> dic
     envs = {"this": env, "other": dict(env, PYTHONPATH=os.pathsep.join(
         [*first, env.get("PYTHONPATH", "")]))}
     argv = [sys.executable, __file__, "--worker", str(n), "--samples", str(samples),
-            "--folder", str(folder)]
+            "--folder", str(folder), "--listen", listen]
     procs = {k: subprocess.Popen(argv, env=e, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                  stderr=subprocess.DEVNULL, text=True)
              for k, e in envs.items()}
@@ -277,7 +299,8 @@ def against(other: Path, n: int, samples: int, rate: float, folder: Path) -> dic
         for p in procs.values():
             p.stdin.close()
             p.wait(timeout=60)
-    out = {"turbines": n, "samples": samples, "rate": rate, "other": str(other)}
+    out = {"turbines": n, "samples": samples, "rate": rate, "other": str(other),
+           "listen": listen}
     for k in procs:
         out[k] = {"callback_us": statistics.median(cb[k]) / n * 1e6,
                   "timer_period_ms": statistics.median(tm[k]) * 1e3}
@@ -303,11 +326,14 @@ def main() -> None:
     ap.add_argument("--json", type=Path, help="write the figures to this file")
     ap.add_argument("--against", type=Path, metavar="DIR",
                     help="compare with the node of the checkout DIR instead (see above)")
+    ap.add_argument("--listen", choices=sorted(LISTEN), default="all",
+                    help="--against: the node's outputs a sink subscribes to (all, or fault "
+                    "arrays and /diagnostics only)")
     ap.add_argument("--worker", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--folder", type=Path, help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.worker:
-        return worker(a.worker, a.samples, a.folder)
+        return worker(a.worker, a.samples, a.folder, a.listen)
     sizes = [int(x) for x in a.turbines.split(",")]
     tmp = Path(f"/tmp/bench_fleet_node_{time.time_ns()}")
     tmp.mkdir()
@@ -362,10 +388,11 @@ def compare(a: argparse.Namespace, sizes: list[int], tmp: Path) -> None:
     """``--against``: print (and with ``--json`` write) the paired comparison."""
     result = {"command": "./gt run python bench/bench_fleet_node.py " + " ".join(sys.argv[1:]),
               "sizes": {}}
-    print(f"this checkout against {a.against}: CPU per turbine-sample of the measurement "
-          f"callback, ms per timers' period, both at {a.rate:g} samples/s (medians)")
+    print(f"this checkout against {a.against} (sink on {a.listen}): CPU per turbine-sample of "
+          f"the measurement callback, ms per timers' period, both at {a.rate:g} samples/s "
+          f"(medians)")
     for n in sizes:
-        r = against(a.against, n, a.samples, a.rate, tmp)
+        r = against(a.against, n, a.samples, a.rate, tmp, a.listen)
         result["sizes"][str(n)] = r
         t, o = r["this"], r["other"]
         print(f"  N = {n:4d}: callback {t['callback_us']:6.2f} vs {o['callback_us']:6.2f} us "

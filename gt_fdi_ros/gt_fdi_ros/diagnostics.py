@@ -74,6 +74,11 @@ class Diagnostics:
         self._timer = self._node.create_timer(self._period / len(self._chunks), self._tick,
                                               clock=STEADY)
 
+    def listened(self) -> bool:
+        """Whether a subscription to ``/diagnostics`` is matched: without one a status is
+        received by nobody (the topic is volatile), so a source may skip building it."""
+        return self._pub.get_subscription_count() > 0
+
     def problem(self, text: str) -> None:
         """Log a problem with an input (bad message, bad parameter) and count it."""
         self.problems += 1

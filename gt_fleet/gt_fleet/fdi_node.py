@@ -207,11 +207,11 @@ class FleetFdiNode(ManagedFdiNode):
             self.diag.problem(f"turbine {self.ids[i]} sample {step.sample[i]}: "
                               f"{step.reason[i]}")
         r_rows, d_rows = np.flatnonzero(step.valid), np.flatnonzero(dec.valid)
-        if len(r_rows):
+        if len(r_rows) and _listened(self.pubs["res"]):
             out = residuals_array(self.ids, r_rows, step, self.site_fields)
             out.header = msg.header
             self.pubs["res"].publish(out)
-        if len(d_rows):
+        if len(d_rows) and _listened(self.pubs["iso"]):
             out = isolation_array(self.ids, d_rows, step.sample, dec, self.p["isolator"])
             out.header = msg.header
             self.pubs["iso"].publish(out)
@@ -231,7 +231,8 @@ class FleetFdiNode(ManagedFdiNode):
                               "is used")
 
     def _publish_status(self) -> None:
-        if self.state != "active" or self.monitor is None:
+        if self.state != "active" or self.monitor is None or not _listened(
+                self.pubs["status"]):
             return
         ta = self.tally
         out = fleet_status(self.site, self.ids, ta.state, ta.names, ta.since, ta.last_sample,
@@ -247,6 +248,9 @@ class FleetFdiNode(ManagedFdiNode):
         """The statuses of the site's turbines ``start .. stop - 1``: each turbine's message
         is made once and its fields updated in place (every call overwrites all of them)."""
         if self.monitor is None or self.state != "active":
+            return []
+        if not self.diag.listened():  # received by nobody: only the period restarts
+            self.tally.new_period(start, stop)
             return []
         rows = self.tally.turbine_statuses(self.monitor.counts(), start, stop)
         if self._statuses is None:
@@ -287,6 +291,13 @@ class FleetFdiNode(ManagedFdiNode):
             f"detecting, {counts['n_fault']} fault, {counts['n_unknown']} unknown, "
             f"{counts['n_no_data']} no data")
         return (WARN if problems else OK), msg, values
+
+
+def _listened(pub) -> bool:
+    """Whether a subscription to ``pub``'s topic is matched. The data topics are volatile: a
+    message published without one is received by nobody, not even by a later subscriber, so
+    the node skips building it."""
+    return pub.get_subscription_count() > 0
 
 
 _LEVEL = [bytes([level]) for level in range(4)]  #: DiagnosticStatus.level of 0 ok .. 3 stale

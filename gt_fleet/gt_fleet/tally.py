@@ -111,8 +111,13 @@ class SiteTally:
             fault["confidence"][i] = f"{conf[i]:.3f}"
             fault["size"][i] = f"{size[i]:.4g}"
             fault["size_unit"][i] = self.unit[start + i]
-        self._recent_rejects[sl] = 0
+        self.new_period(start, stop)
         return StatusRows(level.tolist(), msgs.tolist(), faulted.tolist(), values, fault)
+
+    def new_period(self, start: int, stop: int) -> None:
+        """Start a new period of the recent-rejects count of turbines ``start .. stop - 1``
+        (what :meth:`turbine_statuses` does after reporting them)."""
+        self._recent_rejects[start:stop] = 0
 
 
 @dataclass

@@ -42,6 +42,9 @@ def test_columns_follow_each_turbines_state_and_the_period_restarts():
                           "size_unit": ["K", "", ""]}
     # a new period: the rejected measurement no longer warns; the fault clears with its unit
     assert t.turbine_statuses(counts, 1, 4).message[1] == "ok"
+    t.update(np.full(4, 7), present, step, dec, states)  # rejected again, then a period passes
+    t.new_period(2, 3)  # unreported (nobody listens)
+    assert t.turbine_statuses(counts, 2, 3).message == ["ok"]
     step, dec, states = _sample(8, [OK] * 3 + [NO_DATA], [0] * 4, [0.1] * 4)
     t.update(np.full(4, 8), present, step, dec, states)
     assert t.unit.tolist() == [""] * 4 and np.isnan(t.confidence[1])

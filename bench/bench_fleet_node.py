@@ -149,7 +149,7 @@ def fleet_pass(path: Path, ids: list[str], values: np.ndarray, ns: str) -> dict[
         pub = src.create_publisher(GasTurbineMeasurementArray, f"{SITE}/gt/measurement_array",
                                    QOS)
         dut = TimedFleetFdiNode(context=ctx, namespace=f"{ns}/{SITE}",
-                           parameter_overrides=[Parameter("fleet", value=str(path))])
+                                parameter_overrides=[Parameter("fleet", value=str(path))])
         msgs = []
         for k in range(len(values)):
             m = measurement_array(ids, np.full(len(ids), k), values[k])
@@ -381,7 +381,6 @@ def main() -> None:
     if a.json:
         a.json.write_text(json.dumps(result, indent=2) + "\n")
         print(f"wrote {a.json}")
-
 
 
 def compare(a: argparse.Namespace, sizes: list[int], tmp: Path) -> None:

@@ -45,6 +45,7 @@ class BatchedOrder:
         self.last = np.zeros(n, np.int64)
         self.has_last = np.zeros(n, bool)
         self.jump = np.zeros(n, np.int64)
+        self.steady = False  #: the last check saw every turbine's next sample
         self.counts = {k: np.zeros(n, np.int64) for k in
                        ("duplicates", "late", "gaps", "restarts", "skipped_samples")}
 
@@ -53,6 +54,11 @@ class BatchedOrder:
 
     def check(self, k: np.ndarray, mask: np.ndarray) -> np.ndarray:
         last, has = self.last, self.has_last
+        self.steady = bool(mask.all() and has.all() and (k == last + 1).all())
+        if self.steady:  # every turbine's next sample: nothing to count
+            self.jump[:] = 0
+            self.last[:] = k
+            return np.full(k.shape, NEXT, np.int8)
         v = np.full(k.shape, NEXT, np.int8)
         v[~has] = FIRST
         gap = has & (k > last + 1)
@@ -99,9 +105,11 @@ class MaskedBank:
              ) -> tuple[np.ndarray, np.ndarray]:
         lay = self._lay
         n = len(self.count)
-        out = np.full((n, lay.n_out), np.nan)
-        rdy = np.zeros(n, bool)
-        sel = slice(None) if mask.all() else np.flatnonzero(mask)
+        every = bool(mask.all())
+        if not every:
+            out = np.full((n, lay.n_out), np.nan)
+            rdy = np.zeros(n, bool)
+        sel = slice(None) if every else np.flatnonzero(mask)
         H = self._hist[sel]
         H[:, :, 1:] = H[:, :, :-1]
         H[:, : lay.n_in, 0] = U[sel]
@@ -120,10 +128,13 @@ class MaskedBank:
             H[:, yrow, 0] = np.where(ready[:, None], Yn, Ymeas)
         else:
             H[:, yrow, 0] = Ymeas
-        self._hist[sel] = H
+        if not every:  # H is a copy of the masked rows (else a view: written in place)
+            self._hist[sel] = H
         self.count[sel] = cnt + 1
         yh = Yn * lay.y_std + lay.y_mean
         yh[~ready] = np.nan
+        if every:
+            return yh, ready
         out[sel], rdy[sel] = yh, ready
         return out, rdy
 
@@ -158,8 +169,8 @@ class MaskedStream:
     def push(self, mask: np.ndarray, U: np.ndarray, y: np.ndarray
              ) -> tuple[np.ndarray, np.ndarray]:
         n = len(self.count)
-        out, rdy = np.full(n, np.nan), np.zeros(n, bool)
-        sel = slice(None) if mask.all() else np.flatnonzero(mask)
+        every = bool(mask.all())
+        sel = slice(None) if every else np.flatnonzero(mask)
         H = self._hist[sel]
         H[:, :, 1:] = H[:, :, :-1]
         H[:, 1:, 0] = U[sel]
@@ -174,9 +185,14 @@ class MaskedStream:
         yn = np.where(ready, yn, np.nan)
         ymeas = (y[sel] - self._y_mean) / self._y_std
         H[:, 0, 0] = np.where(ready, yn, ymeas) if self.mode == "free_run" else ymeas
-        self._hist[sel] = H
+        if not every:  # H is a copy of the masked rows (else a view: written in place)
+            self._hist[sel] = H
         self.count[sel] = cnt + 1
-        out[sel], rdy[sel] = np.where(ready, yn * self._y_std + self._y_mean, np.nan), ready
+        yh = np.where(ready, yn * self._y_std + self._y_mean, np.nan)
+        if every:
+            return yh, ready
+        out, rdy = np.full(n, np.nan), np.zeros(n, bool)
+        out[sel], rdy[sel] = yh, ready
         return out, rdy
 
 
@@ -239,7 +255,7 @@ class BatchedSequential:
         """Advance the masked turbines: ``(statistic, detected, restarted)``, each (N,)."""
         n = len(self._filled)
         stat, det, restarted = np.full(n, np.nan), np.zeros(n, bool), np.zeros(n, bool)
-        ok = mask & ready & np.all(np.isfinite(R), axis=1)
+        ok = mask & ready & np.isfinite(R).all(axis=1)
         bad = mask & ~ok
         if bad.any():
             restarted = bad & self._was_ready
@@ -250,12 +266,14 @@ class BatchedSequential:
             return stat, det, restarted
         self._was_ready |= ok
         w, p = self.whitening, self._p
-        idx = np.flatnonzero(ok)
+        every = bool(ok.all())  # the usual sample: views of the state, no gathers
+        idx = slice(None) if every else np.flatnonzero(ok)
         e = (R[idx] - w.mu) / w.sigma
         hist = self._hist[idx]
         filling = self._filled[idx] < p
-        run = ~filling
-        if run.any():
+        some_filling = bool(filling.any())
+        run = ~filling if some_filling else slice(None)
+        if not some_filling or not filling.all():
             acc = e[run]
             h = hist[run]
             for j in range(p):
@@ -264,15 +282,17 @@ class BatchedSequential:
             v = x[:, 0:1] * w.W[:, 0]
             for j in range(1, w.width):
                 v = v + x[:, j:j + 1] * w.W[:, j]
-            ir = idx[run]
+            ir = run if every else idx[run]
             s = self._update(ir, v)
             stat[ir] = s
             det[ir] = self._latch(ir, s)
         if p:
             hist[:, :, 1:] = hist[:, :, :-1]
             hist[:, :, 0] = e
-            self._hist[idx] = hist
-        self._filled[idx[filling]] += 1
+            if not every:
+                self._hist[idx] = hist
+        if some_filling:
+            self._filled[np.flatnonzero(ok)[filling]] += 1
         return stat, det, restarted
 
     def _update(self, ir: np.ndarray, v: np.ndarray) -> np.ndarray:

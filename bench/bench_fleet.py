@@ -169,6 +169,28 @@ def cdr_head(raw: bytes) -> tuple[int, int]:
     return sec * 1_000_000_000 + nsec, count
 
 
+def listen_types(sites: list[str]) -> dict:
+    """The fleet's other outputs by topic: the probe subscribes to them too."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from gt_fdi_msgs.msg import FleetStatus, ResidualsArray
+
+    return {**{f"/{s}/fdi/residual_array": ResidualsArray for s in sites},
+            **{f"/{s}/fleet/status": FleetStatus for s in sites},
+            "/diagnostics": DiagnosticArray}
+
+
+def listen_qos(topic: str):
+    from gt_fdi_ros.topics import DATA_QOS
+
+    return 100 if topic == "/diagnostics" else DATA_QOS
+
+
+def counter(counts: dict[str, int], topic: str):
+    def cb(_raw, _info) -> None:
+        counts[topic] += 1
+    return cb
+
+
 def _percentiles(lat: list[float]) -> dict:
     a = np.asarray(lat, float) * 1e3
     if not a.size:
@@ -278,7 +300,7 @@ def baseline(seconds: float, out: Path) -> dict:
 
 #: Stages of a site-sample's way, from the probe's view (message-info timestamps, system clock):
 #: simulator lateness (publish time minus stamp, less its median), simulator publish to the FDI's
-#: publication of the decision (transport in, queue, compute, residual array out), decision
+#: publication of the decision (transport in, queue, compute), decision
 #: transport to the probe, the probe's own queue; and the measurement's way to the probe.
 STAGES = ("sim_late", "sim_to_decision", "decision_to_probe", "probe_decision_queue",
           "measurement_to_probe", "probe_measurement_queue")
@@ -393,6 +415,14 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
                                        subscriber(on_meas, s), DATA_QOS, raw=True)
         probe.node.create_subscription(FaultIsolationArray, f"/{s}/fdi/fault_array",
                                        subscriber(on_dec, s), DATA_QOS, raw=True)
+    # The FDI nodes build an output only for a subscriber: the probe also takes the residual
+    # arrays, the operator status and /diagnostics (raw, counted), so every site process does
+    # all the work a deployment with an operator view and a diagnostics aggregator asks of it.
+    listened = {t: 0 for t in [f"/{s}/fdi/residual_array" for s in sites]
+                + [f"/{s}/fleet/status" for s in sites] + ["/diagnostics"]}
+    for topic, cls in listen_types(sites).items():
+        probe.node.create_subscription(cls, topic, counter(listened, topic), listen_qos(topic),
+                                       raw=True)
     mem: dict[str, list] = {}
     t_mem: list[float] = []
     probe.freeze()
@@ -467,7 +497,7 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
             "warmup_s": warmup, "sim_block": block or None,
             "sites_sampled": "at once" if lockstep else "staggered", "latency": _percentiles(lat),
             "latency_callback": _percentiles(lat_cb), "stages": stages, "memory": memory,
-            "fdi_kb_per_turbine": fdi_last / n_turbines, "dead": dead,
+            "fdi_kb_per_turbine": fdi_last / n_turbines, "dead": dead, "listened": listened,
             "memory_trace": {"t_s": t_mem, **mem}}
 
 

@@ -105,7 +105,7 @@ def _goals(s: dict) -> str:
 STAGE_NAMES = {
     "sim_late": "simulator publishing late (publish time minus stamp, less its median)",
     "sim_to_decision": "simulator publish to the FDI's fault array publish (transport in, "
-                       "queue, compute, residual array out)",
+                       "queue, compute)",
     "decision_to_probe": "fault array publish to its receipt at the probe",
     "probe_decision_queue": "probe: fault array receipt to its callback",
     "measurement_to_probe": "simulator publish to the measurement's receipt at the probe",

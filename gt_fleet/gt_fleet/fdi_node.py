@@ -206,15 +206,16 @@ class FleetFdiNode(ManagedFdiNode):
         for i in self.tally.update(sample, present, step, dec, states):
             self.diag.problem(f"turbine {self.ids[i]} sample {step.sample[i]}: "
                               f"{step.reason[i]}")
+        # the decisions first: nothing downstream of them waits for the residual array
         r_rows, d_rows = np.flatnonzero(step.valid), np.flatnonzero(dec.valid)
-        if len(r_rows) and _listened(self.pubs["res"]):
-            out = residuals_array(self.ids, r_rows, step, self.site_fields)
-            out.header = msg.header
-            self.pubs["res"].publish(out)
         if len(d_rows) and _listened(self.pubs["iso"]):
             out = isolation_array(self.ids, d_rows, step.sample, dec, self.p["isolator"])
             out.header = msg.header
             self.pubs["iso"].publish(out)
+        if len(r_rows) and _listened(self.pubs["res"]):
+            out = residuals_array(self.ids, r_rows, step, self.site_fields)
+            out.header = msg.header
+            self.pubs["res"].publish(out)
         self.header = msg.header
         if self.tally.take_changed():
             self._publish_status()

@@ -2,8 +2,10 @@
 
 A thin adapter over two isolators of the core, chosen by the live parameter ``isolator``:
 
-* ``default``: nearest signature direction with a reject option and one decision per fault
-  episode (:class:`gt_fdi.isolate.episode.DirectionIsolator`, ``models/isolator.json``): UNKNOWN
+* ``default``: the hybrid chosen on validation -- class probabilities of the coded MLP mixed
+  with the nearest signature direction's, the direction model's reject option and one decision
+  per fault episode (:class:`gt_fdi.isolate.episode.DirectionIsolator`,
+  ``models/isolator.json``; ``direction``: the signature directions alone): UNKNOWN
   until the evidence names a class, then that class until the episode ends; a calibrated
   ``confidence`` and, once named, a size estimate with its uncertainty (docs/isolation.md);
 * ``paper``: the paper's 25-15-2 coded MLP with a majority vote (:class:`gt_fdi.isolate.Isolator`,
@@ -26,6 +28,7 @@ from pathlib import Path
 import numpy as np
 from gt_fdi_msgs.msg import FaultIsolation, Residuals
 
+from gt_fdi.fleet.isolator_model import preset
 from gt_fdi.ingest import IngestMonitor
 from gt_fdi.isolate import Isolator, IsolatorConfig, load_classifier
 from gt_fdi.isolate.direction import load_direction_model
@@ -46,14 +49,16 @@ from gt_fdi_ros.topics import (
 
 CLASSIFIER_FILE = "classifier.json"
 ISOLATOR_FILE = "isolator.json"
-ISOLATORS = ("default", "paper")
+ISOLATORS = ("default", "direction", "paper")
 
 PARAMS = {
     "model_dir": Param("", "directory holding isolator.json and classifier.json/.npz; empty = "
                        "shipped models", read_only=True, check=existing_dir,
                        allowed=EXISTING_DIR),
-    "isolator": Param("default", "default = signature direction with rejection and one "
-                      "decision per episode; paper = the paper's 25-15-2 coded MLP",
+    "isolator": Param("default", "default = the hybrid as chosen on validation (class "
+                      "probabilities of the coded MLP and the signature directions, rejection "
+                      "and one decision per episode); direction = signature directions alone; "
+                      "paper = the paper's 25-15-2 coded MLP with a vote",
                       choices=ISOLATORS),
     "window": Param(0, "default isolator: detected samples of evidence before naming a class "
                     "(0 = the value chosen on validation, stored in isolator.json)", 0, 5000),
@@ -79,8 +84,7 @@ class FdiClassifierNode(ManagedFdiNode):
         path = Path(self.p["model_dir"] or models_dir()) / CLASSIFIER_FILE
         self.classifier, self.meta = load_classifier(path)  # ModelFileError: configure fails
         self.mode = self.meta.get("extra", {}).get("residual_mode", "")
-        self.direction, dmeta = load_direction_model(path.with_name(ISOLATOR_FILE))
-        self.episode_default = dmeta.get("extra", {}).get("episode", {}).get("chosen", {})
+        self.direction, self.dmeta = load_direction_model(path.with_name(ISOLATOR_FILE))
         self.isolator = self._isolator()
         self.pub = data_publisher(self, FaultIsolation, FAULT, self.diag, lifecycle=True)
         self.path = path
@@ -105,21 +109,27 @@ class FdiClassifierNode(ManagedFdiNode):
         if self.p["isolator"] == "paper":
             cfg = IsolatorConfig(vote_window=self.p["vote_window"], release=self.p["release"])
             return Isolator.from_classifier(self.classifier, cfg)
-        chosen = self.episode_default
+        model, chosen = preset(self.direction, self.dmeta, self.p["isolator"])
         window = self.p["window"] or int(chosen.get("window", 50))
         least = chosen.get("min_samples")  # None: the full window
         ep = EpisodeConfig(window=window,
                            commit=self.p["commit"] or float(chosen.get("commit", 0.9)),
                            release=self.p["release"],
                            min_samples=None if least is None else min(int(least), window))
-        return DirectionIsolator(self.direction, ep)
+        return DirectionIsolator(model, ep)
 
     def on_parameters(self, new: dict) -> str | None:
+        old = dict(self.p)
         self.p.update(new)
         if self.isolator is not None:
-            order = self.isolator.order
-            self.isolator = self._isolator()
-            self.isolator.order = order  # keep the last sample and the order counts
+            try:
+                iso = self._isolator()
+            except ValueError as e:  # e.g. a model file without the chosen preset's record
+                self.p.clear()
+                self.p.update(old)
+                return str(e)
+            iso.order = self.isolator.order  # keep the last sample and the order counts
+            self.isolator = iso
         return None
 
     def _on_residuals(self, msg: Residuals, info) -> None:

@@ -17,7 +17,7 @@ float64[] output         # paper: raw sigmoid outputs, one per code bit; default
 float64 distance         # paper: distance from output to the class code; default:
                          # Mahalanobis distance of the symptom direction to the nearest class [1]
 bool detected            # a fault is detected for this sample
-string isolator          # "default" (docs/isolation.md) or "paper" (fields below NaN / "")
+string isolator          # "default", "direction" (docs/isolation.md) or "paper" (NaN / "" below)
 float64 confidence       # calibrated probability of the published class; for UNKNOWN the
                          # leading class's score (below the commit level); 0 for NONE [1]
 float64 size             # estimated fault size once a class is named, else NaN [size_unit]

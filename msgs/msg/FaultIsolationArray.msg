@@ -24,4 +24,4 @@ float64[] confidence     # per turbine, as FaultIsolation.confidence [1]
 float64[] size           # estimated fault size once a class is named, else NaN [size_unit]
 float64[] size_uncertainty  # one standard deviation of size (NaN when size is NaN) [size_unit]
 string[] size_unit       # unit of size per turbine, e.g. "K" or "% flow capacity"
-string isolator          # "default" or "paper", for every turbine of the site
+string isolator          # "default", "direction" or "paper", for every turbine of the site

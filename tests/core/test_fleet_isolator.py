@@ -136,6 +136,22 @@ def test_default_isolator_equals_single_per_turbine(streams, direction, n):
         assert len(set(pub) & {1, 2, 3, 4}) >= 3, pub
 
 
+@pytest.mark.parametrize("weight", [0.5, 1.0])
+def test_hybrid_weights_equal_single_per_turbine(streams, direction, weight):
+    """Whatever share of the class MLP the model is given, the batched twin equals the
+    single isolator (the MLP's products are one-row products in the model itself)."""
+    model, cfg = direction
+    assert model.class_model is not None  # the shipped file carries the class network
+    hyb = model.with_class_weight(weight)
+    x = perturb(fleet_inputs(streams, 9, seed=9), 2)
+    batch = run_batched(BatchedIsolator(hyb, 9, cfg), x)
+    pub = assert_equal_to_single(batch, x, lambda: DirectionIsolator(hyb, cfg))
+    assert len(set(pub) & {1, 2, 3, 4}) >= 3, pub
+    want = model.with_class_weight(0.0).evaluate(np.array([[1.0, -2, 1, 0, 0.5, 1, 0, 0]]))
+    got = hyb.evaluate(np.array([[1.0, -2, 1, 0, 0.5, 1, 0, 0]]))
+    assert not np.array_equal(got.posterior, want.posterior)  # the MLP really takes part
+
+
 @pytest.mark.parametrize("n", [1, 12])
 def test_paper_isolator_equals_single_per_turbine(streams, classifier, n):
     cfg = IsolatorConfig(vote_window=15, release=25)
@@ -242,7 +258,7 @@ def test_bad_construction_and_shapes_are_clear_errors(direction, classifier):
         iso.push_arrays(np.zeros(3), np.zeros((2, 4)), np.zeros(3), np.ones(3))
 
 
-@pytest.mark.parametrize("kind", ["default", "paper"])
+@pytest.mark.parametrize("kind", ["default", "direction", "paper"])
 def test_built_from_the_nodes_isolator_model(streams, kind):
     """From an IsolatorModel (the classifier node's models and settings): equal to its
     ``single()`` isolator, with its output width and size units."""
@@ -254,6 +270,21 @@ def test_built_from_the_nodes_isolator_model(streams, kind):
     assert batch[0].output.shape == (6, im.width) and batch[0].units == im.units
     pub = assert_equal_to_single(batch, x, im.single)
     assert set(pub) & {1, 2, 3, 4}
+
+
+def test_direction_preset_is_the_directions_alone_with_their_settings():
+    """``direction``: the shipped file's model without the class MLP and the episode
+    settings chosen for the directions alone; ``default``: the share chosen on validation."""
+    _, meta = load_direction_model(models_dir() / "isolator.json")
+    ep = meta["extra"]["episode"]
+    d, h = load_isolator_model(None, "direction"), load_isolator_model(None, "default")
+    assert d.direction.class_weight == 0.0 and not d.direction.hybrid
+    assert h.direction.class_weight == ep["class_weight"]
+    for im, want in ((d, ep["best_per_class_weight"]["0"]), (h, ep["chosen"])):
+        assert (im.episode.window, im.episode.commit, im.episode.min_samples) == (
+            want["window"], want["commit"], want["min_samples"])
+    with pytest.raises(ValueError, match="unknown isolator"):
+        load_isolator_model(None, "hybrid")
 
 
 @pytest.mark.parametrize("kind", ["default", "paper"])

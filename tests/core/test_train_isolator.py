@@ -11,7 +11,7 @@ import pytest
 from gt_fdi.dataset import TestScenarioError
 from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.paths import project_root
-from gt_fdi.training.isolator import MIN_NORM_QUANTILES, train_isolator
+from gt_fdi.training.isolator import CLASS_WEIGHTS, MIN_NORM_QUANTILES, train_isolator
 
 SUITES = project_root() / "scenarios" / "isolation"
 
@@ -42,7 +42,10 @@ def test_small_training_writes_a_model_chosen_on_validation(small):
     assert meta["extra"]["validation_scenarios"] == sorted(
         p.stem for p in (d / "validation").glob("*.toml"))
     c = rec["comparison"]
-    assert c["default"] == "nearest_signature_direction"
+    assert model.class_weight in CLASS_WEIGHTS and model.class_model is not None
+    assert c["default"] == ("hybrid" if model.class_weight > 0 else
+                            "nearest_signature_direction")
+    assert c["class_weight"] == model.class_weight and "episode rule" in c["reason"]
     assert c["more_accurate"] in ("nearest_signature_direction", "paper_mlp_25_15_2")
     best = max(c["nearest_signature_direction"]["validation_accuracy"],
                c["paper_mlp_25_15_2"]["validation_accuracy"])
@@ -53,8 +56,16 @@ def test_small_training_writes_a_model_chosen_on_validation(small):
     chosen = next(g for g in grid if g["window"] == rec["episode"]["chosen"]["window"]
                   and g["commit"] == rec["episode"]["chosen"]["commit"]
                   and g["min_samples"] == rec["episode"]["chosen"]["min_samples"]
-                  and g["min_norm"] == model.min_norm)
+                  and g["min_norm"] == model.min_norm
+                  and g["class_weight"] == model.class_weight)
     assert chosen["final_wrong"] == 0 and chosen["false_alarm_named"] == 0
+    assert {g["class_weight"] for g in grid} == set(CLASS_WEIGHTS)
+    # no share of the MLP beats the chosen one by the rule's first two keys
+    for a, b in rec["episode"]["best_per_class_weight"].items():
+        assert (b["final_wrong"] + b["false_alarm_named"] + b["stand_in_alarm_named"],
+                b["detected_runs"] - b["final_right"]) >= (
+            chosen["final_wrong"] + chosen["false_alarm_named"]
+            + chosen["stand_in_alarm_named"], chosen["detected_runs"] - chosen["final_right"]), a
     assert model.noise_cov is not None and np.all(np.diag(model.noise_cov) > 0)
     assert len(model.size_gain) == 4 and np.all(model.size_gain > 0)
     assert model.size_units[1] == "K"

@@ -43,6 +43,7 @@ from gt_fdi.isolate.classifier import FaultClassifier
 from gt_fdi.isolate.codes import decode
 from gt_fdi.isolate.direction import DirectionModel, direction_features
 from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.isolate.hybrid import mlp_logits
 from gt_fdi.isolate.online import Decision, IsolatorConfig, _check, _distance_to, _Vote
 from gt_fdi.isolate.symptoms import SymptomConfig
 
@@ -337,8 +338,4 @@ def _projection(model: DirectionModel, S: np.ndarray) -> np.ndarray:
 
 def _mlp_outputs(clf: FaultClassifier, S: np.ndarray) -> np.ndarray:
     """``clf.outputs(S)`` as the classifier gives it row by row."""
-    w = clf.weights
-    x = (S - clf.input_mean) / clf.input_std
-    a1 = np.tanh(np.matmul(x[:, None, :], w["W1"].T)[:, 0] + w["b1"])
-    a2 = np.tanh(np.matmul(a1[:, None, :], w["W2"].T)[:, 0] + w["b2"])
-    return expit(np.matmul(a2[:, None, :], w["W3"].T)[:, 0] + w["b3"])
+    return expit(mlp_logits(clf, S))

@@ -1,9 +1,12 @@
 """The isolator of a fleet, built the way ``fdi_classifier_node`` builds its own.
 
 :class:`IsolatorModel` holds the loaded models and the decision settings of one isolator kind
-(``default``: the signature-direction model with one decision per episode; ``paper``: the
-paper's coded MLP with a majority vote). :meth:`IsolatorModel.single` gives a fresh
-single-turbine isolator, the unit every fleet isolator must equal turbine by turbine.
+(``default``: the shipped direction model -- class probabilities from the signature
+directions, mixed with the class MLP's by the share chosen on validation -- with one decision
+per episode; ``direction``: the same model with the signature directions alone and the episode
+settings chosen for them; ``paper``: the paper's coded MLP with a majority vote).
+:meth:`IsolatorModel.single` gives a fresh single-turbine isolator, the unit every fleet
+isolator must equal turbine by turbine.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from gt_fdi.paths import models_dir
 
 __all__ = ["ISOLATORS", "IsolatorModel", "load_isolator_model"]
 
-ISOLATORS = ("default", "paper")
+ISOLATORS = ("default", "direction", "paper")
 CLASSIFIER_FILE = "classifier.json"
 ISOLATOR_FILE = "isolator.json"
 
@@ -30,8 +33,9 @@ class IsolatorModel:
     """One isolator kind with its models and settings.
 
     Attributes:
-        kind: ``"default"`` or ``"paper"``.
-        direction: the direction model (``isolator.json``), used by ``default``.
+        kind: ``"default"``, ``"direction"`` or ``"paper"``.
+        direction: the direction model (``isolator.json``), used by ``default`` and
+            ``direction``.
         episode: its episode settings.
         classifier: the paper's classifier (``classifier.json``), used by ``paper``.
         paper: the paper isolator's settings.
@@ -46,8 +50,9 @@ class IsolatorModel:
     def __post_init__(self) -> None:
         if self.kind not in ISOLATORS:
             raise ValueError(f"unknown isolator {self.kind!r}; expected one of {ISOLATORS}")
-        if self.kind == "default" and (self.direction is None or self.episode is None):
-            raise ValueError("the default isolator needs a direction model and episode settings")
+        if self.kind != "paper" and (self.direction is None or self.episode is None):
+            raise ValueError(f"the {self.kind} isolator needs a direction model and episode "
+                             "settings")
         if self.kind == "paper" and (self.classifier is None or self.paper is None):
             raise ValueError("the paper isolator needs a classifier and its settings")
 
@@ -100,10 +105,25 @@ def load_isolator_model(model_dir: str | Path | None = None, isolator: str = "de
         return IsolatorModel("paper", classifier=classifier,
                              paper=IsolatorConfig(vote_window=vote_window, release=release))
     direction, meta = load_direction_model(path.with_name(ISOLATOR_FILE))
-    chosen = meta.get("extra", {}).get("episode", {}).get("chosen", {})
+    direction, chosen = preset(direction, meta, isolator)
     window = window or int(chosen.get("window", 50))
     least = chosen.get("min_samples")  # None: the full window
     ep = EpisodeConfig(window=window, commit=commit or float(chosen.get("commit", 0.9)),
                        release=release,
                        min_samples=None if least is None else min(int(least), window))
-    return IsolatorModel("default", direction=direction, episode=ep)
+    return IsolatorModel(isolator, direction=direction, episode=ep)
+
+
+def preset(model: DirectionModel, meta: dict[str, Any],
+           isolator: str) -> tuple[DirectionModel, dict[str, Any]]:
+    """The direction model and its episode settings chosen on validation (``window``,
+    ``commit``, ``min_samples``) for ``isolator`` ``"default"`` (as shipped) or
+    ``"direction"`` (the signature directions alone, with the settings best for them)."""
+    ep = meta.get("extra", {}).get("episode", {})
+    if isolator == "direction" and model.hybrid:
+        best = ep.get("best_per_class_weight", {}).get("0")
+        if best is None:
+            raise ValueError("the isolator file records no setting for the signature "
+                             "directions alone")
+        return model.with_class_weight(0.0), best
+    return model, ep.get("chosen", {})

@@ -32,7 +32,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +40,8 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 from scipy.special import logsumexp
 
+from gt_fdi.isolate.classifier import FaultClassifier
+from gt_fdi.isolate.hybrid import code_posterior, mlp_from_dict, mlp_logits, mlp_to_dict
 from gt_fdi.isolate.symptoms import SymptomConfig
 from gt_fdi.modelfile import ModelFileError, jsonable, library_versions, read_json
 
@@ -94,6 +96,10 @@ class DirectionModel:
     size_rel_sd: np.ndarray | None = None  #: (C,) relative 1-sigma error of the estimate
     size_units: tuple[str, ...] = ()
     noise_cov: np.ndarray | None = None  #: (D, D) fault-free covariance of v, or None
+    #: the hybrid: a coded MLP whose calibrated class probabilities are mixed in
+    class_model: FaultClassifier | None = None
+    class_temperature: float = 1.0  #: temperature of the class MLP's probabilities
+    class_weight: float = 0.0  #: share of the MLP in the class probabilities (0: directions)
     symptom_config: SymptomConfig | None = None
     residual_mu: np.ndarray | None = None
     residual_sigma: np.ndarray | None = None
@@ -121,8 +127,28 @@ class DirectionModel:
             v = getattr(self, name)
             if v is not None:
                 setattr(self, name, np.asarray(v, dtype=np.float64).reshape(-1))
-        if not self.temperature > 0:
-            raise ValueError(f"temperature must be > 0, got {self.temperature}")
+        if not (self.temperature > 0 and self.class_temperature > 0):
+            raise ValueError(f"temperatures must be > 0, got {self.temperature} and "
+                             f"{self.class_temperature}")
+        if not 0.0 <= self.class_weight <= 1.0 or (self.class_weight > 0
+                                                    and self.class_model is None):
+            raise ValueError(f"class_weight must be in [0, 1] and needs a class network, got "
+                             f"{self.class_weight}")
+        if self.class_model is not None and (self.class_model.n_in != D
+                                             or self.class_model.codes.faults != self.faults):
+            raise ValueError(f"class network ({self.class_model.n_in} inputs, classes "
+                             f"{self.class_model.codes.faults}) does not fit the model "
+                             f"({D} symptoms, classes {self.faults})")
+
+    @property
+    def hybrid(self) -> bool:
+        """The class MLP takes part in the class probabilities."""
+        return self.class_weight > 0
+
+    def with_class_weight(self, weight: float) -> DirectionModel:
+        """The same model with another share of the class MLP (0: the signature directions
+        alone, 1: the MLP alone); rejection and size estimate are unchanged."""
+        return replace(self, class_weight=float(weight))
 
     def _set_noise(self, N: np.ndarray) -> None:
         """Joint diagonalisation of every class covariance with the noise covariance ``N``:
@@ -182,6 +208,11 @@ class DirectionModel:
             z = ll / (temperature or self.temperature)
             e = np.exp(z - z.max(axis=1, keepdims=True))
             post[ok] = e / e.sum(axis=1, keepdims=True)
+            if self.class_weight > 0:
+                a = self.class_weight
+                pm = code_posterior(mlp_logits(self.class_model, S[ok]),
+                                    self.class_model.codes, self.class_temperature)
+                post[ok] = pm if a == 1.0 else (1.0 - a) * post[ok] + a * pm
             dist[ok] = dc.min(axis=1)
             norm[ok] = nv
             proj[ok] = (u * nv[:, None]) @ self._dirs.T
@@ -295,6 +326,9 @@ def save_direction_model(path: str | Path, model: DirectionModel, *,
         else jsonable(model.size_rel_sd.tolist()),
         "size_units": list(model.size_units),
         "noise_cov": None if model.noise_cov is None else model.noise_cov.tolist(),
+        "class_model": None if model.class_model is None else {
+            **mlp_to_dict(model.class_model), "temperature": model.class_temperature,
+            "weight": model.class_weight},
         "symptoms": None if scfg is None else scfg.to_dict(),
         "residual_stats": None if model.residual_mu is None else {
             "mu": model.residual_mu.tolist(), "sigma": model.residual_sigma.tolist()},
@@ -325,6 +359,7 @@ def load_direction_model(path: str | Path) -> tuple[DirectionModel, dict[str, An
         raise ModelFileError(p, f"format_version {d.get('format_version')!r} unsupported")
     try:
         st = d.get("residual_stats")
+        cm = d.get("class_model")  # absent or None: class probabilities from the directions
         model = DirectionModel(
             faults=tuple(d["faults"]), mean=d["mean"], cov=d["cov"],
             temperature=float(d["temperature"]), min_norm=float(d["min_norm"]),
@@ -332,12 +367,15 @@ def load_direction_model(path: str | Path) -> tuple[DirectionModel, dict[str, An
             size_gain=_floats(d.get("size_gain")), size_rel_sd=_floats(d.get("size_rel_sd")),
             size_units=tuple(d.get("size_units") or ()),
             noise_cov=d.get("noise_cov"),
+            class_model=None if cm is None else mlp_from_dict(cm),
+            class_temperature=1.0 if cm is None else float(cm["temperature"]),
+            class_weight=0.0 if cm is None else float(cm["weight"]),
             symptom_config=None if d.get("symptoms") is None
             else SymptomConfig.from_dict(d["symptoms"]),
             residual_mu=None if st is None else st["mu"],
             residual_sigma=None if st is None else st["sigma"],
             training=dict(d.get("training") or {}))
-    except (KeyError, TypeError, ValueError, np.linalg.LinAlgError) as e:
+    except (KeyError, TypeError, ValueError, AttributeError, np.linalg.LinAlgError) as e:
         raise ModelFileError(p, f"bad isolator content: {e}") from e
     if model.symptom_config is not None and model.symptom_config.n_symptoms() != model.n_in:
         raise ModelFileError(p, f"symptom settings give {model.symptom_config.n_symptoms()} "

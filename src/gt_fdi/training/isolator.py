@@ -29,6 +29,7 @@ from gt_fdi.dataset import RunData, _simulate, check_not_test
 from gt_fdi.fleet.episodes import EpisodeArrays
 from gt_fdi.isolate.direction import (
     DirectionModel,
+    Evidence,
     fit_direction_model,
     fit_size_gains,
     fit_temperature,
@@ -37,6 +38,7 @@ from gt_fdi.isolate.direction import (
     size_relative_error,
 )
 from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.isolate.hybrid import fit_code_temperature
 from gt_fdi.isolate.online import batch_inputs
 from gt_fdi.isolate.patterns import LabelledRun, select_patterns
 from gt_fdi.isolate.symptoms import SymptomConfig, compute_symptoms
@@ -63,6 +65,9 @@ MIN_SAMPLES = (5, 20, 40, None)
 #: the time course differs, which the symptom direction does not see
 SAME_SIGNATURE = {"toc_bias": "same sensor and sign as f2 (thermocouple drift)"}
 COMMITS = (0.8, 0.9, 0.95)
+#: shares of the class MLP in the class probabilities tried with the episode settings: the
+#: signature directions alone (0), the hybrid's mean of both (0.5), the MLP alone (1)
+CLASS_WEIGHTS = (0.0, 0.5, 1.0)
 #: the maximum distance is calibrated on samples whose |v| exceeds this quantile of the
 #: fault-free alarm evidence (weaker directions say little about the kind of fault)
 DISTANCE_NORM_QUANTILE = 0.9
@@ -200,11 +205,12 @@ def fit_sizes(model: DirectionModel, train: Sequence[PreparedRun],
     return {"gain": gains.tolist(), "validation_relative_rms": rel.tolist()}
 
 
-def published(model: DirectionModel, runs: Sequence[PreparedRun],
-              config: EpisodeConfig) -> list[np.ndarray]:
+def published(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
+              evidence: Sequence[Evidence] | None = None) -> list[np.ndarray]:
     """The published class per sample of every run, all runs stepped together through the
     fleet's batched episode recursion (equal, sample by sample, to
-    :func:`gt_fdi.isolate.episode.isolate_episodes` on each run)."""
+    :func:`gt_fdi.isolate.episode.isolate_episodes` on each run). ``evidence``: the model's
+    evidence per run, if already computed."""
     if not runs:
         return []
     scfg = model.symptom_config or SymptomConfig()
@@ -217,7 +223,7 @@ def published(model: DirectionModel, runs: Sequence[PreparedRun],
     acc = np.zeros((n, T), bool)
     for i, r in enumerate(runs):
         _, d, v, c = batch_inputs(r.residual, r.detected, r.ready)
-        ev = model.evaluate(r.symptoms)
+        ev = model.evaluate(r.symptoms) if evidence is None else evidence[i]
         N = len(d)
         valid[i, :N], det[i, :N], count[i, :N], acc[i, :N] = v, d, c, ev.accepted
         post[i, :N], proj[i, :N] = ev.posterior, ev.projection
@@ -234,14 +240,14 @@ def published(model: DirectionModel, runs: Sequence[PreparedRun],
     return [out[i, :len(r.residual)] for i, r in enumerate(runs)]
 
 
-def score_runs(model: DirectionModel, runs: Sequence[PreparedRun],
-               config: EpisodeConfig) -> dict[str, Any]:
+def score_runs(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
+               evidence: Sequence[Evidence] | None = None) -> dict[str, Any]:
     """Episode decisions on prepared runs: per-run final class, confident false alarms,
     accuracy per validation suite and class (UNKNOWN counts as not right)."""
     per_run = []
     fa_named = fa_samples = 0
     acc: dict[str, dict[int, list[int]]] = {}
-    for r, fault in zip(runs, published(model, runs, config), strict=True):
+    for r, fault in zip(runs, published(model, runs, config, evidence), strict=True):
         f = r.code
         detected = r.detected & r.ready
         pre = r.truth == NONE
@@ -280,54 +286,96 @@ def stand_in_alarms(scheme: ResidualScheme,
             for r in runs if r.code == NONE]
 
 
+def _floored(model: DirectionModel, evidence: Sequence[Evidence]) -> list[Evidence]:
+    """The same evidence with the acceptance of ``model``'s current reject levels."""
+    out = []
+    for e in evidence:
+        with np.errstate(invalid="ignore"):
+            acc = np.isfinite(e.norm) & (e.norm >= model.min_norm) \
+                & (e.distance <= model.max_distance)
+        out.append(replace(e, accepted=acc))
+    return out
+
+
 def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
-                   free_norm: np.ndarray,
-                   stand_in: Sequence[PreparedRun] = ()) -> dict[str, Any]:
-    """Minimum evidence and episode settings from the grid, on validation runs only: the
-    fewest wrong final classes (an unknown fault ending on f1-f4 is wrong) plus false-alarm
-    samples named (the detector's and the band rule's chance alarms ``stand_in``), then the
-    most runs ending right, then the highest accuracy of the worse validation suite (the mean
-    of its per-class accuracies), so that the choice holds on each suite, not on their sum.
-    ``free_norm``: evidence lengths of fault-free alarm samples. Sets the chosen
-    ``min_norm`` on ``model``."""
+                   free_norm: np.ndarray, stand_in: Sequence[PreparedRun] = (),
+                   class_weights: Sequence[float] = (0.0,)) -> dict[str, Any]:
+    """Share of the class MLP, minimum evidence and episode settings from the grid, on
+    validation runs only: the fewest wrong final classes (an unknown fault ending on f1-f4
+    is wrong) plus false-alarm samples named (the detector's and the band rule's chance
+    alarms ``stand_in``), then the most runs ending right, then the highest accuracy of the
+    worse validation suite (the mean of its per-class accuracies), so that the choice holds
+    on each suite, not on their sum. ``free_norm``: evidence lengths of fault-free alarm
+    samples; ``class_weights``: shares of the MLP tried (0 = the signature directions
+    alone; a weight above 0 needs ``model.class_model``). Sets the chosen ``min_norm`` and
+    ``class_weight`` on ``model``."""
     rows = []
-    for q in MIN_NORM_QUANTILES:
-        model.min_norm = float(np.quantile(free_norm, q)) if q > 0 else 0.0
-        for w in WINDOWS:
-            for m in MIN_SAMPLES:
-                if m is not None and m >= w:
-                    continue
-                for c in COMMITS:
-                    cfg = EpisodeConfig(window=w, commit=c, min_samples=m)
-                    s = score_runs(model, validation, cfg)
-                    fa = score_runs(model, stand_in, cfg)
-                    rows.append({"min_norm_quantile": q, "min_norm": model.min_norm,
-                                 "window": w, "min_samples": m, "commit": c,
-                                 **{k: s[k] for k in (
-                                     "final_right", "final_wrong", "detected_runs",
-                                     "named_wrong", "named_right", "false_alarm_named",
-                                     "suite_accuracy", "worst_suite_accuracy")},
-                                 "stand_in_alarm_named": fa["false_alarm_named"],
-                                 "stand_in_alarm_samples": fa["false_alarm_samples"]})
-    best = min(rows, key=lambda r: (r["final_wrong"] + r["false_alarm_named"]
-                                    + r["stand_in_alarm_named"],
-                                    r["detected_runs"] - r["final_right"],
-                                    -r["worst_suite_accuracy"]))
-    model.min_norm = best["min_norm"]
+    for a in class_weights:
+        model.class_weight = float(a)
+        ev_val = [model.evaluate(r.symptoms) for r in validation]
+        ev_fa = [model.evaluate(r.symptoms) for r in stand_in]
+        for q in MIN_NORM_QUANTILES:
+            model.min_norm = float(np.quantile(free_norm, q)) if q > 0 else 0.0
+            ev, ef = _floored(model, ev_val), _floored(model, ev_fa)
+            for w in WINDOWS:
+                for m in MIN_SAMPLES:
+                    if m is not None and m >= w:
+                        continue
+                    for c in COMMITS:
+                        cfg = EpisodeConfig(window=w, commit=c, min_samples=m)
+                        s = score_runs(model, validation, cfg, ev)
+                        fa = score_runs(model, stand_in, cfg, ef)
+                        rows.append({"class_weight": float(a), "min_norm_quantile": q,
+                                     "min_norm": model.min_norm, "window": w,
+                                     "min_samples": m, "commit": c,
+                                     **{k: s[k] for k in (
+                                         "final_right", "final_wrong", "detected_runs",
+                                         "named_wrong", "named_right", "false_alarm_named",
+                                         "suite_accuracy", "worst_suite_accuracy")},
+                                     "stand_in_alarm_named": fa["false_alarm_named"],
+                                     "stand_in_alarm_samples": fa["false_alarm_samples"]})
+
+    def rank(r: dict[str, Any]) -> tuple:
+        return (r["final_wrong"] + r["false_alarm_named"] + r["stand_in_alarm_named"],
+                r["detected_runs"] - r["final_right"], -r["worst_suite_accuracy"])
+
+    best = min(rows, key=rank)
+    model.min_norm, model.class_weight = best["min_norm"], best["class_weight"]
+    per_weight = {f"{a:g}": min((r for r in rows if r["class_weight"] == a), key=rank)
+                  for a in class_weights}
     return {"grid": rows, "chosen": {"window": best["window"], "commit": best["commit"],
                                      "min_samples": best["min_samples"]},
-            "min_norm_quantile": best["min_norm_quantile"]}
+            "min_norm_quantile": best["min_norm_quantile"],
+            "class_weight": best["class_weight"],
+            "best_per_class_weight": {a: {k: r[k] for k in (
+                "min_norm_quantile", "window", "commit", "min_samples", "final_right",
+                "final_wrong", "detected_runs", "false_alarm_named", "stand_in_alarm_named",
+                "suite_accuracy", "worst_suite_accuracy")} for a, r in per_weight.items()}}
+
+
+def _reason(best: dict[str, dict[str, Any]], chosen: float) -> str:
+    """Why the chosen share of the MLP won, from the best grid row of each share."""
+    def say(a: str) -> str:
+        r = best[a]
+        return (f"class weight {a}: {r['final_wrong']} wrong final classes, "
+                f"{r['false_alarm_named'] + r['stand_in_alarm_named']} false-alarm samples "
+                f"named, {r['detected_runs'] - r['final_right']} detected runs not ending "
+                f"right, worse-suite accuracy {100 * r['worst_suite_accuracy']:.2f} %")
+    return (f"chosen class weight {chosen:g} by the episode rule on validation runs; best "
+            "setting per weight: " + "; ".join(say(a) for a in best))
 
 
 def compare_paper_mlp(X: np.ndarray, y: np.ndarray, Xv: np.ndarray, yv: np.ndarray,
                       seed: int, epochs: int) -> dict[str, Any]:
-    """The paper's 25-15-2 coded MLP trained on the same patterns, scored on validation."""
+    """The paper's 25-15-2 coded MLP trained on the same patterns, scored on validation
+    (the network itself under ``classifier``)."""
     from gt_fdi.isolate import ClassifierConfig
     from gt_fdi.isolate import train_classifier as fit_mlp
 
     clf = fit_mlp(X, y, config=ClassifierConfig(epochs=epochs, seed=seed))
     acc = float(np.mean(clf.classify(Xv).fault == yv))
-    return {"validation_accuracy": acc, "epochs_run": clf.training.get("epochs_run")}
+    return {"validation_accuracy": acc, "epochs_run": clf.training.get("epochs_run"),
+            "classifier": clf}
 
 
 def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
@@ -364,12 +412,15 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
                  val: Sequence[PreparedRun], unknown: Sequence[PreparedRun] = (),
                  left: Sequence[PreparedRun] = (), *, per_class: int = 1500, seed: int = 0,
                  mlp_epochs: int = 100, noise: bool = True,
+                 class_weights: Sequence[float] = CLASS_WEIGHTS,
                  progress: Callable[[str], None] = lambda s: None
                  ) -> tuple[DirectionModel, dict[str, Any]]:
     """Every fit and choice of :func:`train_isolator` on prepared runs: training runs
     ``train``, validation runs ``val`` (f1-f4 and fault-free), validation library faults
     ``unknown`` (reject calibration) and ``left`` (left out of it, reported). ``noise``
-    widens the class covariances by the fault-free symptom noise (estimated on ``val``)."""
+    widens the class covariances by the fault-free symptom noise (estimated on ``val``);
+    ``class_weights``: the shares of the class MLP in the evidence tried (0 = the signature
+    directions alone, the earlier default; 1 = the MLP's class probabilities alone)."""
     scfg = SymptomConfig()
     pats = select_patterns([r.labelled() for r in train], classes=FAULTS, per_class=per_class,
                            seed=seed)
@@ -408,26 +459,34 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
         model.max_distance = float(np.quantile(known_d, 0.99))
         reject["max_distance_rule"] = "0.99 quantile of known-fault validation distances"
     reject["max_distance"] = model.max_distance
+    mlp = compare_paper_mlp(pats.X, pats.y, Xv, yv, seed, mlp_epochs)
+    model.class_model = mlp.pop("classifier")
+    model.class_temperature = fit_code_temperature(model.class_model, Xv, yv)
+    progress(f"isolator: paper 25-15-2 MLP on the same patterns: validation accuracy "
+             f"{mlp['validation_accuracy']:.4f}, temperature {model.class_temperature:.3g}")
     episode = choose_episode(model, list(val) + list(unknown), free_norm,
-                             stand_in_alarms(scheme, free_runs))
+                             stand_in_alarms(scheme, free_runs), class_weights)
+    progress(f"isolator: class weight {model.class_weight:g}, episode {episode['chosen']}")
     reject["min_norm"] = model.min_norm
     reject["min_norm_quantile"] = episode["min_norm_quantile"]
     if left:  # what the left-out library faults get (reported, not used)
         s = score_runs(model, left, EpisodeConfig(**episode["chosen"]))
         reject["left_out_runs"] = [{"run": r["run"], "final": r["final"]} for r in s["runs"]]
     sizes = fit_sizes(model, train, val)
-    mlp = compare_paper_mlp(pats.X, pats.y, Xv, yv, seed, mlp_epochs)
-    progress(f"isolator: paper 25-15-2 MLP on the same patterns: validation accuracy "
-             f"{mlp['validation_accuracy']:.4f}; episode {episode['chosen']}")
+    best = episode["best_per_class_weight"]
     comparison = {"nearest_signature_direction": {"validation_accuracy": direction_acc},
                   "paper_mlp_25_15_2": mlp,
                   "validation_samples": int(len(yv)),
                   "more_accurate": ("nearest_signature_direction"
                                     if direction_acc >= mlp["validation_accuracy"] else
                                     "paper_mlp_25_15_2"),
-                  # accuracy is one criterion: only the direction model rejects (UNKNOWN),
-                  # estimates sizes and holds a calibrated confidence
-                  "default": "nearest_signature_direction"}
+                  # per sample the MLP may separate better, but the episode decision is what
+                  # is published: the candidates are the shares of the MLP in the evidence,
+                  # ranked by the episode rule (choose_episode) on the validation runs
+                  "default": "hybrid" if model.class_weight > 0 else
+                  "nearest_signature_direction",
+                  "class_weight": model.class_weight,
+                  "reason": _reason(best, model.class_weight)}
     model.training = {"patterns": len(pats), "per_class": per_class, "seed": seed,
                       "ridge": model.training.get("ridge"),
                       "noise": "fault-free validation symptoms" if noise else None}

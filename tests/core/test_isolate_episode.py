@@ -15,14 +15,20 @@ from gt_fdi.isolate.direction import (
     direction_features,
     fit_direction_model,
     fit_size_gains,
-    fit_temperature,
     load_direction_model,
     noise_covariance,
     save_direction_model,
     size_relative_error,
 )
 from gt_fdi.isolate.episode import DirectionIsolator, EpisodeConfig, isolate_episodes
-from gt_fdi.isolate.synthetic import MU, SIGMA, labelled_runs, synthetic_residual_run
+from gt_fdi.isolate.synthetic import (
+    MU,
+    SIGMA,
+    labelled_runs,
+    synthetic_direction_model,
+    synthetic_residual_run,
+    unknown_fault_run,
+)
 
 FAULTS = (1, 2, 3, 4)
 CFG = EpisodeConfig(window=25, commit=0.8)
@@ -30,19 +36,7 @@ CFG = EpisodeConfig(window=25, commit=0.8)
 
 @pytest.fixture(scope="module")
 def model():
-    runs = [lab for _, lab in labelled_runs(seeds=(0, 1, 2), detect_delay=30)]
-    P = select_patterns(runs, per_class=300, seed=0)
-    m = fit_direction_model(P.X, P.y, FAULTS, symptom_config=SymptomConfig(), residual_mu=MU,
-                            residual_sigma=SIGMA)
-    val = select_patterns([lab for _, lab in labelled_runs(seeds=(5,), detect_delay=30)],
-                          per_class=200, seed=1)
-    m.temperature = fit_temperature(m, val.X, val.y)
-    ff = [synthetic_residual_run(NONE, 900 + s) for s in range(4)]
-    S = np.concatenate([compute_symptoms(r.residuals, MU, SIGMA, valid=r.ready) for r in ff])
-    m.min_norm = float(np.quantile(direction_features(S[np.all(np.isfinite(S), axis=1)])[1],
-                                   0.999))
-    m.max_distance = float(np.quantile(m.evaluate(val.X).distance, 0.99))
-    return m
+    return synthetic_direction_model()[0]
 
 
 def _run(model, fault, seed, size=None, **kw):
@@ -97,12 +91,8 @@ def test_false_alarm_is_never_named(model):
 
 def test_fault_outside_the_four_is_unknown(model):
     # pccb down alone: a direction none of the four has
-    r = synthetic_residual_run(NONE, 7400)
-    R = r.residuals.copy()
-    k = np.arange(len(R))
-    R[:, 3] -= 6.0 * SIGMA[3] * np.clip((k - 250) / 100, 0, 1)
-    det = k >= 280
-    d = isolate_episodes(model, R, det, r.ready, CFG)
+    R, det, ready = unknown_fault_run()
+    d = isolate_episodes(model, R, det, ready, CFG)
     assert np.all(d.fault[det] == UNKNOWN)
     assert not d.accepted[det][-200:].any()
 

@@ -12,24 +12,15 @@ from scipy.special import expit
 
 from gt_fdi import NONE, UNKNOWN
 from gt_fdi.ident.io import ModelFileError
-from gt_fdi.isolate import (
-    ClassifierConfig,
-    SymptomConfig,
-    compute_symptoms,
-    select_patterns,
-    train_classifier,
-)
-from gt_fdi.isolate.direction import (
-    direction_features,
-    fit_direction_model,
-    fit_size_gains,
-    fit_temperature,
-    load_direction_model,
-    save_direction_model,
-)
-from gt_fdi.isolate.episode import DirectionIsolator, EpisodeConfig, isolate_episodes
+from gt_fdi.isolate import ClassifierConfig, compute_symptoms, select_patterns, train_classifier
+from gt_fdi.isolate import episode as ep
+from gt_fdi.isolate import synthetic as syn
+from gt_fdi.isolate.direction import fit_size_gains, load_direction_model, save_direction_model
 from gt_fdi.isolate.hybrid import code_loglik, code_posterior, fit_code_temperature, mlp_logits
-from gt_fdi.isolate.synthetic import MU, SIGMA, labelled_runs, synthetic_residual_run
+
+MU, SIGMA, synthetic_residual_run = syn.MU, syn.SIGMA, syn.synthetic_residual_run
+DirectionIsolator, EpisodeConfig, isolate_episodes = (ep.DirectionIsolator, ep.EpisodeConfig,
+                                                      ep.isolate_episodes)
 
 FAULTS = (1, 2, 3, 4)
 CFG = EpisodeConfig(window=25, commit=0.8, min_samples=5)
@@ -37,18 +28,9 @@ CFG = EpisodeConfig(window=25, commit=0.8, min_samples=5)
 
 @pytest.fixture(scope="module")
 def parts():
-    runs = [lab for _, lab in labelled_runs(seeds=(0, 1, 2), detect_delay=30)]
+    m, val = syn.synthetic_direction_model()
+    runs = [lab for _, lab in syn.labelled_runs(seeds=(0, 1, 2), detect_delay=30)]
     P = select_patterns(runs, per_class=300, seed=0)
-    val = select_patterns([lab for _, lab in labelled_runs(seeds=(5,), detect_delay=30)],
-                          per_class=200, seed=1)
-    m = fit_direction_model(P.X, P.y, FAULTS, symptom_config=SymptomConfig(), residual_mu=MU,
-                            residual_sigma=SIGMA)
-    m.temperature = fit_temperature(m, val.X, val.y)
-    ff = [synthetic_residual_run(NONE, 900 + s) for s in range(4)]
-    S = np.concatenate([compute_symptoms(r.residuals, MU, SIGMA, valid=r.ready) for r in ff])
-    m.min_norm = float(np.quantile(direction_features(S[np.all(np.isfinite(S), axis=1)])[1],
-                                   0.999))
-    m.max_distance = float(np.quantile(m.evaluate(val.X).distance, 0.99))
     fit_size_gains(m, P.X, P.y, np.ones(len(P.y)))  # any unit: the estimate must exist
     clf = train_classifier(P.X, P.y, config=ClassifierConfig(epochs=40, seed=0))
     m.class_model = clf
@@ -131,24 +113,22 @@ def test_hybrid_names_each_fault_once(hybrid, fault):
 def test_hybrid_rejects_a_fault_unlike_the_four(hybrid):
     # pccb down alone: the MLP still names one of its four classes, the direction model's
     # distance rejects every sample, so the episode stays UNKNOWN
-    r = synthetic_residual_run(NONE, 7400)
-    R = r.residuals.copy()
-    k = np.arange(len(R))
-    R[:, 3] -= 6.0 * SIGMA[3] * np.clip((k - 250) / 100, 0, 1)
-    det = k >= 280
-    d = isolate_episodes(hybrid, R, det, r.ready, CFG)
+    R, det, ready = syn.unknown_fault_run()
+    d = isolate_episodes(hybrid, R, det, ready, CFG)
     assert np.nanmax(d.posterior[det][-200:], axis=1).mean() > 0.5  # the MLP is not shy
     assert not d.accepted[det][-200:].any()
     assert np.all(d.fault[det] == UNKNOWN)
 
 
-def test_hybrid_false_alarm_stays_unnamed(hybrid):
-    for seed in range(3):
-        r = synthetic_residual_run(NONE, 7300 + seed)
-        det = np.zeros(len(r.truth), bool)
-        det[100:300] = det[400:650] = True
-        d = isolate_episodes(hybrid, r.residuals, det, r.ready, CFG)
-        assert set(np.unique(d.fault[det & r.ready])) <= {UNKNOWN}
+@pytest.mark.parametrize("seed", [7300, 7301, 7302])
+def test_hybrid_false_alarm_stays_unnamed(hybrid, seed):
+    # fault-free noise detected over two long stretches: the MLP leans to some class, the
+    # evidence floor rejects the weak samples, nothing is named
+    r = synthetic_residual_run(NONE, seed)
+    on = (np.arange(len(r.truth)) % 300 >= 100) & r.ready
+    d = isolate_episodes(hybrid, r.residuals, on, r.ready, CFG)
+    assert np.mean(np.nanmax(d.posterior[on], axis=1) > 0.5) > 0.5
+    assert set(np.unique(d.fault[on])) == {UNKNOWN}
 
 
 def test_hybrid_streaming_equals_batch(hybrid):

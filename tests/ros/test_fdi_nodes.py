@@ -118,13 +118,30 @@ def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
     np.testing.assert_allclose([m.confidence for m in out], off.confidence, atol=1e-9)
     assert out[-1].fault == FaultIsolation.THERMOCOUPLE_DRIFT and out[-1].size_unit == "K"
     assert out[-1].isolator == "default" and np.isfinite(out[-1].size)
+    # live switch to the signature directions alone: the same file, the MLP's share 0
+    r = node.set_parameters([Parameter("isolator", value="direction")])[0]
+    assert r.successful, r.reason
+    n0 = len(out)
+    for k in range(len(R), len(R) + 40):
+        pub.publish(Residuals(sample=k, residual=R[-1].tolist(), ready=True,
+                              fault_detected=True))
+    assert ros.spin_until(lambda: len(out) >= n0 + 40, timeout=60)
+    from gt_fdi.fleet.isolator_model import preset
+    from gt_fdi.isolate.episode import DirectionIsolator
+
+    alone, chosen = preset(model, meta, "direction")
+    iso = DirectionIsolator(alone, EpisodeConfig(**{k: chosen[k] for k in (
+        "window", "commit", "min_samples")}))
+    want = [iso.push(R[-1], True, True).output for _ in range(40)]
+    np.testing.assert_allclose([list(m.output) for m in out[n0:n0 + 40]], want, atol=1e-12)
+    assert out[-1].isolator == "direction" and not alone.hybrid and model.hybrid
     # live switch to the paper preset: the node goes on, now with the coded MLP's outputs
     r = node.set_parameters([Parameter("isolator", value="paper")])[0]
     assert r.successful, r.reason
     bad = node.set_parameters([Parameter("isolator", value="best")])[0]
     assert not bad.successful and "default" in bad.reason
     n0 = len(out)
-    for k in range(len(R), len(R) + 40):
+    for k in range(len(R) + 40, len(R) + 80):
         pub.publish(Residuals(sample=k, residual=R[-1].tolist(), ready=True,
                               fault_detected=True))
     assert ros.spin_until(lambda: len(out) >= n0 + 40, timeout=60)

@@ -21,6 +21,11 @@ Per class ``c`` the unit vectors of the training patterns are modelled as a Gaus
   ``distance <= max_distance`` (the direction resembles a known fault). A rejected sample
   supports no class: it is evidence for UNKNOWN.
 
+The hybrid (``class_model``, ``class_weight`` ``a > 0``): the posterior is
+``(1 - a) * p_directions + a * p_MLP`` with the calibrated class probabilities of a coded MLP
+(:mod:`.hybrid`); acceptance, distance and projections stay the directions', so the MLP
+changes which class the evidence supports, never whether it is rejected.
+
 Size estimate (the fault's own unit, e.g. K of drift): the projection of ``v`` on the class's
 mean direction ``m_c / |m_c|`` (sigmas along the signature) times a gain fitted by least squares
 through the origin on training samples at full severity; its uncertainty is the relative RMS

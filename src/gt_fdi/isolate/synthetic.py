@@ -12,12 +12,14 @@ size ``size`` (in sigmas) after ``ramp`` samples:
   ``1 + size / 2`` (a fault visible only in the dynamics, like the actuator friction)
 
 The detector flag is set from ``inception + detect_delay`` on, and the first ``not_ready``
-samples are marked not ready (delay lines filling).
+samples are marked not ready (delay lines filling). :func:`unknown_fault_run` gives a fault
+unlike the four (``pccb`` down alone).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -25,7 +27,8 @@ from gt_fdi import NONE
 from gt_fdi.isolate.patterns import LabelledRun, truth_from_inception
 from gt_fdi.isolate.symptoms import SymptomConfig, compute_symptoms
 
-__all__ = ["MU", "SIGMA", "SIGNATURES", "SyntheticRun", "synthetic_residual_run", "labelled_runs"]
+__all__ = ["MU", "SIGMA", "SIGNATURES", "SyntheticRun", "synthetic_residual_run", "labelled_runs",
+           "unknown_fault_run", "synthetic_direction_model"]
 
 MU = np.array([0.1, -0.05, 0.0, 0.02])
 SIGMA = np.array([1.0, 0.5, 2.0, 0.3])
@@ -93,3 +96,36 @@ def labelled_runs(
             S = compute_symptoms(r.residuals, MU, SIGMA, config, valid=r.ready)
             out.append((r, LabelledRun(S, r.truth, r.detected, f"f{f}-seed{s}")))
     return out
+
+
+def unknown_fault_run(seed: int = 7400, size: float = 6.0
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(residuals, detected, ready)`` of a fault none of the four has: ``pccb`` down by
+    ``size`` sigmas, ramped over samples 250-350, detected from sample 280."""
+    r = synthetic_residual_run(NONE, seed)
+    R = r.residuals.copy()
+    k = np.arange(len(R))
+    R[:, 3] -= size * SIGMA[3] * np.clip((k - 250) / 100, 0, 1)
+    return R, k >= 280, r.ready
+
+
+def synthetic_direction_model() -> tuple[Any, Any]:
+    """A direction model fitted on synthetic runs (seeds 0-2; temperature and maximum
+    distance on seed 5; minimum evidence the 0.999 quantile of fault-free evidence lengths)
+    and its validation patterns: ``(DirectionModel, Patterns)``."""
+    from gt_fdi.isolate.direction import direction_features, fit_direction_model, fit_temperature
+    from gt_fdi.isolate.patterns import select_patterns
+
+    runs = [lab for _, lab in labelled_runs(seeds=(0, 1, 2), detect_delay=30)]
+    P = select_patterns(runs, per_class=300, seed=0)
+    m = fit_direction_model(P.X, P.y, (1, 2, 3, 4), symptom_config=SymptomConfig(),
+                            residual_mu=MU, residual_sigma=SIGMA)
+    val = select_patterns([lab for _, lab in labelled_runs(seeds=(5,), detect_delay=30)],
+                          per_class=200, seed=1)
+    m.temperature = fit_temperature(m, val.X, val.y)
+    ff = [synthetic_residual_run(NONE, 900 + s) for s in range(4)]
+    S = np.concatenate([compute_symptoms(r.residuals, MU, SIGMA, valid=r.ready) for r in ff])
+    m.min_norm = float(np.quantile(direction_features(S[np.all(np.isfinite(S), axis=1)])[1],
+                                   0.999))
+    m.max_distance = float(np.quantile(m.evaluate(val.X).distance, 0.99))
+    return m, val

@@ -9,10 +9,12 @@ Residuals come from the shipped MLP bank in its default mode; patterns only from
 where the fault is present and detected by :func:`detection`, the one place that says which
 detector gates the patterns.
 
-Candidates compared on the validation runs (accuracy on every present-and-detected sample):
-the paper's 25-15-2 coded MLP trained on the same patterns, and the nearest signature
-direction; the better is the default. The record of the comparison and of every choice is kept
-in the model's metadata.
+Candidates: the nearest signature direction and the paper's 25-15-2 coded MLP trained on the
+same patterns (per-sample accuracy on every present-and-detected validation sample, recorded),
+and for the default the share of that MLP in the class probabilities of the episode decision
+(0, 0.5, 1; rejection, episode and size estimate stay the direction model's), chosen with the
+episode settings by :func:`choose_episode` on the validation runs. The record of the
+comparison and of every choice is kept in the model's metadata.
 """
 
 from __future__ import annotations

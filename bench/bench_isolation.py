@@ -109,11 +109,22 @@ def choices_block(meta: dict) -> str:
         f"signature direction {100 * c['nearest_signature_direction']['validation_accuracy']:.2f}"
         f" %, the paper's 25-15-2 coded MLP trained on the same {meta['training']['patterns']} "
         f"patterns {100 * c['paper_mlp_25_15_2']['validation_accuracy']:.2f} % (more "
-        f"accurate: {c['more_accurate'].replace('_', ' ')}). Default: "
-        f"{c['default'].replace('_', ' ')}, the only candidate that rejects evidence "
-        "matching no class (UNKNOWN), estimates the fault size and states a calibrated "
-        "confidence.", "",
-        f"Calibration: temperature {meta['temperature']:.3g}; minimum evidence |v| "
+        f"accurate: {c['more_accurate'].replace('_', ' ')}). Per sample is not what is "
+        "published: the candidates for the default are the shares of that MLP in the class "
+        "probabilities of the episode decision (0: the signature directions alone; "
+        "rejection, episode and size estimate are the direction model's for every share), "
+        "each with its best episode setting:", "",
+        "| MLP share | wrong final classes | false-alarm samples named | detected runs not "
+        "ending right | worse-suite accuracy |", "|---|---|---|---|---|",
+        *[f"| {a} | {b['final_wrong']} | {b['false_alarm_named'] + b['stand_in_alarm_named']}"
+          f" | {b['detected_runs'] - b['final_right']} of {b['detected_runs']} | "
+          f"{100 * b['worst_suite_accuracy']:.2f} % |"
+          for a, b in x["episode"]["best_per_class_weight"].items()], "",
+        f"Default: {c['default'].replace('_', ' ')} (MLP share {c['class_weight']:g}), the "
+        "first by the episode rule (`choose_episode`).", "",
+        f"Calibration: temperature {meta['temperature']:.3g} (directions)"
+        + (f", {meta['class_model']['temperature']:.3g} (class MLP)"
+           if meta.get("class_model") else "") + "; minimum evidence |v| "
         + (f"{rj['min_norm']:.3g} σ (the {rj['min_norm_quantile']:g} {rj['min_norm_rule']})"
            if rj["min_norm_quantile"] > 0 else
            f"none (of the candidate floors, quantiles {_quantiles(x)} of |v| on "
@@ -147,6 +158,7 @@ def _chosen_row(x: dict) -> str:
     """What the chosen setting did on the validation runs, from the grid record."""
     ch, rj = x["episode"]["chosen"], x["reject"]
     g = next(g for g in x["episode"]["grid"] if g["min_norm"] == rj["min_norm"]
+             and g.get("class_weight", 0.0) == x["episode"].get("class_weight", 0.0)
              and all(g[k] == ch[k] for k in ("window", "commit", "min_samples")))
     acc = ", ".join(f"{s.removeprefix('isolation-')} {100 * a:.1f} %"
                     for s, a in sorted(g["suite_accuracy"].items()))

@@ -392,8 +392,8 @@ def long_table(res: EvaluationResult) -> tuple[str, dict[str, Any]]:
 
 
 ISOLATOR_LABELS = {"paper": "paper classifier (25-15-2 MLP, majority vote)",
-                   "default": "default isolator (signature direction, one decision per "
-                              "episode)"}
+                   "default": "default isolator (signature directions with the coded MLP's "
+                              "class probabilities, one decision per episode)"}
 
 
 def isolator_table(res: EvaluationResult) -> tuple[str, dict[str, Any]]:

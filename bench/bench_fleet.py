@@ -195,8 +195,7 @@ def _percentiles(lat: list[float]) -> dict:
     a = np.asarray(lat, float) * 1e3
     if not a.size:
         return {"count": 0, "p50_ms": None, "p99_ms": None, "max_ms": None}
-    return {"count": int(a.size), "p50_ms": float(np.percentile(a, 50)),
-            "p99_ms": float(np.percentile(a, 99)), "max_ms": float(a.max())}
+    return {"count": int(a.size), **_pct(a)}
 
 
 class Probe:
@@ -361,7 +360,6 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
     plan = FLEET_GRAPH.plan({"fleet": str(fleet_file)})
     probe = Probe()
     t_meas: dict[tuple[str, int], float] = {}
-    t_dec: dict[tuple[str, int], float] = {}
     counts = {s: {"measured": 0, "decided": 0, "arrays_in": 0, "arrays_out": 0} for s in sites}
 
     #: per site-sample, system-clock ns: stamp, source and probe-receive timestamps, callback
@@ -399,8 +397,7 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
     def on_dec(site: str, raw: bytes, info) -> None:  # one decision per listed turbine
         last_dec[0], wall = time.monotonic(), time.time_ns()
         stamp, n = head(f"/{site}/fdi/fault_array", FaultIsolationArray, raw)
-        if n and (k := (site, stamp)) not in t_dec:
-            t_dec[k] = last_dec[0]
+        if n and (k := (site, stamp)) not in st_dec:
             st_dec[k] = (info["source_timestamp"], info["received_timestamp"], wall)
         counts[site]["arrays_out"] += 1
         counts[site]["decided"] += n
@@ -418,9 +415,9 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
     # The FDI nodes build an output only for a subscriber: the probe also takes the residual
     # arrays, the operator status and /diagnostics (raw, counted), so every site process does
     # all the work a deployment with an operator view and a diagnostics aggregator asks of it.
-    listened = {t: 0 for t in [f"/{s}/fdi/residual_array" for s in sites]
-                + [f"/{s}/fleet/status" for s in sites] + ["/diagnostics"]}
-    for topic, cls in listen_types(sites).items():
+    listen = listen_types(sites)
+    listened = dict.fromkeys(listen, 0)
+    for topic, cls in listen.items():
         probe.node.create_subscription(cls, topic, counter(listened, topic), listen_qos(topic),
                                        raw=True)
     mem: dict[str, list] = {}
@@ -475,7 +472,7 @@ def fleet(fleet_file: Path, minutes: float, sample_every: float, warmup: float,
         probe.close()
     # samples measured after the warm-up and before the run's end (the probe stops spinning
     # while the simulator is stopped)
-    steady = [k for k in t_meas if t0 + warmup <= t_meas[k] < t0 + wall and k in t_dec]
+    steady = [k for k in t_meas if t0 + warmup <= t_meas[k] < t0 + wall and k in st_dec]
     lat = [(st_dec[k][1] - st_meas[k][2]) * 1e-9 for k in steady]  # probe receive times
     lat_cb = [(st_dec[k][2] - st_meas[k][3]) * 1e-9 for k in steady]  # probe callbacks
     stages = stage_breakdown(steady, st_meas, st_dec)

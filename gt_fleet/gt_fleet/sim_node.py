@@ -85,7 +85,6 @@ class FleetSimNode(Node):
         self.groups = ([[s] for s in self.sites] if self.p["stagger_sites"]
                        else [list(self.sites)])
         self.slot = 0  #: next slot: sample slot // len(groups), group slot % len(groups)
-        self.sample = 0  #: samples published for every site
         self.published = 0  #: turbine-samples published
         self.state = "waiting" if self.p["wait_for_subscribers"] else "running"
         self.origin_ns = time.time_ns()
@@ -116,20 +115,24 @@ class FleetSimNode(Node):
                 return
             self._step()
 
+    @property
+    def sample(self) -> int:
+        """Samples published for every site."""
+        return self.slot // len(self.groups)
+
     def _step(self) -> None:
         """Publish the sample of the running sites of slot ``self.slot`` (and /clock)."""
-        k, g = divmod(self.slot, len(self.groups))
+        slot = self.slot
         self.slot += 1
-        if g == len(self.groups) - 1:
-            self.sample = k + 1
-        stamp = self._stamp(self.slot - 1)
+        k, g = divmod(slot, len(self.groups))
+        stamp = self._stamp(slot)
         out = []
         for site in self.groups[g]:
             if not self.running[site.name]:
                 continue
             sim = self.sims[site.name]
             s = sim.step()
-            self._report_failures(sim)
+            self._report_failures(sim, k)
             if not s.present.any():  # runs all start at 0: none present now, none later
                 self.running[site.name] = False
                 self.get_logger().info(f"site {site.name}: every run ended at sample {k}")
@@ -151,11 +154,11 @@ class FleetSimNode(Node):
             pt.publish(t)
             self.published += len(m.ids)
 
-    def _report_failures(self, sim: FleetSimulator) -> None:
+    def _report_failures(self, sim: FleetSimulator, k: int) -> None:
         for tid, exc in sim.errors.items():
             if tid not in self.failed_reported:
                 self.failed_reported.add(tid)
-                self.get_logger().error(f"turbine {tid}: run stopped at sample {self.sample}: "
+                self.get_logger().error(f"turbine {tid}: run stopped at sample {k}: "
                                         f"{exc}")
 
     def _stamp(self, slot: int):

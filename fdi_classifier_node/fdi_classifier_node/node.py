@@ -28,11 +28,11 @@ from pathlib import Path
 import numpy as np
 from gt_fdi_msgs.msg import FaultIsolation, Residuals
 
-from gt_fdi.fleet.isolator_model import preset
+from gt_fdi.fleet.isolator_model import direction_settings
 from gt_fdi.ingest import IngestMonitor
 from gt_fdi.isolate import Isolator, IsolatorConfig, load_classifier
 from gt_fdi.isolate.direction import load_direction_model
-from gt_fdi.isolate.episode import DirectionIsolator, EpisodeConfig
+from gt_fdi.isolate.episode import DirectionIsolator
 from gt_fdi.paths import models_dir
 from gt_fdi_ros.diagnostics import OK, WARN
 from gt_fdi_ros.managed import ManagedFdiNode
@@ -109,13 +109,9 @@ class FdiClassifierNode(ManagedFdiNode):
         if self.p["isolator"] == "paper":
             cfg = IsolatorConfig(vote_window=self.p["vote_window"], release=self.p["release"])
             return Isolator.from_classifier(self.classifier, cfg)
-        model, chosen = preset(self.direction, self.dmeta, self.p["isolator"])
-        window = self.p["window"] or int(chosen.get("window", 50))
-        least = chosen.get("min_samples")  # None: the full window
-        ep = EpisodeConfig(window=window,
-                           commit=self.p["commit"] or float(chosen.get("commit", 0.9)),
-                           release=self.p["release"],
-                           min_samples=None if least is None else min(int(least), window))
+        model, ep = direction_settings(self.direction, self.dmeta, self.p["isolator"],
+                                       window=self.p["window"], commit=self.p["commit"],
+                                       release=self.p["release"])
         return DirectionIsolator(model, ep)
 
     def on_parameters(self, new: dict) -> str | None:

@@ -21,7 +21,7 @@ from gt_fdi.isolate.episode import DirectionIsolator, EpisodeConfig
 from gt_fdi.isolate.symptoms import SymptomConfig
 from gt_fdi.paths import models_dir
 
-__all__ = ["ISOLATORS", "IsolatorModel", "load_isolator_model"]
+__all__ = ["ISOLATORS", "IsolatorModel", "direction_settings", "load_isolator_model", "preset"]
 
 ISOLATORS = ("default", "direction", "paper")
 CLASSIFIER_FILE = "classifier.json"
@@ -105,13 +105,23 @@ def load_isolator_model(model_dir: str | Path | None = None, isolator: str = "de
         return IsolatorModel("paper", classifier=classifier,
                              paper=IsolatorConfig(vote_window=vote_window, release=release))
     direction, meta = load_direction_model(path.with_name(ISOLATOR_FILE))
-    direction, chosen = preset(direction, meta, isolator)
+    direction, ep = direction_settings(direction, meta, isolator, window=window, commit=commit,
+                                       release=release)
+    return IsolatorModel(isolator, direction=direction, episode=ep)
+
+
+def direction_settings(model: DirectionModel, meta: dict[str, Any], isolator: str, *,
+                       window: int = 0, commit: float = 0.0,
+                       release: int = 25) -> tuple[DirectionModel, EpisodeConfig]:
+    """The direction model of ``isolator`` (``"default"`` or ``"direction"``, see
+    :func:`preset`) and its episode settings (``window`` / ``commit`` 0: the values chosen on
+    validation)."""
+    model, chosen = preset(model, meta, isolator)
     window = window or int(chosen.get("window", 50))
     least = chosen.get("min_samples")  # None: the full window
-    ep = EpisodeConfig(window=window, commit=commit or float(chosen.get("commit", 0.9)),
-                       release=release,
-                       min_samples=None if least is None else min(int(least), window))
-    return IsolatorModel(isolator, direction=direction, episode=ep)
+    return model, EpisodeConfig(window=window, commit=commit or float(chosen.get("commit", 0.9)),
+                                release=release,
+                                min_samples=None if least is None else min(int(least), window))
 
 
 def preset(model: DirectionModel, meta: dict[str, Any],

@@ -221,9 +221,13 @@ class DirectionModel:
             dist[ok] = dc.min(axis=1)
             norm[ok] = nv
             proj[ok] = (u * nv[:, None]) @ self._dirs.T
+        return Evidence(post, dist, norm, ok & self.accepts(norm, dist), proj)
+
+    def accepts(self, norm: np.ndarray, distance: np.ndarray) -> np.ndarray:
+        """Acceptance at the current reject levels of samples with evidence length ``norm``
+        and distance ``distance`` (NaN: not accepted)."""
         with np.errstate(invalid="ignore"):
-            accepted = ok & (norm >= self.min_norm) & (dist <= self.max_distance)
-        return Evidence(post, dist, norm, accepted, proj)
+            return np.isfinite(norm) & (norm >= self.min_norm) & (distance <= self.max_distance)
 
     def size(self, fault: int, projection: float) -> tuple[float, float]:
         """Size estimate and its 1-sigma uncertainty in the fault's unit (NaN if unknown)."""

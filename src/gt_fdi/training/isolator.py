@@ -290,13 +290,7 @@ def stand_in_alarms(scheme: ResidualScheme,
 
 def _floored(model: DirectionModel, evidence: Sequence[Evidence]) -> list[Evidence]:
     """The same evidence with the acceptance of ``model``'s current reject levels."""
-    out = []
-    for e in evidence:
-        with np.errstate(invalid="ignore"):
-            acc = np.isfinite(e.norm) & (e.norm >= model.min_norm) \
-                & (e.distance <= model.max_distance)
-        out.append(replace(e, accepted=acc))
-    return out
+    return [replace(e, accepted=model.accepts(e.norm, e.distance)) for e in evidence]
 
 
 def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],

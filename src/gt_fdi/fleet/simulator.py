@@ -78,7 +78,6 @@ class FleetSimulator:
         self._size = np.zeros((b, n))
         self._phase = (np.arange(n, dtype=np.int64) * b) // max(n, 1)
         self._until = np.zeros(n, np.int64)  # each turbine's samples are buffered up to here
-        self._ended = np.array([s is None for s in self.sims], bool)
         self.sample = 0  #: index of the next sample
         self.refilled = 0  #: turbines the last :meth:`step` simulated ahead
 
@@ -95,14 +94,15 @@ class FleetSimulator:
         """Simulate ahead the turbines whose buffer ends at sample ``k``: up to their next
         refill point (``(k + phase) % block == 0``), at most ``block`` samples."""
         b = self.block
-        due = np.flatnonzero((self._until == k) & ~self._ended).tolist()
+        # a turbine is due once per buffer end; one that has ended, failed or never started
+        # comes up at most once more and simulates nothing (its buffer end then passes)
+        due = np.flatnonzero(self._until == k).tolist()
         self.refilled = 0
         for i in due:
             sim = self.sims[i]
-            m = 0 if sim.failed is not None else min(b - (k + int(self._phase[i])) % b,
-                                                     sim.remaining)
+            m = 0 if sim is None or sim.failed is not None else min(
+                b - (k + int(self._phase[i])) % b, sim.remaining)
             if m == 0:
-                self._ended[i] = True
                 continue
             self.refilled += 1
             try:
@@ -117,8 +117,6 @@ class FleetSimulator:
                 self._fault[at, i] = res.fault
                 self._size[at, i] = res.fault_size
             self._until[i] = k + rows
-            if rows < m:
-                self._ended[i] = True
 
     def step(self) -> SiteSample:
         """The next sample of every turbine (absent ones: ``present`` False, NaN values)."""

@@ -30,6 +30,13 @@ Status = tuple[int, str, dict[str, Any]]
 STATUSES_PER_ARRAY = 50
 
 
+def listened(publisher: Any) -> bool:
+    """Whether a subscription to ``publisher``'s topic is matched. The project's topics are
+    volatile: a message published without one is received by nobody, not even by a later
+    subscriber, so a node may skip building it."""
+    return publisher.get_subscription_count() > 0
+
+
 class Diagnostics:
     """Publish one ``DiagnosticStatus`` on ``/diagnostics`` about once per ``period`` seconds.
 
@@ -75,9 +82,8 @@ class Diagnostics:
                                               clock=STEADY)
 
     def listened(self) -> bool:
-        """Whether a subscription to ``/diagnostics`` is matched: without one a status is
-        received by nobody (the topic is volatile), so a source may skip building it."""
-        return self._pub.get_subscription_count() > 0
+        """Whether a subscription to ``/diagnostics`` is matched (:func:`listened`)."""
+        return listened(self._pub)
 
     def problem(self, text: str) -> None:
         """Log a problem with an input (bad message, bad parameter) and count it."""

@@ -37,7 +37,7 @@ from gt_fdi.fleet.spec import load_fleet
 from gt_fdi.ingest import IngestMonitor, SampleOrder
 from gt_fdi.paths import models_dir
 from gt_fdi.scheme import load_scheme
-from gt_fdi_ros.diagnostics import OK, STEADY, WARN
+from gt_fdi_ros.diagnostics import OK, STEADY, WARN, listened
 from gt_fdi_ros.managed import ManagedFdiNode
 from gt_fdi_ros.params import Param
 from gt_fdi_ros.runner import run_node
@@ -208,11 +208,11 @@ class FleetFdiNode(ManagedFdiNode):
                               f"{step.reason[i]}")
         # the decisions first: nothing downstream of them waits for the residual array
         r_rows, d_rows = np.flatnonzero(step.valid), np.flatnonzero(dec.valid)
-        if len(d_rows) and _listened(self.pubs["iso"]):
+        if len(d_rows) and listened(self.pubs["iso"]):
             out = isolation_array(self.ids, d_rows, step.sample, dec, self.p["isolator"])
             out.header = msg.header
             self.pubs["iso"].publish(out)
-        if len(r_rows) and _listened(self.pubs["res"]):
+        if len(r_rows) and listened(self.pubs["res"]):
             out = residuals_array(self.ids, r_rows, step, self.site_fields)
             out.header = msg.header
             self.pubs["res"].publish(out)
@@ -232,7 +232,7 @@ class FleetFdiNode(ManagedFdiNode):
                               "is used")
 
     def _publish_status(self) -> None:
-        if self.state != "active" or self.monitor is None or not _listened(
+        if self.state != "active" or self.monitor is None or not listened(
                 self.pubs["status"]):
             return
         ta = self.tally
@@ -292,13 +292,6 @@ class FleetFdiNode(ManagedFdiNode):
             f"detecting, {counts['n_fault']} fault, {counts['n_unknown']} unknown, "
             f"{counts['n_no_data']} no data")
         return (WARN if problems else OK), msg, values
-
-
-def _listened(pub) -> bool:
-    """Whether a subscription to ``pub``'s topic is matched. The data topics are volatile: a
-    message published without one is received by nobody, not even by a later subscriber, so
-    the node skips building it."""
-    return pub.get_subscription_count() > 0
 
 
 _LEVEL = [bytes([level]) for level in range(4)]  #: DiagnosticStatus.level of 0 ok .. 3 stale

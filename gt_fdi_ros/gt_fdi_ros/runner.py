@@ -65,6 +65,23 @@ def _stop_with_launcher() -> bool:
     return os.getppid() == int(launcher)
 
 
+#: how long a simulator that has published its last sample waits before it shuts its process
+#: down (``exit_on_end``), so that nodes sharing the process (the one-process graph) still
+#: handle that sample; steady time, as /clock stops with the simulator
+END_LINGER_S = 1.0
+
+
+def shutdown_after_last_sample(node: Node) -> None:
+    """Shut ``node``'s context down :data:`END_LINGER_S` seconds from now."""
+    from rclpy.clock import Clock, ClockType
+
+    def shutdown() -> None:
+        timer.cancel()
+        node.context.try_shutdown()
+
+    timer = node.create_timer(END_LINGER_S, shutdown, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+
 def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> int:
     """Build the nodes of ``factories`` in one process and spin them in one executor.
 

@@ -30,7 +30,7 @@ from gt_fdi.fleet.simulator import FleetSimulator
 from gt_fdi.fleet.spec import load_fleet
 from gt_fdi_ros.diagnostics import OK, WARN, Diagnostics
 from gt_fdi_ros.params import Param, declare_parameters
-from gt_fdi_ros.runner import run_node
+from gt_fdi_ros.runner import run_node, shutdown_after_last_sample
 from gt_fdi_ros.topics import data_publisher
 from gt_fleet.convert import measurement_array, truth_array
 from gt_fleet.fleet_param import FLEET, SITES, fleet_path, site_list
@@ -173,7 +173,7 @@ class FleetSimNode(Node):
         self.get_logger().info(f"fleet finished after {self.sample} samples")
         self.diag.publish()
         if self.p["exit_on_end"]:
-            self.context.try_shutdown()
+            shutdown_after_last_sample(self)
 
     def _status(self):
         failed = sorted(self.failed_reported)

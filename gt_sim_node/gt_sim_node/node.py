@@ -20,7 +20,7 @@ from gt_fdi.plant.faults import fault_code
 from gt_fdi.scenario import PROFILE_DEFAULTS, Scenario, ScenarioError, builtin_dir, load_scenario
 from gt_fdi_ros.diagnostics import ERROR, OK, Diagnostics
 from gt_fdi_ros.params import Param, declare_parameters
-from gt_fdi_ros.runner import run_node
+from gt_fdi_ros.runner import run_node, shutdown_after_last_sample
 from gt_fdi_ros.topics import FAULT_TRUTH, MEASUREMENTS, data_publisher
 
 
@@ -170,7 +170,7 @@ class GtSimNode(Node):
             self.get_logger().info(f"scenario finished after {self.sim.sample} samples")
         self.diag.publish()
         if self.p["exit_on_end"]:
-            self.context.try_shutdown()
+            shutdown_after_last_sample(self)
 
     def _status(self):
         f = self.sim.schedule

@@ -3,10 +3,13 @@
 Executables are resolved through the ament index exactly as ``ros2 run`` does; each process
 runs in its own process group with its output in a log file, and :meth:`Graph.stop` ends them
 with SIGINT, then SIGTERM, then SIGKILL, whatever happened before; a node also stops (SIGTERM)
-when the launching process dies without stopping it (:data:`PARENT_ENV`). :meth:`Graph.launch`
-starts a node of :data:`gt_fdi.graph.GRAPH`'s plan with the same parameter files and
-parameters the launch file gives it; :func:`run_recorded` runs one scenario through a planned
-graph with a recorder (what ``gt-fdi demo`` and ``gt-fdi bags`` do).
+when the launching process dies without stopping it (:data:`PARENT_ENV`). While a launcher
+waits on its processes, Ctrl-C and SIGTERM only set a flag (:func:`stop_requests`): a
+KeyboardInterrupt landing inside ``Popen.poll`` or ``Popen.wait`` just after they take the
+Popen's wait lock leaves the lock taken, and that process then looks alive for good.
+:meth:`Graph.launch` starts a node of :data:`gt_fdi.graph.GRAPH`'s plan with the same
+parameter files and parameters the launch file gives it; :func:`run_recorded` runs one scenario
+through a planned graph with a recorder (what ``gt-fdi demo`` and ``gt-fdi bags`` do).
 """
 
 from __future__ import annotations
@@ -15,8 +18,10 @@ import json
 import os
 import signal
 import subprocess
+import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -70,6 +75,24 @@ def node_command(name: str, pkg: str, exe: str, params: dict | None = None,
     for k, v in (params or {}).items():
         argv += ["-p", f"{k}:={ros_value(v)}"]
     return argv
+
+
+@contextmanager
+def stop_requests() -> Iterator[threading.Event]:
+    """An event that SIGINT and SIGTERM set while inside, instead of raising KeyboardInterrupt or
+    ending the process; the previous handlers come back on leaving. Outside the main thread
+    (where Python cannot take signals) the event is never set and the signals act as before."""
+    stop = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+    old = {sig: signal.signal(sig, lambda *_: stop.set())
+           for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
 
 
 @dataclass
@@ -127,21 +150,29 @@ class Graph:
         return self.start(s.name, s.package, s.executable, {**node.parameters, **(extra or {})},
                           node.params_files)
 
-    def wait(self, name: str, timeout: float) -> int | None:
-        """Wait for ``name`` to exit; None if it is still running after ``timeout`` s."""
-        try:
-            return self.procs[name].popen.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            return None
+    def wait(self, name: str, timeout: float, stop: threading.Event | None = None
+             ) -> int | None:
+        """Wait for ``name`` to exit; None if it is still running after ``timeout`` s or when
+        ``stop`` is set."""
+        deadline = time.monotonic() + timeout
+        p = self.procs[name]
+        while p.alive():
+            if time.monotonic() >= deadline or (stop is not None and stop.is_set()):
+                return None
+            time.sleep(0.05)
+        return p.popen.returncode
 
     def wait_for_output(self, name: str, texts: list[str], timeout: float,
-                        needed: Sequence[str] = ()) -> bool:
+                        needed: Sequence[str] = (), stop: threading.Event | None = None
+                        ) -> bool:
         """Wait until the log of ``name`` contains every one of ``texts``; False after
-        ``timeout`` s, or as soon as ``name`` or one of the ``needed`` processes exits."""
+        ``timeout`` s, when ``stop`` is set, or as soon as ``name`` or one of the ``needed``
+        processes exits."""
         deadline = time.monotonic() + timeout
         p = self.procs[name]
         watched = [p, *(self.procs[n] for n in needed)]
-        while time.monotonic() < deadline and all(w.alive() for w in watched):
+        while time.monotonic() < deadline and all(w.alive() for w in watched) and not (
+                stop is not None and stop.is_set()):
             log = p.log.read_text(errors="replace") if p.log.exists() else ""
             if all(t in log for t in texts):
                 return True
@@ -193,24 +224,31 @@ def run_recorded(g: Graph, plan: Sequence[NodeLaunch], recorder: dict, *, durati
     simulator (``exit_on_end``, then ``sim_params``). The simulator is not started when an FDI
     node or the recorder exits first or ``up_timeout`` s pass. Waits for the simulator (three
     times the run's wall time + 60 s), gives the last messages 1 s to reach the recorder, then
-    stops every process, including those started in ``g`` before (e.g. a live viewer).
+    stops every process, including those started in ``g`` before (e.g. a live viewer). On
+    Ctrl-C or SIGTERM it stops them at once, then raises KeyboardInterrupt.
     """
     ns = g.namespace.strip("/")
     fdi = [n for n in plan if not n.spec.clock_source]
     sims = [n for n in plan if n.spec.clock_source]
-    g.start("recorder", "gt_fdi_ros", "record", {**recorder, "use_sim_time": True})
-    for node in fdi:
-        g.launch(node, fdi_params)
-    outputs = [f"subscribed to {'/' + ns if ns else ''}/{t}" for t in ("fdi/residuals",
-                                                                       "fdi/fault")]
-    up = g.wait_for_output("recorder", outputs, up_timeout, [n.spec.name for n in fdi])
-    status = None
-    if up:
-        for node in sims:
-            g.launch(node, {"exit_on_end": True, **(sim_params or {})})
-        if sims:
-            status = g.wait(sims[0].spec.name, duration * SAMPLE_TIME / speed * 3 + 60)
-        time.sleep(1.0)  # the last residuals and decisions are still on their way
-    dead = [p for p in g.dead() if p.name not in {n.spec.name for n in sims}]
-    g.stop()
+    with stop_requests() as stop:
+        g.start("recorder", "gt_fdi_ros", "record", {**recorder, "use_sim_time": True})
+        for node in fdi:
+            g.launch(node, fdi_params)
+        outputs = [f"subscribed to {'/' + ns if ns else ''}/{t}" for t in ("fdi/residuals",
+                                                                           "fdi/fault")]
+        up = g.wait_for_output("recorder", outputs, up_timeout, [n.spec.name for n in fdi],
+                               stop)
+        status = None
+        if up and not stop.is_set():
+            for node in sims:
+                g.launch(node, {"exit_on_end": True, **(sim_params or {})})
+            if sims:
+                status = g.wait(sims[0].spec.name, duration * SAMPLE_TIME / speed * 3 + 60,
+                                stop)
+            if not stop.is_set():
+                stop.wait(1.0)  # the last residuals and decisions are still on their way
+        dead = [p for p in g.dead() if p.name not in {n.spec.name for n in sims}]
+        g.stop()
+    if stop.is_set():  # Ctrl-C or SIGTERM: everything is stopped; the command says so
+        raise KeyboardInterrupt
     return RecordedRun(up, status, dead)

@@ -1,12 +1,20 @@
 """The process launcher (gt_fdi.launch) refuses a planned node from another namespace before
-anything starts, and renders parameter values so ROS reads back their types."""
+anything starts, renders parameter values so ROS reads back their types, and, while it waits on
+its processes, takes Ctrl-C and SIGTERM as a request to stop (no KeyboardInterrupt that could
+land inside a Popen call)."""
 
 from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import threading
+import time
 
 import pytest
 
 from gt_fdi.graph import GRAPH
-from gt_fdi.launch import Graph, ros_value
+from gt_fdi.launch import Graph, Proc, ros_value, stop_requests
 
 
 def test_a_node_planned_in_another_namespace_is_refused(tmp_path):
@@ -21,3 +29,44 @@ def test_a_node_planned_in_another_namespace_is_refused(tmp_path):
 def test_parameter_values_keep_their_types():
     assert [ros_value(v) for v in (10.0, 3, True, "0123", ["a", "b"])] == \
         ["10.0", "3", "true", '"0123"', '["a", "b"]']
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_signals_set_the_stop_event_and_the_handlers_come_back(sig):
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    with stop_requests() as stop:
+        os.kill(os.getpid(), sig)
+        assert stop.wait(5.0)  # set, and nothing raised
+    assert {s: signal.getsignal(s) for s in before} == before
+    with pytest.raises(KeyboardInterrupt):  # Ctrl-C acts as before outside
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(5.0)
+
+
+def test_outside_the_main_thread_the_signals_are_left_alone():
+    seen = {}
+
+    def body():
+        with stop_requests() as stop:
+            seen["handler"] = signal.getsignal(signal.SIGINT)
+            seen["set"] = stop.is_set()
+
+    t = threading.Thread(target=body)
+    t.start()
+    t.join()
+    assert seen == {"handler": signal.default_int_handler, "set": False}
+
+
+def test_wait_returns_on_a_stop_request_and_stop_ends_the_process(tmp_path):
+    with Graph("", log_dir=tmp_path) as g:
+        g.procs["sleeper"] = Proc("sleeper", subprocess.Popen(["sleep", "60"],
+                                                              start_new_session=True),
+                                  tmp_path / "sleeper.log")
+        assert g.wait("sleeper", 0.2) is None  # still running after the timeout
+        with stop_requests() as stop:
+            threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT)).start()
+            assert g.wait("sleeper", 3600, stop) is None  # back on the request
+            assert stop.is_set() and g.procs["sleeper"].alive()
+            g.stop()
+        assert g.procs["sleeper"].popen.returncode == -signal.SIGINT
+        assert g.wait("sleeper", 1) == -signal.SIGINT

@@ -2,7 +2,8 @@
 
 Starts :data:`gt_fdi.fleet_graph.FLEET_GRAPH`'s plan, the processes ``ros2 launch
 gt_fdi_bringup fleet.launch.py fleet:=FILE`` starts, each in its own process group with a log
-in the output folder; runs until Ctrl-C, ``--seconds`` or a process exits, then stops them all.
+in the output folder; runs until Ctrl-C (or SIGTERM), ``--seconds`` or a process exits, then
+stops them all.
 ``--print`` prints the command lines instead. ``--sites``, ``--no-simulator`` and ``--no-fdi``
 run part of a fleet, e.g. the simulator on one host and the sites' FDI on others
 (docs/fleet.md).
@@ -17,7 +18,7 @@ from pathlib import Path
 from gt_fdi.ament import AmentLookupError
 from gt_fdi.fleet_graph import FLEET_GRAPH
 from gt_fdi.graph import GraphArgumentError, NodeLaunch
-from gt_fdi.launch import Graph, node_command
+from gt_fdi.launch import Graph, node_command, stop_requests
 
 
 def register(sub) -> None:
@@ -78,19 +79,16 @@ def main(args) -> int:
     root = Path(os.environ.get("GT_FDI_ROOT", "."))
     out = Path(args.out or root / "runs" / time.strftime("fleet-%Y%m%d-%H%M%S"))
     try:
-        with Graph("", log_dir=out) as g:
+        with Graph("", log_dir=out) as g, stop_requests() as stop:
             for n in plan:
                 _start(g, n)
                 print(f"started {'/' + n.namespace if n.namespace else ''}/{n.spec.name}")
             print(f"logs in {out}; Ctrl-C stops the fleet")
             deadline = time.monotonic() + args.seconds if args.seconds > 0 else None
-            try:
-                while all(p.alive() for p in g.procs.values()):
-                    if deadline is not None and time.monotonic() >= deadline:
-                        break
-                    time.sleep(0.2)
-            except KeyboardInterrupt:
-                pass
+            while not stop.is_set() and all(p.alive() for p in g.procs.values()):
+                if deadline is not None and time.monotonic() >= deadline:
+                    break
+                stop.wait(0.2)
             dead = [p for p in g.procs.values() if not p.alive()]
             g.stop()
     except AmentLookupError as exc:

@@ -68,7 +68,10 @@ class RosHarness:
             self.executor.spin_once(timeout_sec=0.01)
 
     def close(self) -> None:
-        for n in self.nodes:
+        # last created first: a node under test goes before the listeners created ahead of it
+        # (a listener destroyed while a fast publisher still has samples for it was seen to
+        # hang once in the middleware's node destruction)
+        for n in reversed(self.nodes):
             self.executor.remove_node(n)
             n.destroy_node()
         self.executor.shutdown()

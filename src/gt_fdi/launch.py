@@ -77,22 +77,38 @@ def node_command(name: str, pkg: str, exe: str, params: dict | None = None,
     return argv
 
 
+class StopRequest:
+    """Set by SIGINT or SIGTERM inside :func:`stop_requests`: a plain attribute, because a
+    signal handler must not take a lock (an ``Event.set`` that lands while the same thread is
+    inside ``Event.wait`` would wait for itself)."""
+
+    def __init__(self) -> None:
+        self.signal: int | None = None  #: the signal that asked to stop
+
+    def is_set(self) -> bool:
+        return self.signal is not None
+
+
 @contextmanager
-def stop_requests() -> Iterator[threading.Event]:
-    """An event that SIGINT and SIGTERM set while inside, instead of raising KeyboardInterrupt or
-    ending the process; the previous handlers come back on leaving. Outside the main thread
-    (where Python cannot take signals) the event is never set and the signals act as before."""
-    stop = threading.Event()
+def stop_requests() -> Iterator[StopRequest]:
+    """A :class:`StopRequest` that SIGINT and SIGTERM set while inside, instead of raising
+    KeyboardInterrupt or ending the process; the previous handlers come back on leaving.
+    Outside the main thread (where Python cannot take signals) it is never set and the signals
+    act as before."""
+    stop = StopRequest()
     if threading.current_thread() is not threading.main_thread():
         yield stop
         return
-    old = {sig: signal.signal(sig, lambda *_: stop.set())
-           for sig in (signal.SIGINT, signal.SIGTERM)}
+
+    def handler(sig: int, _frame) -> None:
+        stop.signal = sig
+
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield stop
     finally:
-        for sig, handler in old.items():
-            signal.signal(sig, handler)
+        for sig, previous in old.items():
+            signal.signal(sig, previous)
 
 
 @dataclass
@@ -150,7 +166,7 @@ class Graph:
         return self.start(s.name, s.package, s.executable, {**node.parameters, **(extra or {})},
                           node.params_files)
 
-    def wait(self, name: str, timeout: float, stop: threading.Event | None = None
+    def wait(self, name: str, timeout: float, stop: StopRequest | None = None
              ) -> int | None:
         """Wait for ``name`` to exit; None if it is still running after ``timeout`` s or when
         ``stop`` is set."""
@@ -163,7 +179,7 @@ class Graph:
         return p.popen.returncode
 
     def wait_for_output(self, name: str, texts: list[str], timeout: float,
-                        needed: Sequence[str] = (), stop: threading.Event | None = None
+                        needed: Sequence[str] = (), stop: StopRequest | None = None
                         ) -> bool:
         """Wait until the log of ``name`` contains every one of ``texts``; False after
         ``timeout`` s, when ``stop`` is set, or as soon as ``name`` or one of the ``needed``
@@ -246,7 +262,7 @@ def run_recorded(g: Graph, plan: Sequence[NodeLaunch], recorder: dict, *, durati
                 status = g.wait(sims[0].spec.name, duration * SAMPLE_TIME / speed * 3 + 60,
                                 stop)
             if not stop.is_set():
-                stop.wait(1.0)  # the last residuals and decisions are still on their way
+                time.sleep(1.0)  # the last residuals and decisions are still on their way
         dead = [p for p in g.dead() if p.name not in {n.spec.name for n in sims}]
         g.stop()
     if stop.is_set():  # Ctrl-C or SIGTERM: everything is stopped; the command says so

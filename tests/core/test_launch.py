@@ -36,7 +36,11 @@ def test_signals_set_the_stop_event_and_the_handlers_come_back(sig):
     before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     with stop_requests() as stop:
         os.kill(os.getpid(), sig)
-        assert stop.wait(5.0)  # set, and nothing raised
+        for _ in range(500):  # the handler runs in this thread at its next instruction
+            if stop.is_set():
+                break
+            time.sleep(0.01)
+        assert stop.signal == sig  # set, and nothing raised
     assert {s: signal.getsignal(s) for s in before} == before
     with pytest.raises(KeyboardInterrupt):  # Ctrl-C acts as before outside
         os.kill(os.getpid(), signal.SIGINT)

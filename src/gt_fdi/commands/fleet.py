@@ -88,7 +88,7 @@ def main(args) -> int:
             while not stop.is_set() and all(p.alive() for p in g.procs.values()):
                 if deadline is not None and time.monotonic() >= deadline:
                     break
-                stop.wait(0.2)
+                time.sleep(0.2)
             dead = [p for p in g.procs.values() if not p.alive()]
             g.stop()
     except AmentLookupError as exc:

@@ -92,9 +92,10 @@ class StopRequest:
 @contextmanager
 def stop_requests() -> Iterator[StopRequest]:
     """A :class:`StopRequest` that SIGINT and SIGTERM set while inside, instead of raising
-    KeyboardInterrupt or ending the process; the previous handlers come back on leaving.
-    Outside the main thread (where Python cannot take signals) it is never set and the signals
-    act as before."""
+    KeyboardInterrupt or ending the process; the previous handlers come back on leaving. This
+    holds even where the process was started ignoring SIGINT (a shell's background job), as
+    for the nodes, whose rclpy handler takes it too. Outside the main thread (where Python
+    cannot take signals) it is never set and the signals act as before."""
     stop = StopRequest()
     if threading.current_thread() is not threading.main_thread():
         yield stop

@@ -31,8 +31,21 @@ def test_parameter_values_keep_their_types():
         ["10.0", "3", "true", '"0123"', '["a", "b"]']
 
 
+@pytest.fixture
+def default_handlers():
+    """Python's own handlers for SIGINT and SIGTERM, whatever this test process inherited (a
+    shell's background job starts with SIGINT ignored)."""
+    old = {signal.SIGINT: signal.signal(signal.SIGINT, signal.default_int_handler),
+           signal.SIGTERM: signal.signal(signal.SIGTERM, signal.SIG_DFL)}
+    try:
+        yield
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_signals_set_the_stop_event_and_the_handlers_come_back(sig):
+def test_signals_set_the_stop_event_and_the_handlers_come_back(sig, default_handlers):
     before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     with stop_requests() as stop:
         os.kill(os.getpid(), sig)
@@ -47,7 +60,19 @@ def test_signals_set_the_stop_event_and_the_handlers_come_back(sig):
         time.sleep(5.0)
 
 
-def test_outside_the_main_thread_the_signals_are_left_alone():
+def test_a_launcher_started_ignoring_sigint_still_takes_it(default_handlers):
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # as in a shell's background job
+    with stop_requests() as stop:
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(500):
+            if stop.is_set():
+                break
+            time.sleep(0.01)
+        assert stop.signal == signal.SIGINT
+    assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+
+
+def test_outside_the_main_thread_the_signals_are_left_alone(default_handlers):
     seen = {}
 
     def body():
@@ -61,7 +86,7 @@ def test_outside_the_main_thread_the_signals_are_left_alone():
     assert seen == {"handler": signal.default_int_handler, "set": False}
 
 
-def test_wait_returns_on_a_stop_request_and_stop_ends_the_process(tmp_path):
+def test_wait_returns_on_a_stop_request_and_stop_ends_the_process(tmp_path, default_handlers):
     with Graph("", log_dir=tmp_path) as g:
         g.procs["sleeper"] = Proc("sleeper", subprocess.Popen(["sleep", "60"],
                                                               start_new_session=True),
@@ -72,5 +97,6 @@ def test_wait_returns_on_a_stop_request_and_stop_ends_the_process(tmp_path):
             assert g.wait("sleeper", 3600, stop) is None  # back on the request
             assert stop.is_set() and g.procs["sleeper"].alive()
             g.stop()
-        assert g.procs["sleeper"].popen.returncode == -signal.SIGINT
-        assert g.wait("sleeper", 1) == -signal.SIGINT
+        # SIGINT, or SIGTERM where the child was started ignoring SIGINT
+        assert g.procs["sleeper"].popen.returncode in (-signal.SIGINT, -signal.SIGTERM)
+        assert g.wait("sleeper", 1) == g.procs["sleeper"].popen.returncode

@@ -171,10 +171,10 @@ class Graph:
              ) -> int | None:
         """Wait for ``name`` to exit; None if it is still running after ``timeout`` s or when
         ``stop`` is set."""
-        deadline = time.monotonic() + timeout
+        deadline, stop = time.monotonic() + timeout, stop or StopRequest()
         p = self.procs[name]
         while p.alive():
-            if time.monotonic() >= deadline or (stop is not None and stop.is_set()):
+            if time.monotonic() >= deadline or stop.is_set():
                 return None
             time.sleep(0.05)
         return p.popen.returncode
@@ -185,11 +185,11 @@ class Graph:
         """Wait until the log of ``name`` contains every one of ``texts``; False after
         ``timeout`` s, when ``stop`` is set, or as soon as ``name`` or one of the ``needed``
         processes exits."""
-        deadline = time.monotonic() + timeout
+        deadline, stop = time.monotonic() + timeout, stop or StopRequest()
         p = self.procs[name]
         watched = [p, *(self.procs[n] for n in needed)]
-        while time.monotonic() < deadline and all(w.alive() for w in watched) and not (
-                stop is not None and stop.is_set()):
+        while time.monotonic() < deadline and all(w.alive() for w in watched) and \
+                not stop.is_set():
             log = p.log.read_text(errors="replace") if p.log.exists() else ""
             if all(t in log for t in texts):
                 return True

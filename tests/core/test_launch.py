@@ -44,15 +44,20 @@ def default_handlers():
             signal.signal(sig, handler)
 
 
+def _until_set(stop) -> None:
+    """The handler runs in this thread at its next instruction; give it up to 5 s."""
+    for _ in range(500):
+        if stop.is_set():
+            return
+        time.sleep(0.01)
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_signals_set_the_stop_event_and_the_handlers_come_back(sig, default_handlers):
     before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     with stop_requests() as stop:
         os.kill(os.getpid(), sig)
-        for _ in range(500):  # the handler runs in this thread at its next instruction
-            if stop.is_set():
-                break
-            time.sleep(0.01)
+        _until_set(stop)
         assert stop.signal == sig  # set, and nothing raised
     assert {s: signal.getsignal(s) for s in before} == before
     with pytest.raises(KeyboardInterrupt):  # Ctrl-C acts as before outside
@@ -64,10 +69,7 @@ def test_a_launcher_started_ignoring_sigint_still_takes_it(default_handlers):
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # as in a shell's background job
     with stop_requests() as stop:
         os.kill(os.getpid(), signal.SIGINT)
-        for _ in range(500):
-            if stop.is_set():
-                break
-            time.sleep(0.01)
+        _until_set(stop)
         assert stop.signal == signal.SIGINT
     assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
 

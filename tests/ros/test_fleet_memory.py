@@ -8,6 +8,7 @@ what is checked."""
 from __future__ import annotations
 
 import gc
+import sys
 import tracemalloc
 
 import numpy as np
@@ -18,8 +19,11 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from gt_fdi.fleet.simulator import FleetSimulator
 from gt_fdi.fleet.spec import load_fleet
+from gt_fdi.paths import project_root
 from gt_fleet.convert import measurement_array
-from gt_fleet.fdi_node import FleetFdiNode
+
+sys.path.insert(0, str(project_root() / "bench"))
+from bench_fleet_node import TimedFleetFdiNode  # noqa: E402  (one period of its timers)
 
 QOS = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
 SITE = "plant"
@@ -55,7 +59,7 @@ def test_fleet_node_heap_does_not_grow_with_the_samples(ros, tmp_path):
     for msg_type, topic in OUTPUTS:
         sink.create_subscription(msg_type, f"{SITE}/{topic}" if topic[0] != "/" else topic,
                                  lambda _m, t=topic: got.__setitem__(t, got[t] + 1), QOS)
-    node = ros.add(FleetFdiNode(context=ros.context, namespace=f"{ros.ns}/{SITE}",
+    node = ros.add(TimedFleetFdiNode(context=ros.context, namespace=f"{ros.ns}/{SITE}",
                                 parameter_overrides=[Parameter("fleet", value=str(path))]))
     assert ros.spin_until(lambda: all(node.count_subscribers(t) >= 1 for _, t in OUTPUTS))
 
@@ -64,9 +68,7 @@ def test_fleet_node_heap_does_not_grow_with_the_samples(ros, tmp_path):
             node._on_measurements(msgs[k], {"received_timestamp": 0,
                                             "publication_sequence_number": k + 1})
             if k % 12 == 0:  # one period of the timers per second of samples
-                for _ in range(len(node.diag._chunks)):
-                    node.diag._tick()
-                node._publish_status()
+                node.timer_period()
             for _ in range(3):
                 ros.executor.spin_once(timeout_sec=0)
 

@@ -3,8 +3,8 @@ which detector settings would close the gap: on the validation-role runs only.
 
 For every validation fault run (suite ``validation-faults``) and both residual sources of the
 shipped ``models/detector.json`` (``mlp``: the bank's four free-run residuals and the fuel-path
-residual; ``oracle``: measurement minus the noise-free twin, same channels), each through its
-own whitening:
+residual; ``oracle``: measurement minus the noise-free twin, same channels, ``ff`` against the
+fuel-path twin since the committed JSON was measured), each through its own whitening:
 
 * per channel, the fault's shift: the mean over the first ``--window`` samples after inception
   of the standardised residual (r - mu) / sigma ("raw", in fault-free sigmas) and of the

@@ -9,8 +9,9 @@ Usage::
 Prints, per false-alarm budget (1 per day, 1 per hour): the false-alarm episodes of the bank
 and of the oracle reference on the long fault-free suite, and per fault and size the runs
 confirmed (of n) and the median time to confirmed detection (a miss counted as infinite) of the
-bank and of the oracle reference through the same detector, with their ratio. f4 is counted
-only over runs whose valve angle moves after inception.
+bank and of the oracle reference through the same detector, with their ratio, and the oracle
+with ``ff`` against the fault-free closed-loop twin (shown, not the reference: it knows the
+unmeasured load). f4 is counted only over runs whose valve angle moves after inception.
 """
 
 from __future__ import annotations
@@ -56,13 +57,18 @@ def main(test_json: str, long_json: str) -> None:
                       and (f != 4 or moving[r["scenario"]])]
                 t = {s: [r["methods"][s]["sequential"][key]["detection_time_s"] for r in rr]
                      for s in ("mlp", "oracle")}
+                t["closed"] = [r["methods"]["oracle"].get("sequential_closed_loop", {})
+                               .get(key, {}).get("detection_time_s") for r in rr]
                 det = {s: sum(x is not None for x in v) for s, v in t.items()}
                 m, mo = _median(t["mlp"]), _median(t["oracle"])
                 ratio = m / mo if np.isfinite(m) and np.isfinite(mo) and mo > 0 else None
                 print(f"  {size} f{f}{' (valve moving)' if f == 4 else ''}: bank "
                       f"{det['mlp']} of {len(rr)}, median {m:.1f} s; oracle {det['oracle']} of "
                       f"{len(rr)}, median {mo:.1f} s; ratio "
-                      + ("—" if ratio is None else f"{ratio:.2f}"))
+                      + ("—" if ratio is None else f"{ratio:.2f}")
+                      + (f" (oracle with ff against the closed-loop twin: median "
+                         f"{_median(t['closed']):.1f} s, not the reference)"
+                         if any(x is not None for x in t["closed"]) else ""))
 
 
 if __name__ == "__main__":

@@ -12,9 +12,13 @@ Only validation-role runs are used (``scenarios/validation``; test runs are refu
 
 Sources: ``mlp`` -- the shipped bank's residuals in its default mode, plus (when the model
 directory has ``fuel_path.json``) the fuel-path residual of ``ff`` as a fifth channel;
-``oracle`` -- the noisy measurement minus the noise-free fault-free twin (the same channels:
-the four outputs, and ``ff`` with the fuel path), through the same detector (same family and
-settings), with its own whitening and curve: the oracle reference at the same budget.
+``oracle`` -- the noisy measurement minus a noise-free twin, channel by channel the noise-free
+reference of the bank's residual: the four outputs against the fault-free twin, and (with the
+fuel path) ``ff`` against the fuel-path twin (:meth:`gt_fdi.scenario.Scenario.fuel_path_twin`:
+every fault but the fuel actuator's kept, so a gas-path fault's governor answer, which needs the
+unmeasured load to predict, is not charged to the fuel path), through the same detector (same
+family and settings), with its own whitening and curve: the oracle reference at the same
+budget. On fault-free runs both twins are the same.
 
 ``python -m gt_fdi.detector_calibration [--out models]`` runs it (``gt-fdi train`` also does).
 """
@@ -39,8 +43,8 @@ from gt_fdi.detector_model import (
 )
 from gt_fdi.sequential import DetectorConfig
 
-__all__ = ["CANDIDATES", "SOURCES", "detector_inputs", "source_residuals", "score_candidates",
-           "calibrate_detectors", "write_detectors"]
+__all__ = ["CANDIDATES", "SOURCES", "detector_inputs", "fuel_twin_measurements",
+           "source_residuals", "score_candidates", "calibrate_detectors", "write_detectors"]
 
 #: detector candidates compared on the validation fault runs
 CANDIDATES = (
@@ -66,7 +70,8 @@ def detector_inputs(source: str, R: np.ndarray, ready: np.ndarray, measurements:
                     ) -> tuple[np.ndarray, np.ndarray]:
     """The detector's residual vector ``(N, m)`` and readiness of one run: ``R`` (the bank's
     or the oracle's four residuals) with, given a fuel-path model, the ``ff`` channel (the
-    fuel-path residual for the bank, ff minus the twin's ff for the oracle)."""
+    fuel-path residual for the bank; for the oracle ff minus the ff of ``twin_measurements``,
+    the fuel-path twin's)."""
     if fuel is None:
         return R, ready
     m = np.asarray(measurements, float)
@@ -91,7 +96,20 @@ def source_residuals(scheme: Any, scenario: Any,
     return {"mlp": detector_inputs("mlp", res["residual"], res["ready"], run.measurements,
                                    None, fuel),
             "oracle": detector_inputs("oracle", run.outputs - twin.outputs, ready,
-                                      run.measurements, twin.measurements, fuel)}
+                                      run.measurements, fuel_twin_measurements(scenario, twin),
+                                      fuel)}
+
+
+def fuel_twin_measurements(scenario: Any, twin: Any) -> np.ndarray:
+    """Measurements of ``scenario``'s fuel-path twin (``twin``'s, the fault-free twin's, when
+    every fault is in the fuel path: no second simulation)."""
+    from gt_fdi import NONE
+    from gt_fdi.plant import simulate
+
+    ft = scenario.fuel_path_twin()
+    if ft.fault.code == NONE and not ft.faults:
+        return twin.measurements
+    return simulate(ft).measurements
 
 
 def score_candidates(models: dict[str, DetectorModel],

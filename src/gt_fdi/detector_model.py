@@ -15,7 +15,7 @@ by that curve, so a live budget change needs no data:
 
 The shipped models live in ``models/detector.json`` (:func:`save_detectors`,
 :func:`load_detector`), one entry per residual source (``mlp``: the shipped bank; ``oracle``:
-measurement minus the noise-free twin, the oracle reference through the same detector).
+measurement minus the noise-free twins, the oracle reference through the same detector).
 """
 
 from __future__ import annotations

@@ -57,12 +57,14 @@ import numpy as np
 from gt_fdi import NONE
 from gt_fdi.detect import DetectionRule, ThresholdBand
 from gt_fdi.evaluation_setup import (
+    CLOSED_LOOP,
     DETECT_ONLY,
     DETECTOR_BUDGETS,
     EVAL_FORMAT,
     MATCHED_FAR,
     METHOD_LABELS,
     METHODS,
+    SEQUENTIAL_SOURCES,
     SWEEP_BETAS,
     TABLE_BETAS,
     EvaluationError,
@@ -149,6 +151,11 @@ class MethodRun:
     #: the calibrated sequential detector per budget (``"1"``, ``"24"`` per day): operator
     #: figures (:func:`_sequential`)
     sequential: dict[str, Any] = field(default_factory=dict)
+    #: the oracle only, with the fuel path: the same detector with ``ff`` against the
+    #: fault-free closed-loop twin's instead of the fuel-path twin's (it knows the unmeasured
+    #: load, so the governor's answer to a gas-path fault shows on ``ff``), per budget; shown
+    #: beside the reference, not a reference itself
+    sequential_closed_loop: dict[str, Any] = field(default_factory=dict)
     #: its decision at the default budget, and the isolator's published class on it
     seq_detected: np.ndarray | None = None
     seq_fault: np.ndarray | None = None
@@ -197,6 +204,9 @@ class RunEvaluation:
                                   "matched_far": round_tree(mr.matched),
                                   **({"sequential": round_tree(mr.sequential)}
                                      if mr.sequential else {}),
+                                  **({"sequential_closed_loop":
+                                      round_tree(mr.sequential_closed_loop)}
+                                     if mr.sequential_closed_loop else {}),
                                   **({"default_isolator": round_tree(mr.default)}
                                      if mr.default else {})}
                            for name, mr in self.methods.items()}}
@@ -250,13 +260,21 @@ def _at_beta(z: np.ndarray, ready: np.ndarray, beta: float, rule: DetectionRule,
 
 def _sequential(models: EvaluationModels, name: str, R: np.ndarray, ready: np.ndarray,
                 k0: int | None, fault: int, mr: MethodRun, meas: np.ndarray,
-                twin_meas: np.ndarray) -> None:
-    """Score the calibrated sequential detector of ``name`` at every budget (into ``mr``)."""
+                twin_meas: np.ndarray, closed_loop_meas: np.ndarray | None = None) -> None:
+    """Score the calibrated sequential detector of ``name`` at every budget (into ``mr``);
+    ``twin_meas``: the fuel-path twin's measurements (the oracle's ``ff`` reference), and
+    ``closed_loop_meas`` the fault-free twin's, scored into ``mr.sequential_closed_loop``."""
     from gt_fdi.detector_calibration import detector_inputs
     from gt_fdi.isolate import isolate_run
 
     det_model = models.detectors[name]
     Rd, rd = detector_inputs(name, R, ready, meas, twin_meas, models.detector_fuel)
+    if closed_loop_meas is not None and models.detector_fuel is not None:
+        Rc, rc = detector_inputs(name, R, ready, meas, closed_loop_meas, models.detector_fuel)
+        for b in DETECTOR_BUDGETS:
+            mr.sequential_closed_loop[f"{b:g}"] = {
+                "threshold": det_model.threshold(b),
+                **operator_metrics(det_model.run(Rc, rc, b)["detected"], k0, rc)}
     for i, b in enumerate(DETECTOR_BUDGETS):
         out = det_model.run(Rd, rd, b)
         det = out["detected"]
@@ -288,6 +306,7 @@ def evaluate_run(models: EvaluationModels, scenario: Scenario, *,
     Raises whatever the simulation raises (e.g. :class:`gt_fdi.plant.PlantEnvelopeError`).
     """
     from gt_fdi.calibration import exceedance
+    from gt_fdi.detector_calibration import fuel_twin_measurements
     from gt_fdi.isolate import isolate_run
     from gt_fdi.plant import simulate
 
@@ -345,8 +364,10 @@ def evaluate_run(models: EvaluationModels, scenario: Scenario, *,
                               metrics=met, isolation=iso, by_beta=by_beta, sweep=sweep,
                               operator=op, matched=matched)
         if name in models.detectors:
+            oracle = name == "oracle"
             _sequential(models, name, R_full, ready, k0, fault, out[name], meas,
-                        twin.measurements)
+                        fuel_twin_measurements(scenario, twin) if oracle else twin.measurements,
+                        twin.measurements if oracle else None)
     if z_oracle is not None:
         for name, mr in out.items():
             if "oracle_beta" in cal.get(name, {}):
@@ -553,9 +574,11 @@ class EvaluationResult:
         for b in DETECTOR_BUDGETS:
             key = f"{b:g}"
             per: dict[str, Any] = {}
-            for m in ("mlp", "oracle"):
-                recs = [(r.fault, r.methods[m].sequential[key]) for r in self.runs
-                        if m in r.methods and r.methods[m].sequential]
+            for m in SEQUENTIAL_SOURCES:
+                src, part = ("oracle", "sequential_closed_loop") if m == CLOSED_LOOP else (
+                    m, "sequential")
+                recs = [(r.fault, getattr(r.methods[src], part)[key]) for r in self.runs
+                        if src in r.methods and getattr(r.methods[src], part)]
                 if not recs:
                     continue
                 s: dict[str, Any] = {"threshold": recs[0][1]["threshold"]}
@@ -566,11 +589,12 @@ class EvaluationResult:
                                                  for d in rr)}
                 s["all"] = pool_operator([d for _, d in recs])
                 per[m] = s
-            if "mlp" in per and "oracle" in per:
-                per["ratio"] = {str(f): _ratio(
-                    per["mlp"][str(f)].get("detection_time_s", {}).get("median"),
-                    per["oracle"][str(f)].get("detection_time_s", {}).get("median"))
-                    for f in self._classes() if f != NONE}
+            for ref, rk in (("oracle", "ratio"), (CLOSED_LOOP, "ratio_closed_loop")):
+                if "mlp" in per and ref in per:
+                    per[rk] = {str(f): _ratio(
+                        per["mlp"][str(f)].get("detection_time_s", {}).get("median"),
+                        per[ref][str(f)].get("detection_time_s", {}).get("median"))
+                        for f in self._classes() if f != NONE}
             out["budgets"][key] = per
         return out
 

@@ -23,7 +23,13 @@ EVAL_FORMAT = "gt_fdi.evaluation/1"
 METHODS = ("mlp", "arx", "raw", "dpca_t2", "dpca_spe", "oracle")
 METHOD_LABELS = {"mlp": "MLP bank (paper's recipe)", "arx": "ARX baseline",
                  "raw": "raw thresholds", "dpca_t2": "dynamic PCA, T²",
-                 "dpca_spe": "dynamic PCA, SPE", "oracle": "oracle residuals"}
+                 "dpca_spe": "dynamic PCA, SPE", "oracle": "oracle residuals",
+                 "oracle_closed_loop": "oracle residuals, ff against the closed-loop twin "
+                                       "(knows the load; not the reference)"}
+#: the sequential detector's summary rows: the bank, its oracle reference, and the oracle with
+#: ``ff`` against the fault-free closed-loop twin (shown, never used as the reference)
+CLOSED_LOOP = "oracle_closed_loop"
+SEQUENTIAL_SOURCES = ("mlp", "oracle", CLOSED_LOOP)
 #: methods without an isolator (detection only)
 DETECT_ONLY = ("raw", "dpca_t2", "dpca_spe")
 #: per-sample FAR at which every method is compared in the matched-FAR table

@@ -107,9 +107,10 @@ def format_operator_table(res: EvaluationResult) -> str:
 
 
 def sequential_rows(seq: Mapping[str, Any]) -> list[tuple[str, str, Mapping[str, Any]]]:
-    """(budget, source, that budget's figures) of a sequential summary, bank then oracle."""
-    return [(b, m, per) for b, per in seq["budgets"].items() for m in ("mlp", "oracle")
-            if m in per]
+    """(budget, source, that budget's figures) of a sequential summary: the bank, the oracle
+    reference, then the oracle with ``ff`` against the closed-loop twin."""
+    return [(b, m, per) for b, per in seq["budgets"].items()
+            for m in ("mlp", "oracle", "oracle_closed_loop") if m in per]
 
 
 def format_sequential_table(res: EvaluationResult) -> str:
@@ -120,7 +121,7 @@ def format_sequential_table(res: EvaluationResult) -> str:
         return "sequential detector: none (the model directory has no detector.json)"
     lines = [f"sequential detector ({seq['family']}, the nodes' default) at its false-alarm "
              "budgets; bank vs oracle reference through the same detector",
-             f"{'budget/day':>10s} {'source':7s} {'h':>8s} {'FA ep':>6s} {'FA/day':>7s} | "
+             f"{'budget/day':>10s} {'source':18s} {'h':>8s} {'FA ep':>6s} {'FA/day':>7s} | "
              "per fault: detected k of n, median detection time s (ratio to oracle)"]
     for b, m, per in sequential_rows(seq):
         s = per[m]
@@ -134,7 +135,7 @@ def format_sequential_table(res: EvaluationResult) -> str:
             cells.append(f"f{f} {c['detected']}/{c['runs']} "
                          f"{_t(c.get('detection_time_s'))}"
                          + (f" (x{_f(r, '.2f')})" if m == "mlp" else ""))
-        lines.append(f"{b:>10s} {m:7s} {s['threshold']:8.3g} "
+        lines.append(f"{b:>10s} {m:18s} {s['threshold']:8.3g} "
                      f"{a.get('false_alarm_episodes', 0):6d} "
                      f"{_f(a.get('episodes_per_day'), '7.2f')} | " + "; ".join(cells))
     return "\n".join(lines)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
-from gt_fdi import FAULT_LABELS, NONE, UNKNOWN
+from gt_fdi import FAULT_LABELS, FUEL_ACTUATOR_FRICTION, NONE, UNKNOWN
 from gt_fdi.paths import project_root
 
 # valve travel (physical limits of the angle, rad) and the useful operating range
@@ -272,6 +272,9 @@ class FaultEntry:
 
 
 _PRESETS = ("f1", "f2", "f3", "f4")
+#: ``[[faults]]`` kinds acting on the fuel path (the actuator): :meth:`Scenario.fuel_path_twin`
+#: leaves them out
+FUEL_PATH_KINDS = ("f4", "actuator_friction", "actuator_deadband")
 
 
 @dataclass(frozen=True)
@@ -297,6 +300,20 @@ class Scenario:
     def twin(self) -> Scenario:
         """The fault-free, noise-free twin: same seed, duration and valve profile."""
         return replace(self, name=self.name + "_twin", fault=FaultSpec(), faults=(),
+                       noise=NoiseSpec(enabled=False, scale=self.noise.scale))
+
+    def fuel_path_twin(self) -> Scenario:
+        """The noise-free twin that keeps every fault outside the fuel path: the fuel actuator's
+        faults (``f4``, ``actuator_friction``, ``actuator_deadband``) and the ``ff`` meter's
+        sensor faults are dropped, every other fault stays. Its ``ff`` is the fuel a healthy
+        actuator and meter would deliver to this (possibly faulty) plant under the same load:
+        the noise-free reference of the fuel-path residual, which watches the actuator and
+        not the gas path (the governor's answer to a gas-path fault is not a fuel-path fault).
+        The same as :meth:`twin` when every fault is in the fuel path."""
+        keep = tuple(f for f in self.faults
+                     if f.kind not in FUEL_PATH_KINDS and f.channel != "ff")
+        fault = FaultSpec() if self.fault.code == FUEL_ACTUATOR_FRICTION else self.fault
+        return replace(self, name=self.name + "_fuel_twin", fault=fault, faults=keep,
                        noise=NoiseSpec(enabled=False, scale=self.noise.scale))
 
     @property

@@ -307,3 +307,22 @@ def test_cli_scores_a_library_fault_file_and_prints_both_isolators(tmp_path, cap
     assert rec["fault"] == UNKNOWN and rec["k0"] == load_scenario(path).first_inception
     d = rec["methods"]["mlp"]["default_isolator"]
     assert d["isolation_samples"] > 0 and 0 <= d["isolation_correct"] <= d["isolation_samples"]
+
+
+def test_oracle_reference_takes_ff_against_the_fuel_path_twin(models):
+    """Under f3 the closed-loop twin's ff shows the governor's answer (it knows the load) and
+    confirms far earlier than the reference; under f4 (a fuel-path fault) both are the same."""
+    from gt_fdi.evaluate import EvaluationResult
+
+    runs = [evaluate_run(models, _sc(n), sweep_betas=None)
+            for n in ("nominal_f3_random_a", "nominal_f4_random_a")]
+    f3, f4 = (r.methods["oracle"] for r in runs)
+    ref, closed = (f3.sequential["1"]["detection_time_s"],
+                   f3.sequential_closed_loop["1"]["detection_time_s"])
+    assert ref is not None and closed is not None and closed < 0.6 * ref
+    c4 = f4.sequential_closed_loop["1"]
+    assert c4 == {k: v for k, v in f4.sequential["1"].items() if k in c4}  # isolation aside
+    per = EvaluationResult(models, runs, []).sequential_summary()["budgets"]["1"]
+    assert per["oracle"]["3"]["detection_time_s"]["median"] == ref
+    assert per["oracle_closed_loop"]["3"]["detection_time_s"]["median"] == closed
+    assert per["ratio_closed_loop"]["3"] > per["ratio"]["3"]

@@ -445,8 +445,11 @@ def sequential_table(res: EvaluationResult) -> tuple[str, dict[str, Any]]:
         for f in faults:
             c = s.get(f, {})
             dt = c.get("detection_time_s")
-            r = per.get("ratio", {}).get(f) if m == "mlp" else None
-            row.append(f"{c.get('detected', 0)} of {c.get('runs', 0)}, {tstat(dt)}"
-                       + (f" (×{times(r)})" if m == "mlp" else ""))
+            cell = f"{c.get('detected', 0)} of {c.get('runs', 0)}, {tstat(dt)}"
+            if m == "mlp":
+                cell += f" (×{times(per.get('ratio', {}).get(f))})"
+            elif m == "oracle_closed_loop":
+                cell += f" (bank ÷ this ×{times(per.get('ratio_closed_loop', {}).get(f))})"
+            row.append(cell)
         rows.append(row)
     return md_table(head, rows), seq

@@ -170,6 +170,7 @@ class FdiResidualNode(ManagedFdiNode):
                   "alarm_samples": c.alarms, "detected_samples": c.detections,
                   "mode": self.scheme.mode, "beta": self.scheme.beta, "bank": self.scheme.bank,
                   "fuel_path": "loaded" if self.gen.fuel is not None else "absent",
+                  "toc_parity": "in the detector" if self.gen.parity is not None else "not used",
                   "detector": self.scheme.detector, "threshold": self.gen.threshold,
                   "false_alarms_per_day": self.budget,
                   "detector_restarts": (self.gen.sequential.restarts

@@ -11,7 +11,9 @@ Only validation-role runs are used (``scenarios/validation``; test runs are refu
    overall is the default.
 
 Sources: ``mlp`` -- the shipped bank's residuals in its default mode, plus (when the model
-directory has ``fuel_path.json``) the fuel-path residual of ``ff`` as a fifth channel;
+directory has ``fuel_path.json``) the fuel-path residual of ``ff`` as a last channel, and
+(when it has ``toc_parity.json``) the parity residual of toc (:mod:`gt_fdi.toc_parity`) as the
+first;
 ``oracle`` -- the noisy measurement minus a noise-free twin, channel by channel the noise-free
 reference of the bank's residual: the four outputs against the fault-free twin, and (with the
 fuel path) ``ff`` against the fuel-path twin (:meth:`gt_fdi.scenario.Scenario.fuel_path_twin`:
@@ -42,6 +44,7 @@ from gt_fdi.detector_model import (
     save_detectors,
 )
 from gt_fdi.sequential import DetectorConfig
+from gt_fdi.toc_parity import CHANNEL
 
 __all__ = ["CANDIDATES", "SOURCES", "detector_inputs", "fuel_twin_measurements",
            "source_residuals", "score_candidates", "calibrate_detectors", "write_detectors"]
@@ -66,15 +69,19 @@ def _name(c: DetectorConfig) -> str:
 
 
 def detector_inputs(source: str, R: np.ndarray, ready: np.ndarray, measurements: np.ndarray,
-                    twin_measurements: np.ndarray | None, fuel: Any = None
+                    twin_measurements: np.ndarray | None, fuel: Any = None, parity: Any = None
                     ) -> tuple[np.ndarray, np.ndarray]:
     """The detector's residual vector ``(N, m)`` and readiness of one run: ``R`` (the bank's
     or the oracle's four residuals) with, given a fuel-path model, the ``ff`` channel (the
     fuel-path residual for the bank; for the oracle ff minus the ff of ``twin_measurements``,
-    the fuel-path twin's)."""
+    the fuel-path twin's); for the bank, given a toc parity model, its residual first (the
+    oracle has none: its toc channel is the noise-free reference of both)."""
+    m = np.asarray(measurements, float)
+    if parity is not None and source != "oracle":
+        p = parity.residuals(m)
+        R, ready = np.column_stack([p["residual"], R]), ready & p["ready"]
     if fuel is None:
         return R, ready
-    m = np.asarray(measurements, float)
     if source == "oracle":
         if twin_measurements is None:
             raise ValueError("the oracle's ff channel needs the twin's measurements")
@@ -83,8 +90,8 @@ def detector_inputs(source: str, R: np.ndarray, ready: np.ndarray, measurements:
     return np.column_stack([R, f["residual"]]), ready & f["ready"]
 
 
-def source_residuals(scheme: Any, scenario: Any,
-                     fuel: Any = None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+def source_residuals(scheme: Any, scenario: Any, fuel: Any = None,
+                     parity: Any = None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """``{source: (R, ready)}`` of one simulated scenario (the detector's inputs)."""
     from gt_fdi.plant import simulate
     from gt_fdi.scheme import residuals_for_run
@@ -94,7 +101,7 @@ def source_residuals(scheme: Any, scenario: Any,
     twin = simulate(scenario.twin())
     ready = np.arange(len(twin.outputs)) >= scheme.warmup
     return {"mlp": detector_inputs("mlp", res["residual"], res["ready"], run.measurements,
-                                   None, fuel),
+                                   None, fuel, parity),
             "oracle": detector_inputs("oracle", run.outputs - twin.outputs, ready,
                                       run.measurements, fuel_twin_measurements(scenario, twin),
                                       fuel)}
@@ -140,7 +147,7 @@ def _rank(row: dict[str, Any]) -> tuple[int, float]:
 
 def calibrate_detectors(scheme: Any, fault_free: Sequence[Any], fault_runs: Sequence[Any], *,
                         candidates: Sequence[DetectorConfig] = CANDIDATES, fuel: Any = None,
-                        progress: Callable[[str], None] = lambda s: None
+                        parity: Any = None, progress: Callable[[str], None] = lambda s: None
                         ) -> tuple[dict[str, DetectorModel], dict[str, Any]]:
     """Fit every candidate on ``fault_free``, choose on ``fault_runs``; returns the detector
     per source and the metadata (selection table, runs, hours)."""
@@ -153,14 +160,15 @@ def calibrate_detectors(scheme: Any, fault_free: Sequence[Any], fault_runs: Sequ
     hours = float(sum(s.duration for s in fault_free) * SAMPLE_TIME / 3600)
     ff = {s: [] for s in SOURCES}
     for sc in fault_free:
-        for src, v in source_residuals(scheme, sc, fuel).items():
+        for src, v in source_residuals(scheme, sc, fuel, parity).items():
             ff[src].append(v)
-    channels = list(OUTPUTS) + (["ff"] if fuel is not None else [])
+    oracle_channels = list(OUTPUTS) + (["ff"] if fuel is not None else [])
+    channels = ([CHANNEL] if parity is not None else []) + oracle_channels
     progress(f"detector: {len(fault_free)} fault-free validation runs, {hours:.1f} h, "
              f"channels {', '.join(channels)}")
     fr = {s: [] for s in SOURCES}
     for sc in fault_runs:
-        for src, (R, rd) in source_residuals(scheme, sc, fuel).items():
+        for src, (R, rd) in source_residuals(scheme, sc, fuel, parity).items():
             code, size = sc.first_fault  # [fault] or [[faults]]
             fr[src].append((R, rd, int(sc.first_inception), int(code),
                             math.nan if size is None else float(size)))
@@ -179,12 +187,14 @@ def calibrate_detectors(scheme: Any, fault_free: Sequence[Any], fault_runs: Sequ
     out = {}
     for src in SOURCES:
         m = fit_detector(ff[src], hours, configs=configs, family=cands[default].family,
-                         channels=channels)
+                         channels=channels if src == "mlp" else oracle_channels)
         m.info = {"source": src, "validation_hours": hours}
         out[src] = m
     meta = {"default_budget": DEFAULT_BUDGET, "bank": scheme.bank, "mode": scheme.mode,
             "channels": channels,
             "fuel_path_sha256": None if fuel is None else fuel.to_dict()["weights_sha256"],
+            "toc_parity_sha256": (None if parity is None
+                                  else parity.to_dict()["coefficients_sha256"]),
             "training_data_hash": scheme.metadata.get("extra", {}).get("training_data_hash"),
             "validation_fault_free_runs": [s.name for s in fault_free],
             "validation_fault_runs": [s.name for s in fault_runs],
@@ -200,16 +210,20 @@ def calibrate_detectors(scheme: Any, fault_free: Sequence[Any], fault_runs: Sequ
 def write_detectors(out_dir: str | Path, scheme: Any = None, *,
                     progress: Callable[[str], None] = lambda s: None) -> Path:
     """Calibrate on ``scenarios/validation`` and write ``out_dir/detector.json`` (with the
-    fuel-path channel when ``out_dir`` has ``fuel_path.json``)."""
+    fuel-path channel when ``out_dir`` has ``fuel_path.json``, the toc parity channel when it
+    has ``toc_parity.json``)."""
     from gt_fdi.evaluation_setup import validation_fault_scenarios, validation_scenarios
     from gt_fdi.fuel_path import FUEL_PATH_FILE, load_fuel_path
     from gt_fdi.scheme import load_scheme
+    from gt_fdi.toc_parity import TOC_PARITY_FILE, load_toc_parity
 
     scheme = scheme or load_scheme(out_dir)
     fuel = (load_fuel_path(Path(out_dir) / FUEL_PATH_FILE)
             if (Path(out_dir) / FUEL_PATH_FILE).is_file() else None)
+    parity = (load_toc_parity(Path(out_dir) / TOC_PARITY_FILE)
+              if (Path(out_dir) / TOC_PARITY_FILE).is_file() else None)
     models, meta = calibrate_detectors(scheme, validation_scenarios(),
-                                       validation_fault_scenarios(), fuel=fuel,
+                                       validation_fault_scenarios(), fuel=fuel, parity=parity,
                                        progress=progress)
     return save_detectors(Path(out_dir) / DETECTOR_FILE, models, meta)
 

@@ -268,7 +268,8 @@ def _sequential(models: EvaluationModels, name: str, R: np.ndarray, ready: np.nd
     from gt_fdi.isolate import isolate_run
 
     det_model = models.detectors[name]
-    Rd, rd = detector_inputs(name, R, ready, meas, twin_meas, models.detector_fuel)
+    Rd, rd = detector_inputs(name, R, ready, meas, twin_meas, models.detector_fuel,
+                             models.detector_parity)
     if closed_loop_meas is not None and models.detector_fuel is not None:
         Rc, rc = detector_inputs(name, R, ready, meas, closed_loop_meas, models.detector_fuel)
         for b in DETECTOR_BUDGETS:

@@ -121,6 +121,8 @@ class EvaluationModels:
     detectors: dict[str, Any] = field(default_factory=dict)
     #: the fuel-path model whose residual is the detectors' ff channel (None: four channels)
     detector_fuel: Any = None
+    #: the toc parity model of the bank's detector input (None when it takes none)
+    detector_parity: Any = None
     #: the default isolator (``models/isolator.json``: DirectionModel, EpisodeConfig), scored
     #: on the sequential detector's decision as the nodes run it; None without the file
     default_isolator: Any = None
@@ -292,7 +294,7 @@ def load_models(model_dir: str | Path | None = None, *, bank: str = "mlp",
                               classifier_meta=cmeta, reference=ref, reference_info=info,
                               methods=chosen, dpca=dpca)
     if bank == "mlp":
-        models.detectors, models.detector_fuel = _detectors(d, scheme)
+        models.detectors, models.detector_fuel, models.detector_parity = _detectors(d, scheme)
         models.default_isolator = _default_isolator(d)
     if baselines:
         val = validation_scenarios() if validation is None else list(validation)
@@ -314,18 +316,20 @@ def _default_isolator(d: Path) -> tuple[Any, Any] | None:
     return model, EpisodeConfig(**meta.get("extra", {}).get("episode", {}).get("chosen", {}))
 
 
-def _detectors(d: Path, scheme: Any) -> tuple[dict[str, Any], Any]:
+def _detectors(d: Path, scheme: Any) -> tuple[dict[str, Any], Any, Any]:
     """The calibrated sequential detectors of ``d`` (bank and oracle), checked against the
-    scheme, and the fuel-path model of their ff channel; none without ``detector.json``."""
+    scheme, the fuel-path model of their ff channel and the toc parity model of the bank's
+    first channel (None when it has none); none without ``detector.json``."""
     from gt_fdi.detector_model import DETECTOR_FILE, load_detector
     from gt_fdi.ident.io import ModelFileError
-    from gt_fdi.scheme import _load_fuel, _load_sequential
+    from gt_fdi.scheme import _load_fuel, _load_parity, _load_sequential
 
     if not (d / DETECTOR_FILE).is_file():
-        return {}, None
+        return {}, None, None
     try:
         seq = _load_sequential(d, scheme, "sequential")
-        return {"mlp": seq, "oracle": load_detector(d, "oracle")}, _load_fuel(d, seq)
+        return ({"mlp": seq, "oracle": load_detector(d, "oracle")}, _load_fuel(d, seq),
+                _load_parity(d, seq.channels))
     except (ModelFileError, ValueError) as exc:
         raise EvaluationError(f"model directory {d}: {exc}") from exc
 

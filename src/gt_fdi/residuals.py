@@ -18,6 +18,7 @@ beta), or, when a :class:`gt_fdi.sequential.SequentialDetector` is given, its la
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -94,7 +95,8 @@ class ResidualGenerator:
 
     def __init__(self, bank, band: ThresholdBand, rule: DetectionRule | None = None,
                  restart_back: int = RESTART_BACK,
-                 sequential: SequentialDetector | None = None, fuel: Any = None) -> None:
+                 sequential: SequentialDetector | None = None, fuel: Any = None,
+                 parity: Any = None) -> None:
         if bank.n_outputs != len(band.mu):
             raise ValueError(f"bank has {bank.n_outputs} outputs but the band has "
                              f"{len(band.mu)}")
@@ -105,7 +107,11 @@ class ResidualGenerator:
         #: the step's ``ff_*`` fields, and the ff channel of the sequential detector's input
         #: when that detector has one
         self.fuel = fuel
-        self._fuel_to_detector = sequential is not None and sequential.width > len(OUTPUTS)
+        #: toc parity stream (:class:`gt_fdi.toc_parity.TocParityStream`): the first channel
+        #: of the sequential detector's input when that detector takes it (not published)
+        self.parity = parity if sequential is not None else None
+        self._fuel_to_detector = (sequential is not None and
+                                  sequential.width > len(OUTPUTS) + (self.parity is not None))
         self.order = SampleOrder(restart_back)
         self.count = Counters()
         self._band_of_limits: ThresholdBand | None = None
@@ -138,6 +144,8 @@ class ResidualGenerator:
             self.sequential.reset()
         if self.fuel is not None:
             self.fuel.reset()
+        if self.parity is not None:
+            self.parity.reset()
 
     def push(self, sample: int, values: np.ndarray) -> ResidualStep | None:
         """One measurement (av, ff, qoc, toc, pocc, pccb) at index ``sample``; None when the
@@ -165,6 +173,7 @@ class ResidualGenerator:
             return self._not_ready(sample, n, f"rejected: {implausible(values)}")
         u, y = v[: len(INPUTS)], v[len(INPUTS):]
         fuel = None if self.fuel is None else self.fuel.push(vals[0], vals[1])
+        par = math.nan if self.parity is None else self.parity.push(vals)
         yhat, ready = self.bank.push(u, y)
         self.count.processed += 1
         if not ready:
@@ -183,11 +192,14 @@ class ResidualGenerator:
             stat = float(np.max(np.abs(r - self.band.mu) / self.band.sigma))
             step = ResidualStep(sample, r, alarm, detected, True, reason, stat, self.band.beta)
         else:  # the band rule's window is not used by this decision
+            ok = True
+            if self.parity is not None:
+                rl.insert(0, par)
+                ok = par == par  # not NaN: the delay line is full
             if self._fuel_to_detector:
                 rl.append(fuel.residual)
-                s = self.sequential.push(rl, fuel.ready)
-            else:
-                s = self.sequential.push(rl, True)
+                ok = ok and fuel.ready
+            s = self.sequential.push(rl, ok)
             step = ResidualStep(sample, r, alarm, s.detected, True, reason, s.statistic,
                                 self.sequential.threshold)
         self.count.alarms += any_alarm

@@ -123,6 +123,9 @@ class ResidualScheme:
     #: fuel-path model (:class:`gt_fdi.fuel_path.FuelPathModel`) when models/ has one: the
     #: ``ff_*`` fields of every step, and the ff channel of a detector that takes it
     fuel: Any = None
+    #: toc parity model (:class:`gt_fdi.toc_parity.TocParityModel`) when the sequential
+    #: detector takes its channel
+    parity: Any = None
 
     @property
     def detector(self) -> str:
@@ -163,7 +166,9 @@ class ResidualScheme:
         seq = (None if self.sequential is None
                else self.sequential.detector(self.budget, self.family))
         return ResidualGenerator(self.predictor_bank(), self.band, self.rule, sequential=seq,
-                                 fuel=None if self.fuel is None else self.fuel.stream(self.beta))
+                                 fuel=None if self.fuel is None else self.fuel.stream(self.beta),
+                                 parity=None if self.parity is None or seq is None
+                                 else self.parity.stream())
 
     def with_budget(self, budget: float) -> ResidualScheme:
         return replace(self, budget=check_budget(budget))
@@ -288,7 +293,16 @@ def load_scheme(model_dir: str | Path = "models", *, bank: str = "mlp", mode: st
     seq = _load_sequential(wpath.parent, scheme, detector)
     return replace(scheme, sequential=seq, budget=budget,
                    family=None if detector == "sequential" else detector,
-                   fuel=_load_fuel(wpath.parent, needed="ff" in seq.channels))
+                   fuel=_load_fuel(wpath.parent, needed="ff" in seq.channels),
+                   parity=_load_parity(wpath.parent, seq.channels))
+
+
+def _load_parity(model_dir: Path, channels: list[str]) -> Any:
+    """The toc parity model of a detector that takes its channel (first, checked by
+    :func:`_load_sequential`); None when it does not, ModelFileError when damaged or absent."""
+    from gt_fdi.toc_parity import CHANNEL, TOC_PARITY_FILE, load_toc_parity
+
+    return load_toc_parity(model_dir / TOC_PARITY_FILE) if CHANNEL in channels else None
 
 
 def _load_fuel(model_dir: Path, needed: bool) -> Any:
@@ -316,7 +330,8 @@ def _load_sequential(model_dir: Path, scheme: ResidualScheme, detector: str) -> 
     if detector != "sequential" and detector not in model.configs:
         raise ModelFileError(path, f"no calibrated {detector!r} detector; has "
                                    f"{sorted(model.configs)}")
-    want_ch = list(OUTPUTS) + (["ff"] if "ff" in model.channels else [])
+    want_ch = ((["toc_parity"] if "toc_parity" in model.channels else []) + list(OUTPUTS)
+               + (["ff"] if "ff" in model.channels else []))
     if model.channels != want_ch or model.whitening.width != len(want_ch):
         raise ModelFileError(path, f"detector channels {model.channels} (width "
                                    f"{model.whitening.width}), expected {want_ch}")
@@ -394,6 +409,9 @@ def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
             f = scheme.fuel.residuals(m[:, 0], m[:, 1])
             Rd, rd = np.column_stack([R, f["residual"]]), ready & f["ready"]
             extra["fuel_residual"] = f["residual"]
+        if scheme.parity is not None:
+            pr = scheme.parity.residuals(m)
+            Rd, rd = np.column_stack([pr["residual"], Rd]), rd & pr["ready"]
         out = scheme.sequential.run(Rd, rd, scheme.budget, scheme.family)
         detected, stat = out["detected"], out["statistic"]
     else:

@@ -188,6 +188,14 @@ def test_tiny_pipeline_writes_loadable_models_matching_the_report(tiny):
     assert str(out / "fuel_path.json") in rep.files
     assert fp.metadata["training_data_hash"] == rep.data_hash
     assert fp.metadata["threshold_runs"] == ["thr_random_a"]
+    # and the toc parity relation, its lags chosen on the validation split
+    from gt_fdi.toc_parity import load_toc_parity
+
+    tp = load_toc_parity(out)
+    assert str(out / "toc_parity.json") in rep.files
+    assert tp.metadata["training_data_hash"] == rep.data_hash
+    sel = tp.metadata["selection"]
+    assert tp.lags == int(min(sel["validation_rms_K"], key=sel["validation_rms_K"].get))
 
 
 def test_tiny_pipeline_thresholds_come_from_the_threshold_runs(tiny, tiny_scenarios):

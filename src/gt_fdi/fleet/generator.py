@@ -3,10 +3,11 @@
 Turbine by turbine the same computation as :class:`gt_fdi.residuals.ResidualGenerator` (one
 generator per turbine, ``scheme.generator()``): the sample-order policy (duplicate and late
 samples dropped -- ``valid`` False --, gaps and restarts reset the delay lines), plausibility
-(a rejected sample resets them too), the fused predictor bank, the fuel-path residual, the
-threshold band, and the paper's rule or the sequential detector with its latch. Each part keeps
-N states in arrays (:mod:`gt_fdi.fleet.streams`), so a turbine's gap, NaN or late sample changes
-only that turbine's row. Per-turbine counters mirror the single generator's ``count`` and
+(a rejected sample resets them too), the fused predictor bank, the fuel-path residual, the toc
+parity residual of the detector's input, the threshold band, and the paper's rule or the
+sequential detector with its latch. Each part keeps N states in arrays
+(:mod:`gt_fdi.fleet.streams`), so a turbine's gap, NaN or late sample changes only that
+turbine's row. Per-turbine counters mirror the single generator's ``count`` and
 ``order.count``.
 """
 
@@ -59,8 +60,13 @@ class BatchedResidualGenerator:
         if scheme.fuel is not None:
             self.fuel = MaskedStream(scheme.fuel.predictor, n, "one_step")
             self._fuel_band(scheme.beta)
-        self._fuel_to_detector = (self.sequential is not None
-                                  and self.sequential.width > _N_OUT)
+        self.parity = None
+        if scheme.parity is not None and self.sequential is not None:
+            from gt_fdi.toc_parity import TocParityBatch
+
+            self.parity = TocParityBatch(scheme.parity, n)
+        self._fuel_to_detector = (self.sequential is not None and self.sequential.width
+                                  > _N_OUT + (self.parity is not None))
         self.order = BatchedOrder(n, restart_back)
         #: per turbine, the single generator's ``count`` fields
         self.counts = {k: np.zeros(n, np.int64) for k in
@@ -104,6 +110,8 @@ class BatchedResidualGenerator:
             self.sequential.reset(m)
         if self.fuel is not None:
             self.fuel.reset(m)
+        if self.parity is not None:
+            self.parity.reset(m)
 
     # ------------------------------------------------------------ one sample
 
@@ -135,6 +143,8 @@ class BatchedResidualGenerator:
             ff_res = np.where(ff_ready, v[:, 1] - ff_hat, np.nan)
             with np.errstate(invalid="ignore"):
                 ff_alarm = ff_ready & ~((self._ff_lo <= ff_res) & (ff_res <= self._ff_hi))
+        if self.parity is not None:
+            par, par_ready = self.parity.push(good, v)
         if good.any():
             yhat, bready = self.bank.push(good, v[:, :_N_IN], v[:, _N_IN:])
         else:
@@ -154,11 +164,11 @@ class BatchedResidualGenerator:
             restarted = np.zeros(n, bool)
             threshold = np.full(n, b.beta)
         else:
+            Rd, rd_in = R, rdy
+            if self.parity is not None:
+                Rd, rd_in = np.concatenate([par[:, None], Rd], axis=1), rd_in & par_ready
             if self._fuel_to_detector:
-                Rd = np.concatenate([R, ff_res[:, None]], axis=1)
-                rd_in = rdy & ff_ready
-            else:
-                Rd, rd_in = R, rdy
+                Rd, rd_in = np.concatenate([Rd, ff_res[:, None]], axis=1), rd_in & ff_ready
             stat, det_seq, restarted = self.sequential.push(seq_in, Rd, rd_in)
             detected = rdy & det_seq
             stat = np.where(rdy, stat, np.nan)

@@ -13,8 +13,10 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-#: the sequential detector's calibration, compared field by field when present
+#: the sequential detector's calibration and its toc parity relation, compared field by field
+#: when present
 DETECTOR_FILE = "detector.json"
+TOC_PARITY_FILE = "toc_parity.json"
 
 __all__ = ["MODEL_FILES", "VOLATILE_KEYS", "compare_model_dirs", "metadata_differences"]
 
@@ -63,10 +65,12 @@ def compare_model_dirs(a: Path, b: Path) -> dict[str, Any]:
         files[m] = not d
         if d:
             diffs[m] = d
-    # the calibrated detector (metadata only): compared when the retrained directory has one
-    if (Path(a) / DETECTOR_FILE).is_file():
-        d = metadata_differences(Path(a) / DETECTOR_FILE, Path(b) / DETECTOR_FILE)
-        files[DETECTOR_FILE] = not d
-        if d:
-            diffs[DETECTOR_FILE] = d
+    # the calibrated detector and the toc parity relation of its input (coefficients inside):
+    # compared when the retrained directory has them
+    for name in (DETECTOR_FILE, TOC_PARITY_FILE):
+        if (Path(a) / name).is_file():
+            d = metadata_differences(Path(a) / name, Path(b) / name)
+            files[name] = not d
+            if d:
+                diffs[name] = d
     return {"identical": all(files.values()), "files": files, "differences": diffs}

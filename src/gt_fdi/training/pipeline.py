@@ -23,6 +23,7 @@ from gt_fdi.training.fuel_path import train_fuel_path
 from gt_fdi.training.identification import identify
 from gt_fdi.training.modes import decide_mode, evaluate_modes
 from gt_fdi.training.thresholds import compute_thresholds
+from gt_fdi.training.toc_parity import train_toc_parity
 
 
 @dataclass
@@ -161,6 +162,10 @@ def train(config: TrainConfig | None = None, *,
     fuel = train_fuel_path(data, cfg, out, progress=say)
     files.append(fuel["file"])
     steps["fuel_path"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    files.append(train_toc_parity(data, out, progress=say)["file"])
+    steps["toc_parity"] = time.perf_counter() - t
 
     clf_rec = None
     if cfg.classifier and data.runs("classifier"):

@@ -228,12 +228,17 @@ def operator_section(r: ReproduceResult, note_nom: str, note_small: str,
         fam = nom.sequential_summary()["family"]
         L += ["### The nodes' default decision: the calibrated sequential detector", "",
               f"`fault_detected` of the residual node by default: a {fam} detector on the "
-              "whitened residual vector with a latched decision, its threshold set by the "
+              "whitened residual vector (the toc parity residual, the bank's four residuals "
+              "and the fuel-path residual) with a latched decision, its threshold set by the "
               "false-alarm budget from the fault-free validation runs (`docs/evaluation.md`, "
-              "§10). The oracle reference is the same detector on the oracle residuals, "
-              "calibrated the same way at the same budget. Counts of confirmed runs are out of "
-              "the fault's runs; false-alarm episodes are counted over the suite's fault-free "
-              "time.", ""]
+              "§10). The oracle reference is the same detector on the oracle residuals (the "
+              "outputs against the fault-free twin, ff against the fuel-path twin, which keeps "
+              "every fault but the fuel actuator's), calibrated the same way at the same "
+              "budget. The last row of each budget is the oracle with ff against the "
+              "fault-free twin instead: that twin knows the unmeasured load, so the governor's "
+              "answer to a gas-path fault shows on its ff; it is shown, not used as the "
+              "reference. Counts of confirmed runs are out of the fault's runs; false-alarm "
+              "episodes are counted over the suite's fault-free time.", ""]
         for res, title in ((nom, "nominal suite"), (small, "small faults"),
                            (long, "long fault-free suite")):
             if res is None:

@@ -38,7 +38,7 @@ from gt_fdi.training.toc_parity import fit_toc_parity
 TOC = 3
 
 
-def parity_residual(m: np.ndarray, model, _lags: int = 0) -> np.ndarray:
+def parity_residual(m: np.ndarray, model) -> np.ndarray:
     return model.residuals(m)["residual"]
 
 
@@ -69,11 +69,11 @@ def main() -> None:
     thetas = {}
     for L in a.lags:
         thetas[L] = fit_toc_parity(train, L)
-        row(f"parity, L = {L}", [parity_residual(meas[s.name], thetas[L], L)[skip:]
+        row(f"parity, L = {L}", [parity_residual(meas[s.name], thetas[L])[skip:]
                                  for s in free])
     row("oracle", [src[s.name]["oracle"][0][skip:, TOC - 2] for s in free])
     best = min(a.lags, key=lambda L: np.nanstd(np.concatenate(
-        [parity_residual(meas[s.name], thetas[L], L)[skip:] for s in free])))
+        [parity_residual(meas[s.name], thetas[L])[skip:] for s in free])))
     print(f"parity relation kept for the detector: L = {best} (lowest fault-free rms)")
 
     sel = load_detector_file("models/detector.json")["selection"]["default"]
@@ -86,7 +86,7 @@ def main() -> None:
         R, rd = src[name]["mlp"]
         if kind == "bank":
             return R, rd
-        p = parity_residual(meas[name], thetas[best], best)
+        p = parity_residual(meas[name], thetas[best])
         if kind == "parity first":
             return np.column_stack([p, R]), rd & np.isfinite(p)
         R = R.copy()

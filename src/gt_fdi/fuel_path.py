@@ -40,7 +40,7 @@ from gt_fdi.ident import ModelFileError
 from gt_fdi.ident.normalise import Normaliser
 from gt_fdi.ident.predictor import ARXPredictor, MLPPredictor, NNARXPredictor
 from gt_fdi.ident.regressors import NNARXOrders
-from gt_fdi.modelfile import jsonable, read_json
+from gt_fdi.modelfile import jsonable, read_model_doc
 from gt_fdi.paths import models_dir
 
 __all__ = ["FUEL_PATH_FILE", "FORMAT", "FORMAT_VERSION", "FuelPathModel", "FuelPathStream",
@@ -229,15 +229,8 @@ def load_fuel_path(path: str | Path | None = None) -> FuelPathModel:
         ModelFileError: missing or unreadable file, wrong format, or weights, orders,
             normalisation or thresholds inconsistent with each other.
     """
-    p = Path(path) if path is not None else models_dir() / FUEL_PATH_FILE
-    if p.is_dir():
-        p = p / FUEL_PATH_FILE
-    d = read_json(p, "fuel-path model not found (run 'gt-fdi train' to write it)",
-                  "unreadable fuel-path model ({exc})")
-    got = (d.get("format"), d.get("format_version")) if isinstance(d, dict) else None
-    if got != (FORMAT, FORMAT_VERSION):
-        raise ModelFileError(p, f"not a {FORMAT} file of version {FORMAT_VERSION} (format and "
-                                f"version: {got})")
+    p, d = read_model_doc(path, models_dir() / FUEL_PATH_FILE, "fuel-path model", FORMAT,
+                          FORMAT_VERSION)
     if list(_need(d, "input_names", p)) != list(INPUT_NAMES) or _need(d, "output", p) != OUTPUT:
         raise ModelFileError(p, f"maps {d['input_names']} -> {d['output']!r}, expected "
                                 f"{list(INPUT_NAMES)} -> {OUTPUT!r}")

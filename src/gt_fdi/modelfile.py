@@ -1,5 +1,5 @@
-"""Helpers shared by the model-file formats (predictor banks, classifier, fuel path, detector,
-isolator): the error they raise, reading a JSON document, JSON-safe conversion of metadata,
+"""Helpers shared by the model-file formats (predictor banks, classifier, fuel path, toc
+parity, detector, isolator): the error they raise, reading a (versioned) JSON document, JSON-safe conversion of metadata,
 file hashes and the library versions recorded beside the weights."""
 
 from __future__ import annotations
@@ -36,6 +36,23 @@ def read_json(path: Path, missing: str, unreadable: str) -> Any:
         return json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ModelFileError(path, unreadable.format(exc=exc)) from exc
+
+
+def read_model_doc(path: str | Path | None, default: Path, what: str, fmt: str,
+                   version: int) -> tuple[Path, dict[str, Any]]:
+    """``(file, document)`` of a versioned JSON model file: ``path`` (a directory means
+    ``default``'s name inside it; None means ``default``), read with :func:`read_json` and
+    checked to be format ``fmt`` of ``version`` (:class:`ModelFileError` naming the file)."""
+    p = Path(path) if path is not None else default
+    if p.is_dir():
+        p = p / default.name
+    d = read_json(p, f"{what} not found (run 'gt-fdi train' to write it)",
+                  f"unreadable {what} ({{exc}})")
+    got = (d.get("format"), d.get("format_version")) if isinstance(d, dict) else None
+    if got != (fmt, version):
+        raise ModelFileError(p, f"not a {fmt} file of version {version} (format and "
+                                f"version: {got})")
+    return p, d
 
 
 def jsonable(x: Any) -> Any:

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from gt_fdi.ident import ModelFileError
-from gt_fdi.modelfile import jsonable, read_json
+from gt_fdi.modelfile import jsonable, read_model_doc
 from gt_fdi.paths import models_dir
 
 __all__ = ["TOC_PARITY_FILE", "FORMAT", "PREDICTORS", "COLUMNS", "CHANNEL", "TocParityModel",
@@ -82,11 +82,6 @@ class TocParityModel:
         self._taps = [(c, j, float(self.theta[c, j])) for c in range(n)
                       for j in range(self.lags)]
         self._mean, self._std = self.mean.tolist(), self.std.tolist()
-
-    @property
-    def warmup(self) -> int:
-        """Good samples before the first ready residual, the current one included."""
-        return self.lags
 
     def stream(self) -> TocParityStream:
         return TocParityStream(self)
@@ -136,7 +131,7 @@ class TocParityStream:
         # per predictor its delay line, newest first, and its coefficients in the same order
         self._z: list[deque[float]] = [deque(maxlen=model.lags) for _ in PREDICTORS]
         self._theta = [row.tolist() for row in model.theta]
-        self._ms = list(zip(COLUMNS, model._mean, model._std, strict=True))
+        self._ms = list(zip(model._mean, model._std, strict=True))
 
     def reset(self) -> None:
         """Empty the delay line (a gap, a restart, a rejected sample)."""
@@ -151,7 +146,7 @@ class TocParityStream:
         if not (math.isfinite(toc) and all(math.isfinite(x) for x in row)):
             self.reset()
             return math.nan
-        for d, x, (_, a, s) in zip(self._z, row, self._ms, strict=True):
+        for d, x, (a, s) in zip(self._z, row, self._ms, strict=True):
             d.appendleft((x - a) / s)
         if len(self._z[0]) < self.model.lags:
             return math.nan
@@ -200,15 +195,8 @@ def _sha(core: dict[str, Any]) -> str:
 
 def load_toc_parity(path: str | Path | None = None) -> TocParityModel:
     """Load and validate ``models/toc_parity.json`` (a directory: the file inside it)."""
-    p = Path(path) if path is not None else models_dir() / TOC_PARITY_FILE
-    if p.is_dir():
-        p = p / TOC_PARITY_FILE
-    d = read_json(p, "toc parity model not found (run 'gt-fdi train' to write it)",
-                  "unreadable toc parity model ({exc})")
-    got = (d.get("format"), d.get("format_version")) if isinstance(d, dict) else None
-    if got != (FORMAT, FORMAT_VERSION):
-        raise ModelFileError(p, f"not a {FORMAT} file of version {FORMAT_VERSION} (format and "
-                                f"version: {got})")
+    p, d = read_model_doc(path, models_dir() / TOC_PARITY_FILE, "toc parity model", FORMAT,
+                          FORMAT_VERSION)
     if d.get("predictors") != list(PREDICTORS):
         raise ModelFileError(p, f"predicts toc from {d.get('predictors')}, expected "
                                 f"{list(PREDICTORS)}")

@@ -1,6 +1,7 @@
 """Helpers shared by the model-file formats (predictor banks, classifier, fuel path, toc
-parity, detector, isolator): the error they raise, reading a (versioned) JSON document, JSON-safe conversion of metadata,
-file hashes and the library versions recorded beside the weights."""
+parity, detector, isolator): the error they raise, reading a (versioned) JSON document,
+JSON-safe conversion of metadata, file hashes and the library versions recorded beside the
+weights."""
 
 from __future__ import annotations
 

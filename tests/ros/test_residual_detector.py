@@ -57,11 +57,13 @@ def test_default_is_the_calibrated_detector_with_a_live_budget_and_gap_restart(r
     assert all(m.false_alarms_per_day == 1.0 for m in out)
     ready = [m for m in out if m.ready]
     assert ready and all(not m.fault_detected for m in out)  # fault-free, gap included
-    # statistic NaN while not ready; finite once every channel (the fuel path's longer delay
-    # line included) and the AR history have refilled, after the start and after the gap
+    # statistic NaN while not ready; finite once every channel (the fuel path's and the toc
+    # parity's longer delay lines included: the parity is ready from its L-th good sample) and
+    # the AR history have refilled, after the start and after the gap
     assert all(math.isnan(m.statistic) for m in out if not m.ready)
     sch = node.scheme
-    fill = max(sch.fuel.warmup - sch.warmup, 0) + sch.sequential.whitening.order
+    fill = (max(sch.fuel.warmup - sch.warmup, sch.parity.lags - 1 - sch.warmup, 0)
+            + sch.sequential.whitening.order)
     assert sum(math.isfinite(m.statistic) for m in ready) == len(ready) - 2 * fill
     after_gap = [m for m in out if m.sample >= 104]
     assert not after_gap[0].ready  # delay lines refill: the detector restarted from zero

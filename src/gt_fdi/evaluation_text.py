@@ -109,8 +109,10 @@ def format_operator_table(res: EvaluationResult) -> str:
 def sequential_rows(seq: Mapping[str, Any]) -> list[tuple[str, str, Mapping[str, Any]]]:
     """(budget, source, that budget's figures) of a sequential summary: the bank, the oracle
     reference, then the oracle with ``ff`` against the closed-loop twin."""
+    from gt_fdi.evaluation_setup import SEQUENTIAL_SOURCES
+
     return [(b, m, per) for b, per in seq["budgets"].items()
-            for m in ("mlp", "oracle", "oracle_closed_loop") if m in per]
+            for m in SEQUENTIAL_SOURCES if m in per]
 
 
 def format_sequential_table(res: EvaluationResult) -> str:

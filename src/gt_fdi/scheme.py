@@ -330,7 +330,9 @@ def _load_sequential(model_dir: Path, scheme: ResidualScheme, detector: str) -> 
     if detector != "sequential" and detector not in model.configs:
         raise ModelFileError(path, f"no calibrated {detector!r} detector; has "
                                    f"{sorted(model.configs)}")
-    want_ch = ((["toc_parity"] if "toc_parity" in model.channels else []) + list(OUTPUTS)
+    from gt_fdi.toc_parity import CHANNEL
+
+    want_ch = (([CHANNEL] if CHANNEL in model.channels else []) + list(OUTPUTS)
                + (["ff"] if "ff" in model.channels else []))
     if model.channels != want_ch or model.whitening.width != len(want_ch):
         raise ModelFileError(path, f"detector channels {model.channels} (width "
@@ -404,14 +406,11 @@ def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
     alarm = scheme.band.alarms(R)
     extra = {}
     if scheme.sequential is not None:
-        Rd, rd = R, ready
+        from gt_fdi.detector_calibration import detector_inputs
+
+        Rd, rd = detector_inputs("mlp", R, ready, m, None, scheme.fuel, scheme.parity)
         if scheme.fuel is not None:
-            f = scheme.fuel.residuals(m[:, 0], m[:, 1])
-            Rd, rd = np.column_stack([R, f["residual"]]), ready & f["ready"]
-            extra["fuel_residual"] = f["residual"]
-        if scheme.parity is not None:
-            pr = scheme.parity.residuals(m)
-            Rd, rd = np.column_stack([pr["residual"], Rd]), rd & pr["ready"]
+            extra["fuel_residual"] = Rd[:, -1]  # the ff channel comes last
         out = scheme.sequential.run(Rd, rd, scheme.budget, scheme.family)
         detected, stat = out["detected"], out["statistic"]
     else:

@@ -81,7 +81,6 @@ class TocParityModel:
         # the per-tap order every form accumulates in: bias, then c-major, j-minor
         self._taps = [(c, j, float(self.theta[c, j])) for c in range(n)
                       for j in range(self.lags)]
-        self._mean, self._std = self.mean.tolist(), self.std.tolist()
 
     def stream(self) -> TocParityStream:
         return TocParityStream(self)
@@ -101,10 +100,9 @@ class TocParityModel:
         n, L = len(m), self.lags
         Z = (m[:, COLUMNS] - self.mean) / self.std
         good = np.all(np.isfinite(m[:, (*COLUMNS, TOC)]), axis=1)
-        run = np.zeros(n, int)  # consecutive good samples ending at k
-        for k in np.flatnonzero(good):
-            run[k] = run[k - 1] + 1 if k and good[k - 1] else 1
-        ready = run >= L
+        k = np.arange(n)
+        last_bad = np.maximum.accumulate(np.where(good, -1, k))
+        ready = good & (k - last_bad >= L)  # L consecutive good samples ending at k
         Zp = np.vstack([np.zeros((L - 1, Z.shape[1])), np.where(good[:, None], Z, 0.0)])
         r = self.fir(m[:, TOC], lambda c, j: Zp[L - 1 - j:L - 1 - j + n, c])
         return {"residual": np.where(ready, r, np.nan), "ready": ready}
@@ -131,7 +129,7 @@ class TocParityStream:
         # per predictor its delay line, newest first, and its coefficients in the same order
         self._z: list[deque[float]] = [deque(maxlen=model.lags) for _ in PREDICTORS]
         self._theta = [row.tolist() for row in model.theta]
-        self._ms = list(zip(model._mean, model._std, strict=True))
+        self._ms = list(zip(model.mean.tolist(), model.std.tolist(), strict=True))
 
     def reset(self) -> None:
         """Empty the delay line (a gap, a restart, a rejected sample)."""

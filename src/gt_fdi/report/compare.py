@@ -13,10 +13,11 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-#: the sequential detector's calibration and its toc parity relation, compared field by field
-#: when present
+from gt_fdi.toc_parity import TOC_PARITY_FILE
+
+#: the sequential detector's calibration, compared field by field when present (and so is the
+#: toc parity relation of its input, TOC_PARITY_FILE)
 DETECTOR_FILE = "detector.json"
-TOC_PARITY_FILE = "toc_parity.json"
 
 __all__ = ["MODEL_FILES", "VOLATILE_KEYS", "compare_model_dirs", "metadata_differences"]
 

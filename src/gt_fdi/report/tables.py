@@ -11,6 +11,7 @@ import numpy as np
 
 from gt_fdi import OUTPUTS, UNKNOWN
 from gt_fdi.evaluate import METHOD_LABELS, TABLE_BETAS, EvaluationResult
+from gt_fdi.evaluation_setup import CLOSED_LOOP
 from gt_fdi.evaluation_text import sequential_rows
 from gt_fdi.report.paper import PAPER_TABLE3, PAPER_TABLE4, PAPER_TABLE5, PAPER_TABLE6
 
@@ -448,7 +449,7 @@ def sequential_table(res: EvaluationResult) -> tuple[str, dict[str, Any]]:
             cell = f"{c.get('detected', 0)} of {c.get('runs', 0)}, {tstat(dt)}"
             if m == "mlp":
                 cell += f" (×{times(per.get('ratio', {}).get(f))})"
-            elif m == "oracle_closed_loop":
+            elif m == CLOSED_LOOP:
                 cell += f" (bank ÷ this ×{times(per.get('ratio_closed_loop', {}).get(f))})"
             row.append(cell)
         rows.append(row)

@@ -27,6 +27,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import rclpy
 from gt_fdi_msgs.msg import FaultIsolation, GasTurbineMeasurement, Residuals
 from rclpy.executors import SingleThreadedExecutor
@@ -87,8 +88,10 @@ def one_pass(kind: str, node: str, msgs: list, ns: str) -> tuple[float, float]:
 
 def residual_messages(run, n: int) -> list[Residuals]:
     r = residuals_for_run(load_scheme(), run.measurements[:n])
+    ff = r["fuel_residual"]  # the default isolator's fifth channel
     return [Residuals(sample=k, residual=[float(x) for x in r["residual"][k]],
-                      fault_detected=bool(r["detected"][k]), ready=bool(r["ready"][k]))
+                      fault_detected=bool(r["detected"][k]), ready=bool(r["ready"][k]),
+                      ff_residual=float(ff[k]), ff_ready=bool(np.isfinite(ff[k])))
             for k in range(len(r["ready"]))]
 
 

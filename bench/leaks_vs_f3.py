@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from gt_fdi import NONE
+from gt_fdi import NONE, OUTPUTS
 from gt_fdi.isolate.direction import direction_features, load_direction_model
-from gt_fdi.isolate.symptoms import SYMPTOM_NAMES
+from gt_fdi.isolate.symptoms import SymptomConfig, symptom_names
 from gt_fdi.paths import models_dir, project_root
 from gt_fdi.scenario import Scenario
 from gt_fdi.training.isolator import ISOLATOR_FILE, gate_scheme, load_suite, prepare
@@ -89,7 +89,8 @@ def main(argv: list[str] | None = None) -> int:
           if s.fault.code == 3]
     P3, PL = prepare(scheme, f3), prepare(scheme, leak_runs())
     S3 = detected(P3)
-    names = [f"u_{n}" for n in SYMPTOM_NAMES] + ["evidence_length"]
+    channels = OUTPUTS + (("ff",) if model.channels > len(OUTPUTS) else ())
+    names = [f"u_{n}" for n in symptom_names(SymptomConfig(), channels)] + ["evidence_length"]
     res = {"f3_runs": len(P3), "f3_samples": int(len(S3)), "leaks": {}}
     u3, n3 = direction_features(S3)
     F3 = np.c_[u3, n3]

@@ -2,12 +2,15 @@
 
 A thin adapter over two isolators of the core, chosen by the live parameter ``isolator``:
 
-* ``default``: the hybrid chosen on validation -- class probabilities of the coded MLP mixed
-  with the nearest signature direction's, the direction model's reject option and one decision
-  per fault episode (:class:`gt_fdi.isolate.episode.DirectionIsolator`,
-  ``models/isolator.json``; ``direction``: the signature directions alone): UNKNOWN
+* ``default``: as chosen on validation -- the nearest signature direction's class
+  probabilities, mixed with the coded MLP's at the share chosen (0 in the shipped file: the
+  directions alone), the direction model's reject option and one decision per fault episode
+  (:class:`gt_fdi.isolate.episode.DirectionIsolator`, ``models/isolator.json``;
+  ``direction``: the signature directions alone): UNKNOWN
   until the evidence names a class, then that class until the episode ends; a calibrated
   ``confidence`` and, once named, a size estimate with its uncertainty (docs/isolation.md);
+  a model of five residual channels also takes the message's fuel-path residual
+  (``ff_residual``; a sample is ready for it only with ``ff_ready``);
 * ``paper``: the paper's 25-15-2 coded MLP with a majority vote (:class:`gt_fdi.isolate.Isolator`,
   ``models/classifier.json``); confidence and size are NaN.
 
@@ -32,7 +35,7 @@ from gt_fdi.fleet.isolator_model import direction_settings
 from gt_fdi.ingest import IngestMonitor
 from gt_fdi.isolate import Isolator, IsolatorConfig, load_classifier
 from gt_fdi.isolate.direction import load_direction_model
-from gt_fdi.isolate.episode import DirectionIsolator
+from gt_fdi.isolate.episode import DirectionIsolator, message_input
 from gt_fdi.paths import models_dir
 from gt_fdi_ros.diagnostics import OK, WARN
 from gt_fdi_ros.managed import ManagedFdiNode
@@ -55,9 +58,9 @@ PARAMS = {
     "model_dir": Param("", "directory holding isolator.json and classifier.json/.npz; empty = "
                        "shipped models", read_only=True, check=existing_dir,
                        allowed=EXISTING_DIR),
-    "isolator": Param("default", "default = the hybrid as chosen on validation (class "
-                      "probabilities of the coded MLP and the signature directions, rejection "
-                      "and one decision per episode); direction = signature directions alone; "
+    "isolator": Param("default", "default = the signature directions with the share of the "
+                      "coded MLP's class probabilities chosen on validation, rejection and one "
+                      "decision per episode; direction = signature directions alone; "
                       "paper = the paper's 25-15-2 coded MLP with a vote",
                       choices=ISOLATORS),
     "window": Param(0, "default isolator: detected samples of evidence before naming a class "
@@ -136,6 +139,8 @@ class FdiClassifierNode(ManagedFdiNode):
         size, bad_shape = r.size, r.shape != (4,)
         if bad_shape:
             r, ready = np.full(4, np.nan), False
+        r, ready = message_input(self.isolator, r, ready, float(msg.ff_residual),
+                                 bool(msg.ff_ready))
         d = self.isolator.push(r, bool(msg.fault_detected) and ready, ready, sample=k)
         self.ingest.message_info(t, info, self.isolator.order.jump)
         if d is None:  # duplicate or late sample: ignored, counted

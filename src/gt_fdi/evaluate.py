@@ -288,10 +288,13 @@ def _sequential(models: EvaluationModels, name: str, R: np.ndarray, ready: np.nd
         if i == 0:
             mr.seq_detected, mr.seq_fault = det, iso
             if name == "mlp" and models.default_isolator is not None:
+                from gt_fdi.isolate.direction import isolator_input
                 from gt_fdi.isolate.episode import isolate_episodes
 
                 model, episode = models.default_isolator
-                mr.default_fault = isolate_episodes(model, R, det, ready, episode).fault
+                ff = Rd[:, -1] if models.detector_fuel is not None else None
+                Ri, ri = isolator_input(model.channels, R, ready, ff)
+                mr.default_fault = isolate_episodes(model, Ri, det, ri, episode).fault
                 mr.default = operator_metrics(det, k0, ready, mr.default_fault, fault)
         mr.sequential[f"{b:g}"] = {"threshold": det_model.threshold(b),
                                    **operator_metrics(det, k0, ready, iso, fault)}

@@ -45,7 +45,8 @@ def decisions(kind: str, r: PreparedRun, model: DirectionModel | None,
               episode: EpisodeConfig | None, paper: Any = None) -> dict[str, np.ndarray]:
     """Published class (and size) per sample of one run for ``kind`` 'default' or 'paper'."""
     if kind == "default":
-        d = isolate_episodes(model, r.residual, r.detected, r.ready, episode)
+        R, ready = r.isolator_input(model.channels)
+        d = isolate_episodes(model, R, r.detected, ready, episode)
         return {"fault": d.fault, "size": d.size, "detected": d.detected}
     clf = paper
     iso = Isolator.from_classifier(clf)

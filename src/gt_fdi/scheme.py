@@ -357,13 +357,15 @@ def _streaming(scheme: ResidualScheme, m: np.ndarray,
     A = np.zeros((N, n), bool)
     D = np.zeros(N, bool)
     rd = np.zeros(N, bool)
-    S = np.full(N, np.nan)
+    S, F = np.full(N, np.nan), np.full(N, np.nan)
     for k in range(N):
         st = gen.push(int(samples[k]), m[k])
         if st is not None:  # a duplicate or late sample leaves its row not ready
             R[k], A[k], D[k], rd[k], S[k] = (st.residual, st.alarm, st.detected, st.ready,
                                              st.statistic)
-    return {"residual": R, "alarm": A, "detected": D, "ready": rd, "statistic": S}
+            F[k] = st.ff_residual if st.ff_ready else np.nan
+    out = {"residual": R, "alarm": A, "detected": D, "ready": rd, "statistic": S}
+    return {**out, "fuel_residual": F} if scheme.fuel is not None else out
 
 
 def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
@@ -381,8 +383,9 @@ def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
 
     Returns:
         ``{"residual": (N, 4), "alarm": (N, 4) bool, "detected": (N,) bool,
-        "ready": (N,) bool, "statistic": (N,)}``, residuals and statistic NaN where not
-        ready; ``detected`` is the scheme's decision (paper's rule or sequential detector).
+        "ready": (N,) bool, "statistic": (N,)}`` and, with a fuel-path model,
+        ``"fuel_residual": (N,)``; residuals and statistic NaN where not ready; ``detected``
+        is the scheme's decision (paper's rule or sequential detector).
         Equal to pushing every sample through ``scheme.generator()``; consecutive, plausible
         runs use a vectorised path (whole-run one-step prediction, or the free-run recursion
         per predictor).
@@ -418,5 +421,7 @@ def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
         b = scheme.band
         with np.errstate(invalid="ignore"):
             stat = np.max(np.abs(R - b.mu) / b.sigma, axis=1)
+        if scheme.fuel is not None:
+            extra["fuel_residual"] = scheme.fuel.residuals(m[:, 0], m[:, 1])["residual"]
     return {"residual": R, "alarm": alarm, "detected": detected, "ready": ready,
             "statistic": stat, **extra}

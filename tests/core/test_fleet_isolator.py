@@ -14,7 +14,7 @@ from gt_fdi import NONE, UNKNOWN
 from gt_fdi.fleet.isolator import BatchedIsolator, decision
 from gt_fdi.fleet.isolator_model import load_isolator_model
 from gt_fdi.isolate import Isolator, IsolatorConfig, load_classifier
-from gt_fdi.isolate.direction import load_direction_model
+from gt_fdi.isolate.direction import isolator_input, load_direction_model
 from gt_fdi.isolate.episode import DirectionIsolator, EpisodeConfig
 from gt_fdi.paths import models_dir
 from gt_fdi.plant import simulate
@@ -31,7 +31,7 @@ def streams() -> dict[str, np.ndarray]:
     twice their nominal size from sample 150 (a short ramp), through the shipped scheme."""
     scheme = load_scheme(detector="sequential")
     base = load_scenario(builtin_dir() / "f1_nominal.toml")
-    R, D, rd = [], [], []
+    R, D, rd, F = [], [], [], []
     for code in range(5):
         sc = replace(base, seed=5100 + code, duration=N_SAMPLES,
                      fault=FaultSpec(code=code, inception=150, ramp=100, size=2.0))
@@ -39,7 +39,9 @@ def streams() -> dict[str, np.ndarray]:
         R.append(out["residual"])
         D.append(out["detected"])
         rd.append(out["ready"])
-    return {"residual": np.stack(R), "detected": np.stack(D), "ready": np.stack(rd)}
+        F.append(out["fuel_residual"])
+    return {"residual": np.stack(R), "detected": np.stack(D), "ready": np.stack(rd),
+            "fuel": np.stack(F)}
 
 
 @pytest.fixture(scope="module")
@@ -57,18 +59,20 @@ def classifier():
     return clf
 
 
-def fleet_inputs(streams, n: int, seed: int = 0) -> dict[str, np.ndarray]:
+def fleet_inputs(streams, n: int, seed: int = 0, channels: int = 4) -> dict[str, np.ndarray]:
     """``n`` turbines, each one of the five runs started at its own offset: arrays
-    ``(T, n, ...)`` of sample, residual, detected, ready and pushed (all True)."""
+    ``(T, n, ...)`` of sample, residual (of an isolator of ``channels`` residual channels,
+    :func:`isolator_input`), detected, ready and pushed (all True)."""
+    R, ready = isolator_input(channels, streams["residual"], streams["ready"], streams["fuel"])
     rng = np.random.default_rng(seed)
     src = (np.arange(n) + 1) % 5  # turbine 0: f1; 4, 9, ...: fault-free
     off = rng.integers(0, 60, n)
     T = N_SAMPLES - 60
     t = np.arange(T)[:, None] + off[None, :]
     return {"sample": np.broadcast_to(np.arange(T)[:, None], (T, n)).copy(),
-            "residual": streams["residual"][src[None, :], t],
+            "residual": R[src[None, :], t],
             "detected": streams["detected"][src[None, :], t],
-            "ready": streams["ready"][src[None, :], t],
+            "ready": ready[src[None, :], t],
             "pushed": np.ones((T, n), bool)}
 
 
@@ -126,7 +130,7 @@ def assert_equal_to_single(batch: list, x: dict[str, np.ndarray], make) -> dict[
 @pytest.mark.parametrize("n", [1, 7, 40])
 def test_default_isolator_equals_single_per_turbine(streams, direction, n):
     model, cfg = direction
-    x = fleet_inputs(streams, n, seed=n)
+    x = fleet_inputs(streams, n, seed=n, channels=model.channels)
     if n > 1:
         x = perturb(x, 3)
     batch = run_batched(BatchedIsolator(model, n, cfg), x)
@@ -143,12 +147,13 @@ def test_hybrid_weights_equal_single_per_turbine(streams, direction, weight):
     model, cfg = direction
     assert model.class_model is not None  # the shipped file carries the class network
     hyb = model.with_class_weight(weight)
-    x = perturb(fleet_inputs(streams, 9, seed=9), 2)
+    x = perturb(fleet_inputs(streams, 9, seed=9, channels=model.channels), 2)
     batch = run_batched(BatchedIsolator(hyb, 9, cfg), x)
     pub = assert_equal_to_single(batch, x, lambda: DirectionIsolator(hyb, cfg))
     assert len(set(pub) & {1, 2, 3, 4}) >= 3, pub
-    want = model.with_class_weight(0.0).evaluate(np.array([[1.0, -2, 1, 0, 0.5, 1, 0, 0]]))
-    got = hyb.evaluate(np.array([[1.0, -2, 1, 0, 0.5, 1, 0, 0]]))
+    v = np.linspace(-2.0, 1.0, model.n_in)[None]
+    want = model.with_class_weight(0.0).evaluate(v)
+    got = hyb.evaluate(v)
     assert not np.array_equal(got.posterior, want.posterior)  # the MLP really takes part
 
 
@@ -167,7 +172,7 @@ def test_paper_isolator_equals_single_per_turbine(streams, classifier, n):
 
 def test_one_turbines_bad_input_leaves_the_others_untouched(streams, direction):
     model, cfg = direction
-    x = fleet_inputs(streams, 10, seed=3)
+    x = fleet_inputs(streams, 10, seed=3, channels=model.channels)
     clean = run_batched(BatchedIsolator(model, 10, cfg), x)
     bad = run_batched(BatchedIsolator(model, 10, cfg), perturb(x, 4))
     others = np.arange(10) != 4
@@ -181,7 +186,7 @@ def test_one_turbines_bad_input_leaves_the_others_untouched(streams, direction):
 
 def test_order_counts_per_turbine(streams, direction):
     model, cfg = direction
-    x = perturb(fleet_inputs(streams, 6, seed=4), 2)
+    x = perturb(fleet_inputs(streams, 6, seed=4, channels=model.channels), 2)
     iso = BatchedIsolator(model, 6, cfg)
     run_batched(iso, x)
     single = DirectionIsolator(model, cfg)
@@ -198,7 +203,7 @@ def test_order_counts_per_turbine(streams, direction):
 def test_new_settings_restart_every_turbine_and_keep_the_order(streams, direction):
     """A live parameter change: as the node, which rebuilds its isolator keeping the order."""
     model, cfg = direction
-    x = fleet_inputs(streams, 5, seed=5)
+    x = fleet_inputs(streams, 5, seed=5, channels=model.channels)
     new = replace(cfg, window=20, commit=0.8)
     iso = BatchedIsolator(model, 5, cfg)
     singles = [DirectionIsolator(model, cfg) for _ in range(5)]
@@ -227,19 +232,23 @@ def test_stacked_products_equal_the_single_models_row_by_row(streams, direction,
     from gt_fdi.isolate import compute_symptoms
 
     model, _ = direction
-    R = streams["residual"].reshape(-1, 4)
-    S = compute_symptoms(R, model.residual_mu, model.residual_sigma, model.symptom_config,
-                         streams["ready"].reshape(-1))[::3]
+    R, ready = isolator_input(model.channels, streams["residual"], streams["ready"],
+                              streams["fuel"])
+    S = compute_symptoms(R.reshape(-1, model.channels), model.residual_mu,
+                         model.residual_sigma, model.symptom_config, ready.reshape(-1))[::3]
     assert np.isnan(S).any() and np.isfinite(S).all(axis=1).sum() > 500
     P, ev = _projection(model, S), model.evaluate(S)
-    ok = np.isfinite(S).all(axis=1)
-    Y = _mlp_outputs(classifier, S[ok])
+    S4 = compute_symptoms(streams["residual"].reshape(-1, 4), classifier.residual_mu,
+                          classifier.residual_sigma, classifier.symptom_config,
+                          streams["ready"].reshape(-1))[::3]
+    ok = np.isfinite(S4).all(axis=1)
+    Y = _mlp_outputs(classifier, S4[ok])
     for k in range(len(S)):
         one = model.evaluate(S[k])
         np.testing.assert_array_equal(P[k], one.projection[0])
         for f in ("posterior", "distance", "accepted"):
             np.testing.assert_array_equal(getattr(ev, f)[k], getattr(one, f)[0])
-    for k, s in enumerate(S[ok]):
+    for k, s in enumerate(S4[ok]):
         np.testing.assert_array_equal(Y[k], classifier.outputs(s)[0])
 
 
@@ -254,7 +263,7 @@ def test_bad_construction_and_shapes_are_clear_errors(direction, classifier):
     with pytest.raises(TypeError, match="DirectionModel or a FaultClassifier"):
         BatchedIsolator(object(), 2)
     iso = BatchedIsolator(model, 3, cfg)
-    with pytest.raises(ValueError, match=r"residual \(3, 4\)"):
+    with pytest.raises(ValueError, match=rf"residual \(3, {model.channels}\)"):
         iso.push_arrays(np.zeros(3), np.zeros((2, 4)), np.zeros(3), np.ones(3))
 
 
@@ -263,7 +272,8 @@ def test_built_from_the_nodes_isolator_model(streams, kind):
     """From an IsolatorModel (the classifier node's models and settings): equal to its
     ``single()`` isolator, with its output width and size units."""
     im = load_isolator_model(None, kind)
-    x = perturb(fleet_inputs(streams, 6, seed=20), 1)
+    x = perturb(fleet_inputs(streams, 6, seed=20,
+                             channels=4 if kind == "paper" else im.direction.channels), 1)
     iso = BatchedIsolator(im, 6)
     assert iso.config == (im.paper if kind == "paper" else im.episode)
     batch = run_batched(iso, x)
@@ -359,7 +369,7 @@ def test_episode_arrays_equal_episode_state_on_random_evidence(direction, least)
 def test_ring_buffers_only_for_turbines_in_episodes(streams, direction):
     """A long window costs memory for the turbines inside an episode only."""
     model, cfg = direction
-    x = fleet_inputs(streams, 50, seed=6)
+    x = fleet_inputs(streams, 50, seed=6, channels=model.channels)
     x["detected"][:, 2:] = False  # only turbines 0 and 1 (f1 and f2 runs) detect
     iso = BatchedIsolator(model, 50, replace(cfg, window=2000))
     run_batched(iso, x)

@@ -11,6 +11,7 @@ from gt_fdi.fleet import status
 from gt_fdi.fleet.batch import ABSENT, DROPPED_REASON
 from gt_fdi.fleet.isolator_model import load_isolator_model
 from gt_fdi.fleet.monitor import COUNTERS, FleetMonitor, ReferenceFleetMonitor
+from gt_fdi.isolate.episode import message_input
 from gt_fdi.scheme import load_scheme
 
 STEP_FIELDS = ("residual", "alarm", "detected", "ready", "statistic", "threshold", "restarted",
@@ -64,7 +65,8 @@ def test_reference_equals_single_classes(scheme, model, streams) -> None:
             seen["rejected"] += st.reason.startswith("rejected")
             for f in STEP_FIELDS:
                 assert _eq(getattr(step, f)[i], getattr(st, f)), (t, i, f)
-            d = isos[i].push(st.residual, st.detected and st.ready, st.ready, sample=int(k[t, i]))
+            r, rd = message_input(isos[i], st.residual, st.ready, st.ff_residual, st.ff_ready)
+            d = isos[i].push(r, st.detected and rd, rd, sample=int(k[t, i]))
             assert dec.valid[i]
             seen["decided"] += 1
             for f in DEC_FIELDS:

@@ -95,6 +95,7 @@ def test_batched_scoring_equals_the_episode_isolator_run_by_run():
                 EpisodeConfig(window=100, commit=0.95)):
         got = published(model, runs, cfg)
         for r, f in zip(runs, got, strict=True):
-            want = isolate_episodes(model, r.residual, r.detected, r.ready, cfg).fault
+            R, ready = r.isolator_input(model.channels)
+            want = isolate_episodes(model, R, r.detected, ready, cfg).fault
             np.testing.assert_array_equal(f, want)
         assert any(np.isin(f, (1, 2, 3, 4)).any() for f in got)

@@ -91,7 +91,7 @@ def test_classifier_never_isolates_on_unready_or_nan_residuals(ros):
 def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
     # residuals of a short f2 run through the shipped bank, published to the classifier node
     # with the residual node's detection; the live decisions equal isolate_episodes
-    from gt_fdi.isolate.direction import load_direction_model
+    from gt_fdi.isolate.direction import isolator_input, load_direction_model
     from gt_fdi.isolate.episode import EpisodeConfig, isolate_episodes
     from gt_fdi.paths import models_dir
     from gt_fdi.scheme import load_scheme, residuals_for_run
@@ -99,8 +99,11 @@ def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
     sc = load_scenario(builtin_dir() / "f2_nominal.toml")
     res = residuals_for_run(load_scheme(), simulate(sc).measurements[:900])
     model, meta = load_direction_model(models_dir() / "isolator.json")
+    assert model.channels == 5  # the shipped isolator takes the fuel-path residual too
     ep = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
-    off = isolate_episodes(model, res["residual"], res["detected"], res["ready"], ep)
+    ff = res["fuel_residual"]
+    Ri, ri = isolator_input(model.channels, res["residual"], res["ready"], ff)
+    off = isolate_episodes(model, Ri, res["detected"], ri, ep)
     io = ros.node("io")
     out = []
     io.create_subscription(FaultIsolation, "fdi/fault", out.append, QOS)
@@ -110,7 +113,8 @@ def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
     R = np.nan_to_num(res["residual"])
     for k in range(len(R)):
         pub.publish(Residuals(sample=k, residual=R[k].tolist(), ready=bool(res["ready"][k]),
-                              fault_detected=bool(res["detected"][k])))
+                              fault_detected=bool(res["detected"][k]),
+                              ff_residual=float(ff[k]), ff_ready=bool(np.isfinite(ff[k]))))
         if k % 100 == 99:
             ros.spin_until(lambda k=k: len(out) >= k - 50, timeout=60)
     assert ros.spin_until(lambda: len(out) >= len(R), timeout=120)
@@ -124,7 +128,7 @@ def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
     n0 = len(out)
     for k in range(len(R), len(R) + 40):
         pub.publish(Residuals(sample=k, residual=R[-1].tolist(), ready=True,
-                              fault_detected=True))
+                              fault_detected=True, ff_residual=float(ff[-1]), ff_ready=True))
     assert ros.spin_until(lambda: len(out) >= n0 + 40, timeout=60)
     from gt_fdi.fleet.isolator_model import preset
     from gt_fdi.isolate.episode import DirectionIsolator
@@ -132,7 +136,7 @@ def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
     alone, chosen = preset(model, meta, "direction")
     iso = DirectionIsolator(alone, EpisodeConfig(**{k: chosen[k] for k in (
         "window", "commit", "min_samples")}))
-    want = [iso.push(R[-1], True, True).output for _ in range(40)]
+    want = [iso.push(np.append(R[-1], ff[-1]), True, True).output for _ in range(40)]
     np.testing.assert_allclose([list(m.output) for m in out[n0:n0 + 40]], want, atol=1e-12)
     assert out[-1].isolator == "direction" and not alone.hybrid and model.hybrid
     # live switch to the paper preset: the node goes on, now with the coded MLP's outputs
@@ -143,7 +147,7 @@ def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
     n0 = len(out)
     for k in range(len(R) + 40, len(R) + 80):
         pub.publish(Residuals(sample=k, residual=R[-1].tolist(), ready=True,
-                              fault_detected=True))
+                              fault_detected=True, ff_residual=float(ff[-1]), ff_ready=True))
     assert ros.spin_until(lambda: len(out) >= n0 + 40, timeout=60)
     assert out[-1].isolator == "paper" and len(out[-1].output) == 2
     assert np.isnan(out[-1].confidence)

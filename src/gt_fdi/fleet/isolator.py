@@ -41,7 +41,7 @@ from gt_fdi.fleet.isolator_model import IsolatorModel
 from gt_fdi.ingest import RESTART_BACK, OrderCounts
 from gt_fdi.isolate.classifier import FaultClassifier
 from gt_fdi.isolate.codes import decode
-from gt_fdi.isolate.direction import DirectionModel, direction_features
+from gt_fdi.isolate.direction import DirectionModel, direction_features, isolator_input
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.isolate.hybrid import mlp_logits
 from gt_fdi.isolate.online import Decision, IsolatorConfig, _check, _distance_to, _Vote
@@ -214,13 +214,15 @@ class BatchedIsolator:
 
     def push(self, step: BatchStep) -> BatchDecision:
         """One residual batch (a :class:`BatchStep`): turbine ``i`` is
-        pushed when ``step.valid[i]`` with ``detected & ready`` as the classifier node does."""
-        return self.push_arrays(step.sample, step.residual, step.detected, step.ready,
-                                step.valid)
+        pushed when ``step.valid[i]`` with ``detected & ready`` as the classifier node does
+        (a five-channel model takes the fuel-path residual too, :func:`isolator_input`)."""
+        R, ready = isolator_input(len(self.mu), step.residual, step.ready, step.ff_residual,
+                                  step.ff_ready)
+        return self.push_arrays(step.sample, R, step.detected, ready, step.valid)
 
     def push_arrays(self, sample: np.ndarray, residual: np.ndarray, detected: np.ndarray,
                     ready: np.ndarray, pushed: np.ndarray | None = None) -> BatchDecision:
-        """The same from arrays: ``sample (N,)``, ``residual (N, 4)``, ``detected (N,)``,
+        """The same from arrays: ``sample (N,)``, ``residual (N, channels)``, ``detected (N,)``,
         ``ready (N,)``; ``pushed (N,)`` marks the turbines with a residual message (default
         all)."""
         n = self.n

@@ -21,6 +21,7 @@ from gt_fdi.fleet.generator import BatchedResidualGenerator
 from gt_fdi.fleet.isolator import BatchedIsolator
 from gt_fdi.fleet.isolator_model import IsolatorModel
 from gt_fdi.fleet.status import NO_DATA, operator_states
+from gt_fdi.isolate.episode import message_input
 from gt_fdi.scheme import ResidualScheme
 
 __all__ = ["COUNTERS", "ReferenceFleetMonitor", "FleetMonitor", "as_inputs"]
@@ -150,8 +151,9 @@ class ReferenceFleetMonitor(_Monitor):
             step.ff_residual[i], step.ff_alarm[i] = st.ff_residual, st.ff_alarm
             step.ff_ready[i], step.valid[i] = st.ff_ready, True
             reason[i] = st.reason
-            d = self.isolators[i].push(st.residual, bool(st.detected) and st.ready, st.ready,
-                                       sample=int(k[i]))
+            r, rd = message_input(self.isolators[i], st.residual, st.ready, st.ff_residual,
+                                  st.ff_ready)
+            d = self.isolators[i].push(r, bool(st.detected) and rd, rd, sample=int(k[i]))
             if d is None:
                 continue
             dec.fault[i], dec.confidence[i], dec.size[i] = d.fault, d.confidence, d.size

@@ -2,8 +2,10 @@
 
 A fault of a given kind moves the symptom vector (:mod:`.symptoms`, in sigmas) along a
 direction that its size hardly changes: a bigger fault lengthens the vector. So the features
-are the symptom vector ``v = [s_1..s_4, max(e_1, 0)..max(e_4, 0)]`` normalised to unit length,
-``u = v / |v|``, and its length ``|v|`` (the strength of the evidence) is kept apart.
+are the symptom vector ``v = [s_1..s_n, max(e_1, 0)..max(e_n, 0)]`` (``n`` residual channels:
+the bank's four, and for the default isolator the fuel-path residual, :func:`isolator_input`)
+normalised to unit length, ``u = v / |v|``, and its length ``|v|`` (the strength of the
+evidence) is kept apart.
 
 Per class ``c`` the unit vectors of the training patterns are modelled as a Gaussian (mean
 ``m_c``, covariance ``C_c + ridge * I``). For one sample:
@@ -51,16 +53,42 @@ from gt_fdi.isolate.symptoms import SymptomConfig
 from gt_fdi.modelfile import ModelFileError, jsonable, library_versions, read_json
 
 __all__ = ["DirectionModel", "Evidence", "direction_features", "fit_direction_model",
+           "isolator_input", "BANK_CHANNELS",
            "fit_size_gains", "fit_temperature", "load_direction_model", "noise_covariance",
            "save_direction_model", "size_relative_error", "FORMAT"]
 
 FORMAT = "gt_fdi.direction_isolator"
 FORMAT_VERSION = 1
 EPS = 1e-9
+#: residual channels of the bank (qoc, toc, pocc, pccb); a model of one more channel also
+#: takes the fuel-path residual of ``ff`` (:mod:`gt_fdi.fuel_path`) as its last channel
+BANK_CHANNELS = 4
+
+
+def isolator_input(channels: int, residual: np.ndarray, ready: np.ndarray | bool,
+                   fuel_residual: np.ndarray | float | None = None,
+                   fuel_ready: np.ndarray | bool | None = None
+                   ) -> tuple[np.ndarray, np.ndarray | bool]:
+    """The residual columns and readiness an isolator of ``channels`` residual channels
+    takes: the bank's four residuals ``(..., 4)``, and for a five-channel model the
+    fuel-path residual appended, a sample being ready only when that residual is too
+    (``fuel_residual`` None or NaN: not ready)."""
+    R = np.asarray(residual, dtype=np.float64)
+    if channels == BANK_CHANNELS:
+        return R, ready
+    if channels != BANK_CHANNELS + 1:
+        raise ValueError(f"an isolator takes {BANK_CHANNELS} or {BANK_CHANNELS + 1} residual "
+                         f"channels, this one {channels}")
+    ff = np.full(R.shape[:-1], np.nan) if fuel_residual is None else np.asarray(
+        fuel_residual, dtype=np.float64).reshape(R.shape[:-1])
+    ok = np.isfinite(ff) if fuel_ready is None else np.asarray(fuel_ready, bool) & np.isfinite(ff)
+    R = np.concatenate([R, ff[..., None]], axis=-1)
+    return R, (np.asarray(ready, bool) & ok) if R.ndim > 1 else bool(ready) and bool(ok)
 
 
 def direction_features(symptoms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit direction ``u (N, 8)`` and evidence length ``|v| (N,)`` of symptoms ``(N, 8)``."""
+    """Unit direction ``u (N, 2n)`` and evidence length ``|v| (N,)`` of symptoms ``(N, 2n)``
+    (signed changes and energies of ``n`` residual channels)."""
     S = np.atleast_2d(np.asarray(symptoms, dtype=np.float64))
     if S.shape[1] % 2:
         raise ValueError(f"symptoms need signed changes and energies, got {S.shape[1]} columns")
@@ -178,6 +206,12 @@ class DirectionModel:
     def n_in(self) -> int:
         return int(self.mean.shape[1])
 
+    @property
+    def channels(self) -> int:
+        """Residual channels the symptoms come from: 4 (the bank) or 5 (with the fuel
+        path); see :func:`isolator_input`."""
+        return BANK_CHANNELS if self.residual_mu is None else int(self.residual_mu.size)
+
     def index(self, fault: int) -> int:
         return self.faults.index(int(fault))
 
@@ -262,7 +296,7 @@ def fit_direction_model(X: np.ndarray, y: np.ndarray, faults: tuple[int, ...],
 
 
 def noise_covariance(symptoms: np.ndarray) -> np.ndarray:
-    """Covariance ``(D, D)`` about zero of ``v`` on fault-free symptoms ``(N, 8)`` (the spread
+    """Covariance ``(D, D)`` about zero of ``v`` on fault-free symptoms ``(N, D)`` (the spread
     a direction suffers from noise alone; finite rows only)."""
     S = np.atleast_2d(np.asarray(symptoms, dtype=np.float64))
     S = S[np.all(np.isfinite(S), axis=1)]
@@ -386,7 +420,9 @@ def load_direction_model(path: str | Path) -> tuple[DirectionModel, dict[str, An
             training=dict(d.get("training") or {}))
     except (KeyError, TypeError, ValueError, AttributeError, np.linalg.LinAlgError) as e:
         raise ModelFileError(p, f"bad isolator content: {e}") from e
-    if model.symptom_config is not None and model.symptom_config.n_symptoms() != model.n_in:
-        raise ModelFileError(p, f"symptom settings give {model.symptom_config.n_symptoms()} "
+    if (model.symptom_config is not None
+            and model.symptom_config.n_symptoms(model.channels) != model.n_in):
+        raise ModelFileError(p, f"symptom settings give "
+                                f"{model.symptom_config.n_symptoms(model.channels)} "
                                 f"symptoms but the class means have {model.n_in}")
     return model, d

@@ -35,12 +35,12 @@ import numpy as np
 
 from gt_fdi import FAULT_LABELS, NONE, UNKNOWN
 from gt_fdi.ingest import RESTART_BACK, SampleOrder
-from gt_fdi.isolate.direction import DirectionModel
+from gt_fdi.isolate.direction import DirectionModel, isolator_input
 from gt_fdi.isolate.online import Decision, admit, batch_inputs
 from gt_fdi.isolate.symptoms import SymptomConfig, SymptomFilter, compute_symptoms
 
 __all__ = ["EpisodeConfig", "EpisodeState", "DirectionIsolator", "EpisodeRun",
-           "isolate_episodes"]
+           "isolate_episodes", "message_input"]
 
 
 @dataclass(frozen=True)
@@ -203,6 +203,16 @@ class DirectionIsolator:
                          bool(detected))
 
 
+def message_input(isolator: object, residual: np.ndarray, ready: bool, ff_residual: float,
+                  ff_ready: bool) -> tuple[np.ndarray, bool]:
+    """The residual row and readiness a single isolator takes from one residual message:
+    the bank's residuals, with the fuel-path residual appended for a direction model of
+    five channels (:func:`gt_fdi.isolate.direction.isolator_input`)."""
+    if isinstance(isolator, DirectionIsolator):
+        return isolator_input(isolator.model.channels, residual, ready, ff_residual, ff_ready)
+    return np.asarray(residual, dtype=np.float64), ready
+
+
 @dataclass
 class EpisodeRun:
     """Decisions of a whole run (one row per residual sample)."""
@@ -215,7 +225,7 @@ class EpisodeRun:
     raw_fault: np.ndarray  #: (N,) per-sample most probable class, UNKNOWN when rejected
     posterior: np.ndarray  #: (N, C)
     accepted: np.ndarray  #: (N,)
-    symptoms: np.ndarray  #: (N, 8)
+    symptoms: np.ndarray  #: (N, 2 * channels)
 
 
 def isolate_episodes(model: DirectionModel, residuals: np.ndarray, detected: np.ndarray,

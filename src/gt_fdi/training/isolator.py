@@ -30,11 +30,13 @@ from gt_fdi import FAULT_LABELS, NONE, UNKNOWN
 from gt_fdi.dataset import RunData, _simulate, check_not_test
 from gt_fdi.fleet.episodes import EpisodeArrays
 from gt_fdi.isolate.direction import (
+    BANK_CHANNELS,
     DirectionModel,
     Evidence,
     fit_direction_model,
     fit_size_gains,
     fit_temperature,
+    isolator_input,
     noise_covariance,
     save_direction_model,
     size_relative_error,
@@ -78,6 +80,10 @@ DISTANCE_NORM_QUANTILE = 0.9
 VALIDATION_DIRS = ("scenarios/isolation/validation", "scenarios/isolation/validation2")
 
 
+#: residual channels of the default isolator: the bank's four and the fuel-path residual of
+#: ff, the channel that sees fuel actuator friction from its first samples (docs/isolation.md)
+ISOLATOR_CHANNELS = BANK_CHANNELS + 1
+
 #: the detector whose decision gates patterns and decisions: the nodes' default (the
 #: calibrated sequential detector of models/detector.json), as the classifier node sees it
 GATE_DETECTOR = "sequential"
@@ -107,10 +113,16 @@ class PreparedRun:
     """One run with its residuals, detection, symptoms and truth."""
 
     run: RunData
-    residual: np.ndarray
-    ready: np.ndarray
+    residual: np.ndarray  #: (N, 4) the bank's residuals
+    ready: np.ndarray  #: (N,) the isolator's readiness (the fuel-path residual's too)
     detected: np.ndarray
     symptoms: np.ndarray
+    #: (N,) the fuel-path residual of ff (NaN without a fuel-path model or while not ready)
+    fuel_residual: np.ndarray | None = None
+
+    def isolator_input(self, channels: int) -> tuple[np.ndarray, np.ndarray]:
+        """Residual columns and readiness for an isolator of ``channels`` channels."""
+        return isolator_input(channels, self.residual, self.ready, self.fuel_residual)
 
     @property
     def truth(self) -> np.ndarray:
@@ -139,17 +151,31 @@ def load_suite(folder: str | Path, role: str | None = None) -> list[Scenario]:
     return sc
 
 
+def residual_stats(scheme: ResidualScheme) -> tuple[np.ndarray, np.ndarray]:
+    """Fault-free mean and standard deviation of the isolator's residual channels: the
+    bank's four and the fuel-path residual's (:data:`ISOLATOR_CHANNELS`)."""
+    mu, sd = scheme.band.mu, scheme.band.sigma
+    if ISOLATOR_CHANNELS == BANK_CHANNELS:
+        return mu, sd
+    if scheme.fuel is None:
+        raise FileNotFoundError("the isolator takes the fuel-path residual, but the model "
+                                "directory has no fuel-path model (fuel_path.json)")
+    return np.append(mu, scheme.fuel.mu), np.append(sd, scheme.fuel.sigma)
+
+
 def prepare(scheme: ResidualScheme, scenarios: Sequence[Scenario],
             symptom_config: SymptomConfig | None = None) -> list[PreparedRun]:
-    """Simulate the scenarios and compute residuals, detection and symptoms."""
+    """Simulate the scenarios and compute residuals, detection and symptoms (of the
+    :data:`ISOLATOR_CHANNELS` residual channels)."""
     scfg = symptom_config or SymptomConfig()
+    mu, sd = residual_stats(scheme)
     out = []
     for run in _simulate(list(scenarios)):
         res = detection(scheme, run)
-        S = compute_symptoms(res["residual"], scheme.band.mu, scheme.band.sigma, scfg,
-                             res["ready"])
-        out.append(PreparedRun(run, res["residual"], res["ready"], res["detected"] & res["ready"],
-                               S))
+        ff = res.get("fuel_residual")
+        R, ready = isolator_input(ISOLATOR_CHANNELS, res["residual"], res["ready"], ff)
+        S = compute_symptoms(R, mu, sd, scfg, ready)
+        out.append(PreparedRun(run, res["residual"], ready, res["detected"] & ready, S, ff))
     return out
 
 
@@ -224,7 +250,8 @@ def published(model: DirectionModel, runs: Sequence[PreparedRun], config: Episod
     post, proj = np.zeros((n, T, C)), np.zeros((n, T, C))
     acc = np.zeros((n, T), bool)
     for i, r in enumerate(runs):
-        _, d, v, c = batch_inputs(r.residual, r.detected, r.ready)
+        R, ready = r.isolator_input(model.channels)
+        _, d, v, c = batch_inputs(R, r.detected, ready)
         ev = model.evaluate(r.symptoms) if evidence is None else evidence[i]
         N = len(d)
         valid[i, :N], det[i, :N], count[i, :N], acc[i, :N] = v, d, c, ev.accepted
@@ -424,9 +451,9 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     free_runs = [r for r in val if r.code == NONE]
     noise_cov = noise_covariance(np.concatenate(
         [r.symptoms[r.ready] for r in free_runs])) if noise else None
+    mu, sd = residual_stats(scheme)
     model = fit_direction_model(pats.X, pats.y, FAULTS, symptom_config=scfg,
-                                residual_mu=scheme.band.mu, residual_sigma=scheme.band.sigma,
-                                noise_cov=noise_cov)
+                                residual_mu=mu, residual_sigma=sd, noise_cov=noise_cov)
     model.temperature = fit_temperature(model, Xv, yv)
     ev = model.evaluate(Xv)
     direction_acc = float(np.mean(np.asarray(FAULTS)[ev.best] == yv))

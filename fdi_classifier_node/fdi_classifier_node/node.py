@@ -79,7 +79,7 @@ class FdiClassifierNode(ManagedFdiNode):
         self.isolator = None
         self.pub = None
         self.counts = {"processed": 0, "not_ready": 0, "invalid": 0, "isolated": 0,
-                       "mode_mismatch": 0}
+                       "mode_mismatch": 0, "no_fuel_path": 0}
         self.last = FaultIsolation.NONE
         super().__init__("fdi_classifier_node", PARAMS, **kwargs)
 
@@ -139,6 +139,7 @@ class FdiClassifierNode(ManagedFdiNode):
         size, bad_shape = r.size, r.shape != (4,)
         if bad_shape:
             r, ready = np.full(4, np.nan), False
+        bank_ready = ready
         r, ready = message_input(self.isolator, r, ready, float(msg.ff_residual),
                                  bool(msg.ff_ready))
         d = self.isolator.push(r, bool(msg.fault_detected) and ready, ready, sample=k)
@@ -152,6 +153,11 @@ class FdiClassifierNode(ManagedFdiNode):
             self.diag.problem(f"sample {k}: non-finite residual {r.tolist()}")
         if not ready:
             self.counts["not_ready"] += 1
+        if bank_ready and not ready:  # the residuals are, the fuel-path channel is not
+            self.counts["no_fuel_path"] += 1
+            self.diag.problem(f"sample {k}: ff_ready is false; the default isolator takes the "
+                              "fuel-path residual (isolator:=paper takes the four residuals "
+                              "alone)")
         if ready and self.mode and msg.mode and msg.mode != self.mode:
             self.counts["mode_mismatch"] += 1
             self.diag.problem(f"residuals in mode '{msg.mode}', classifier trained on "
@@ -177,7 +183,8 @@ class FdiClassifierNode(ManagedFdiNode):
         rep = self.ingest.report(now_ns())
         values = {**c, "gaps": o.gaps, "duplicates": o.duplicates, "late": o.late,
                   "restarts": o.restarts, **rep.values}
-        level = WARN if (c["invalid"] or c["mode_mismatch"] or rep.problem) else OK
+        level = WARN if (c["invalid"] or c["mode_mismatch"] or c["no_fuel_path"]
+                        or rep.problem) else OK
         return level, rep.problem or f"last decision {self.last}", values
 
 

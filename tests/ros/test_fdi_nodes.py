@@ -138,7 +138,8 @@ def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
         "window", "commit", "min_samples")}))
     want = [iso.push(np.append(R[-1], ff[-1]), True, True).output for _ in range(40)]
     np.testing.assert_allclose([list(m.output) for m in out[n0:n0 + 40]], want, atol=1e-12)
-    assert out[-1].isolator == "direction" and not alone.hybrid and model.hybrid
+    assert out[-1].isolator == "direction" and not alone.hybrid
+    assert model.class_weight == meta["extra"]["episode"]["class_weight"]
     # live switch to the paper preset: the node goes on, now with the coded MLP's outputs
     r = node.set_parameters([Parameter("isolator", value="paper")])[0]
     assert r.successful, r.reason

@@ -74,7 +74,8 @@ def test_classifier_node_every_sample_three_times_gives_twenty_outputs(ros):
     assert ros.spin_until(lambda: pub.get_subscription_count() >= 1)
     big = [-500.0, 8.0, 30000.0, 30000.0]
     for k in range(20):
-        m = Residuals(sample=k, residual=big, ready=True, fault_detected=k >= 5)
+        m = Residuals(sample=k, residual=big, ready=True, fault_detected=k >= 5,
+                      ff_residual=0.0, ff_ready=True)  # the default isolator takes ff too
         for _ in range(3):
             pub.publish(m)
     pub.publish(Residuals(sample=200, residual=big, ready=True))  # a forward jump: a gap
@@ -111,3 +112,18 @@ def test_residual_node_counts_and_warns_about_messages_lost_in_a_full_queue(ros)
     assert warned, [s.message for s in diag]
     assert f"lost {lost} input message(s)" in warned[0].message
     assert np.isfinite(float(v["input_rate_hz"])) and int(v["queue_depth"]) == 200
+
+
+def test_classifier_node_without_the_fuel_path_channel_says_so(ros):
+    """Residuals whose fuel-path channel is not ready (a residual node without its model):
+    the default isolator, which takes that channel, publishes NONE and WARNs why."""
+    out, diag, pub = _io(ros, FaultIsolation, "fdi/fault", Residuals, "fdi/residuals")
+    ros.add(FdiClassifierNode(context=ros.context, namespace=ros.ns))
+    assert ros.spin_until(lambda: pub.get_subscription_count() >= 1)
+    for k in range(10):
+        pub.publish(Residuals(sample=k, residual=[-500.0, 8.0, 30000.0, 30000.0], ready=True,
+                              fault_detected=True, ff_ready=False, ff_residual=float("nan")))
+    assert ros.spin_until(lambda: len(out) >= 10, timeout=20)
+    assert all(m.fault == FaultIsolation.NONE and not m.detected for m in out)
+    v = _last_status(ros, diag, "fdi_classifier_node", lambda v: v.get("no_fuel_path") == "10")
+    assert v["_level"] == DiagnosticStatus.WARN and "ff_ready is false" in v["last_problem"]

@@ -204,7 +204,7 @@ def test_new_settings_restart_every_turbine_and_keep_the_order(streams, directio
     """A live parameter change: as the node, which rebuilds its isolator keeping the order."""
     model, cfg = direction
     x = fleet_inputs(streams, 5, seed=5, channels=model.channels)
-    new = replace(cfg, window=20, commit=0.8)
+    new = replace(cfg, window=20, commit=0.8, min_samples=10)
     iso = BatchedIsolator(model, 5, cfg)
     singles = [DirectionIsolator(model, cfg) for _ in range(5)]
     T = x["sample"].shape[0]

@@ -90,3 +90,10 @@ def test_doc_prose_numbers_are_the_code_constants():
     from gt_fdi.training.isolator import GATE_DETECTOR, MIN_FALSE_ALARM_SAMPLES
     assert GATE_DETECTOR == "sequential" and "calibrated sequential detector" in text
     assert f"fewer than {MIN_FALSE_ALARM_SAMPLES} detected fault-free samples" in text
+
+
+def test_isolation_doc_states_the_near_miss_margin():
+    from gt_fdi.training.isolator import NEAR_MISS_MARGIN
+
+    text = (ROOT / "docs" / "isolation.md").read_text()
+    assert f"`NEAR_MISS_MARGIN` ({NEAR_MISS_MARGIN:g}, `gt_fdi.training.isolator`)" in text

@@ -99,3 +99,38 @@ def test_batched_scoring_equals_the_episode_isolator_run_by_run():
             want = isolate_episodes(model, R, r.detected, ready, cfg).fault
             np.testing.assert_array_equal(f, want)
         assert any(np.isin(f, (1, 2, 3, 4)).any() for f in got)
+
+
+def test_near_miss_score_is_the_highest_wrong_window_score_before_a_name():
+    """The grid's near-miss record equals a single episode recursion followed by hand: per
+    run, the highest window score of a class other than the sample's truth while no class
+    is named (and the window holds min_samples)."""
+    from gt_fdi.isolate.episode import EpisodeConfig, EpisodeState
+    from gt_fdi.isolate.online import batch_inputs
+    from gt_fdi.training.isolator import _published, gate_scheme, load_suite, prepare
+
+    model, _ = load_direction_model(project_root() / "models" / "isolator.json")
+    sc = [s for s in load_suite(SUITES / "validation")
+          if s.name.endswith(("f1_random_08", "f3_steps_01", "ff_table_04"))]
+    runs = prepare(gate_scheme(project_root() / "models"), sc)
+    cfg = EpisodeConfig(window=50, commit=0.9, min_samples=10)
+    _, top = _published(model, runs, cfg)
+    faults = np.asarray(model.faults)
+    for r, t in zip(runs, top, strict=True):
+        R, ready = r.isolator_input(model.channels)
+        _, det, valid, count = batch_inputs(R, r.detected, ready)
+        ev = model.evaluate(r.symptoms)
+        st, want = EpisodeState(cfg, model, cfg.warmup_samples(model.symptom_config)), 0.0
+        for k in range(len(det)):
+            if not valid[k]:
+                st.clear()
+                continue
+            if not det[k] and not st.active:
+                continue
+            st.step(bool(det[k]), int(count[k]), ev.posterior[k], bool(ev.accepted[k]),
+                    ev.projection[k])
+            if st.named is None and len(st.evidence) >= cfg.commit_after:
+                score = st._sum / len(st.evidence)
+                want = max(want, float(score[faults != r.truth[k]].max()))
+        assert t == pytest.approx(want, abs=1e-12), r.run.name
+    assert top.max() > 0  # some wrong class scored before a name

@@ -239,8 +239,22 @@ def published(model: DirectionModel, runs: Sequence[PreparedRun], config: Episod
     fleet's batched episode recursion (equal, sample by sample, to
     :func:`gt_fdi.isolate.episode.isolate_episodes` on each run). ``evidence``: the model's
     evidence per run, if already computed."""
+    return _published(model, runs, config, evidence)[0]
+
+
+#: a run is a near miss when, before any class is named, a wrong class's window score comes
+#: within this margin of the commit level (with the window holding ``min_samples``): the
+#: setting named the right class there, but a little more noise would have named a wrong one
+NEAR_MISS_MARGIN = 0.2
+
+
+def _published(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
+               evidence: Sequence[Evidence] | None = None
+               ) -> tuple[list[np.ndarray], np.ndarray]:
+    """:func:`published`, and per run the highest window score a wrong class (any class but
+    the sample's truth) reached while no class was named yet (0 if none)."""
     if not runs:
-        return []
+        return [], np.zeros(0)
     scfg = model.symptom_config or SymptomConfig()
     n, T = len(runs), max(len(r.residual) for r in runs)
     C = len(model.faults)
@@ -249,7 +263,9 @@ def published(model: DirectionModel, runs: Sequence[PreparedRun], config: Episod
     count = np.zeros((n, T), np.int64)
     post, proj = np.zeros((n, T, C)), np.zeros((n, T, C))
     acc = np.zeros((n, T), bool)
+    wrong = np.ones((n, T, C), bool)  # class c is not the truth of run i at sample k
     for i, r in enumerate(runs):
+        wrong[i, :len(r.truth)] = r.truth[:, None] != np.asarray(model.faults)[None, :]
         R, ready = r.isolator_input(model.channels)
         _, d, v, c = batch_inputs(R, r.detected, ready)
         ev = model.evaluate(r.symptoms) if evidence is None else evidence[i]
@@ -258,6 +274,7 @@ def published(model: DirectionModel, runs: Sequence[PreparedRun], config: Episod
         post[i, :N], proj[i, :N] = ev.posterior, ev.projection
     st = EpisodeArrays(config, model, config.warmup_samples(scfg), n)
     out = np.full((n, T), NONE, np.int64)
+    top = np.zeros(n)
     for k in range(T):
         st.clear(np.flatnonzero(~valid[:, k] & st.active))
         a = np.flatnonzero(valid[:, k])
@@ -266,7 +283,11 @@ def published(model: DirectionModel, runs: Sequence[PreparedRun], config: Episod
         d, nv = det[a, k], count[a, k]
         rows = st.evidence_rows(d, nv)
         out[a, k] = st.step(a, d, nv, post[a, k], acc[a, k], proj[a[rows], k])[0]
-    return [out[i, :len(r.residual)] for i, r in enumerate(runs)]
+        p = a[(st.named[a] < 0) & (st.count[a] >= config.commit_after)]
+        if p.size:
+            sc = np.where(wrong[p, k], st.sum[p] / st.count[p][:, None], 0.0).max(axis=1)
+            top[p] = np.maximum(top[p], sc)
+    return [out[i, :len(r.residual)] for i, r in enumerate(runs)], top
 
 
 def score_runs(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
@@ -276,7 +297,8 @@ def score_runs(model: DirectionModel, runs: Sequence[PreparedRun], config: Episo
     per_run = []
     fa_named = fa_samples = 0
     acc: dict[str, dict[int, list[int]]] = {}
-    for r, fault in zip(runs, published(model, runs, config, evidence), strict=True):
+    faults, top = _published(model, runs, config, evidence)
+    for r, fault, t in zip(runs, faults, top, strict=True):
         f = r.code
         detected = r.detected & r.ready
         pre = r.truth == NONE
@@ -293,7 +315,8 @@ def score_runs(model: DirectionModel, runs: Sequence[PreparedRun], config: Episo
                         "final": int(named[-1]) if named.size else UNKNOWN,
                         "named_right": int((post & (fault == f)).sum()),
                         "named_wrong": int((post & (fault != f) & (fault != UNKNOWN)).sum()),
-                        "present_detected": int(post.sum())})
+                        "present_detected": int(post.sum()),
+                        "wrong_score": round(float(t), 4)})
     faulty = [p for p in per_run if p["fault"] != NONE and p["detected"]]
     suite_acc = {s: float(np.mean([v[0] / v[1] for v in a.values()])) for s, a in acc.items()}
     return {"runs": per_run,
@@ -303,6 +326,9 @@ def score_runs(model: DirectionModel, runs: Sequence[PreparedRun], config: Episo
             "named_wrong": sum(p["named_wrong"] for p in faulty),
             "named_right": sum(p["named_right"] for p in faulty),
             "false_alarm_samples": fa_samples, "false_alarm_named": fa_named,
+            "near_misses": sum(p["final"] == UNKNOWN or p["final"] == p["fault"]
+                               for p in per_run
+                               if p["wrong_score"] >= config.commit - NEAR_MISS_MARGIN),
             "suite_accuracy": suite_acc,
             "worst_suite_accuracy": min(suite_acc.values()) if suite_acc else 0.0}
 
@@ -326,8 +352,10 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
     """Share of the class MLP, minimum evidence and episode settings from the grid, on
     validation runs only: the fewest wrong final classes (an unknown fault ending on f1-f4
     is wrong) plus false-alarm samples named (the detector's and the band rule's chance
-    alarms ``stand_in``), then the most runs ending right, then the highest accuracy of the
-    worse validation suite (the mean of its per-class accuracies), so that the choice holds
+    alarms ``stand_in``), then the most runs ending right, then the fewest near misses (runs
+    where a wrong class came within :data:`NEAR_MISS_MARGIN` of the commit level before a
+    name), then the highest accuracy of the worse validation suite (the mean of its
+    per-class accuracies), so that the choice holds
     on each suite, not on their sum. ``free_norm``: evidence lengths of fault-free alarm
     samples; ``class_weights``: shares of the MLP tried (0 = the signature directions
     alone; a weight above 0 needs ``model.class_model``). Sets the chosen ``min_norm`` and
@@ -355,12 +383,14 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
                                          "final_right", "final_wrong", "detected_runs",
                                          "named_wrong", "named_right", "false_alarm_named",
                                          "suite_accuracy", "worst_suite_accuracy")},
+                                     "near_misses": s["near_misses"] + fa["near_misses"],
                                      "stand_in_alarm_named": fa["false_alarm_named"],
                                      "stand_in_alarm_samples": fa["false_alarm_samples"]})
 
     def rank(r: dict[str, Any]) -> tuple:
         return (r["final_wrong"] + r["false_alarm_named"] + r["stand_in_alarm_named"],
-                r["detected_runs"] - r["final_right"], -r["worst_suite_accuracy"])
+                r["detected_runs"] - r["final_right"], r["near_misses"],
+                -r["worst_suite_accuracy"])
 
     best = min(rows, key=rank)
     model.min_norm, model.class_weight = best["min_norm"], best["class_weight"]
@@ -373,7 +403,8 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
             "best_per_class_weight": {a: {k: r[k] for k in (
                 "min_norm_quantile", "window", "commit", "min_samples", "final_right",
                 "final_wrong", "detected_runs", "false_alarm_named", "stand_in_alarm_named",
-                "suite_accuracy", "worst_suite_accuracy")} for a, r in per_weight.items()}}
+                "near_misses", "suite_accuracy", "worst_suite_accuracy")}
+                for a, r in per_weight.items()}}
 
 
 def _reason(best: dict[str, dict[str, Any]], chosen: float) -> str:

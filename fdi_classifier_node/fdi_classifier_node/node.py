@@ -3,8 +3,8 @@
 A thin adapter over two isolators of the core, chosen by the live parameter ``isolator``:
 
 * ``default``: as chosen on validation -- the nearest signature direction's class
-  probabilities, mixed with the coded MLP's at the share chosen (0 in the shipped file: the
-  directions alone), the direction model's reject option and one decision per fault episode
+  probabilities, mixed with the coded MLP's at the share chosen (0: the directions alone),
+  the direction model's reject option and one decision per fault episode
   (:class:`gt_fdi.isolate.episode.DirectionIsolator`, ``models/isolator.json``;
   ``direction``: the signature directions alone): UNKNOWN
   until the evidence names a class, then that class until the episode ends; a calibrated

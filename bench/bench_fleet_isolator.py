@@ -28,6 +28,7 @@ import numpy as np
 
 from gt_fdi.fleet.isolator import BatchedIsolator
 from gt_fdi.fleet.isolator_model import load_isolator_model
+from gt_fdi.isolate.direction import isolator_input
 from gt_fdi.plant import simulate
 from gt_fdi.scenario import FaultSpec, builtin_dir, load_scenario
 from gt_fdi.scheme import load_scheme, residuals_for_run
@@ -46,10 +47,15 @@ def _streams(length: int) -> tuple[dict, dict]:
     return free, fault
 
 
-def fleet_inputs(n: int, samples: int, in_episode: float, seed: int = 0) -> dict:
-    """``(T, n, ...)`` arrays of sample, residual, detected, ready for the bench fleet."""
+def fleet_inputs(n: int, samples: int, in_episode: float, seed: int = 0,
+                 channels: int = 4) -> dict:
+    """``(T, n, ...)`` arrays of sample, residual (of an isolator of ``channels`` residual
+    channels, :func:`isolator_input`), detected, ready for the bench fleet."""
     T = WARMUP + samples
     free, fault = _streams(T + 200)
+    for d in (free, fault):
+        d["residual"], d["ready"] = isolator_input(channels, d["residual"], d["ready"],
+                                                   d.get("fuel_residual"))
     first = int(np.argmax(fault["detected"]))
     if not fault["detected"].any() or first + T > len(fault["detected"]):
         raise RuntimeError("the faulty bench run is not detected early enough")
@@ -113,7 +119,8 @@ def isolator_cost(kind: str = "default", n: int = 1000, samples: int = 50,
     isolators (``loop=False``: batched only) and their ratio; plus the share of
     turbine-samples that took the per-turbine step and the memory per turbine."""
     model = load_isolator_model(None, kind)
-    x = fleet_inputs(n, samples, in_episode)
+    x = fleet_inputs(n, samples, in_episode,
+                     channels=4 if model.direction is None else model.direction.channels)
     per = float(n * samples)
     tb, tl, share = [], [], []
     for _ in range(rounds):

@@ -69,6 +69,10 @@ MIN_SAMPLES = (5, 20, 40, None)
 #: the time course differs, which the symptom direction does not see
 SAME_SIGNATURE = {"toc_bias": "same sensor and sign as f2 (thermocouple drift)"}
 COMMITS = (0.8, 0.9, 0.95)
+#: a run is a near miss when, before any class is named, a wrong class's window score comes
+#: within this margin of the commit level (with the window holding ``min_samples``): the
+#: setting named the right class there, but a little more noise would have named a wrong one
+NEAR_MISS_MARGIN = 0.2
 #: shares of the class MLP in the class probabilities tried with the episode settings: the
 #: signature directions alone (0), the hybrid's mean of both (0.5), the MLP alone (1)
 CLASS_WEIGHTS = (0.0, 0.5, 1.0)
@@ -242,12 +246,6 @@ def published(model: DirectionModel, runs: Sequence[PreparedRun], config: Episod
     return _published(model, runs, config, evidence)[0]
 
 
-#: a run is a near miss when, before any class is named, a wrong class's window score comes
-#: within this margin of the commit level (with the window holding ``min_samples``): the
-#: setting named the right class there, but a little more noise would have named a wrong one
-NEAR_MISS_MARGIN = 0.2
-
-
 def _published(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
                evidence: Sequence[Evidence] | None = None
                ) -> tuple[list[np.ndarray], np.ndarray]:
@@ -355,11 +353,10 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
     alarms ``stand_in``), then the most runs ending right, then the fewest near misses (runs
     where a wrong class came within :data:`NEAR_MISS_MARGIN` of the commit level before a
     name), then the highest accuracy of the worse validation suite (the mean of its
-    per-class accuracies), so that the choice holds
-    on each suite, not on their sum. ``free_norm``: evidence lengths of fault-free alarm
-    samples; ``class_weights``: shares of the MLP tried (0 = the signature directions
-    alone; a weight above 0 needs ``model.class_model``). Sets the chosen ``min_norm`` and
-    ``class_weight`` on ``model``."""
+    per-class accuracies), so that the choice holds on each suite, not on their sum.
+    ``free_norm``: evidence lengths of fault-free alarm samples; ``class_weights``: shares
+    of the MLP tried (0 = the signature directions alone; a weight above 0 needs
+    ``model.class_model``). Sets the chosen ``min_norm`` and ``class_weight`` on ``model``."""
     rows = []
     for a in class_weights:
         model.class_weight = float(a)

@@ -183,8 +183,8 @@ class FdiClassifierNode(ManagedFdiNode):
         rep = self.ingest.report(now_ns())
         values = {**c, "gaps": o.gaps, "duplicates": o.duplicates, "late": o.late,
                   "restarts": o.restarts, **rep.values}
-        level = WARN if (c["invalid"] or c["mode_mismatch"] or c["no_fuel_path"]
-                        or rep.problem) else OK
+        bad = c["invalid"] or c["mode_mismatch"] or c["no_fuel_path"] or rep.problem
+        level = WARN if bad else OK
         return level, rep.problem or f"last decision {self.last}", values
 
 

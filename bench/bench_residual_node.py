@@ -87,7 +87,7 @@ def one_pass(kind: str, node: str, msgs: list, ns: str) -> tuple[float, float]:
 
 
 def residual_messages(run, n: int) -> list[Residuals]:
-    r = residuals_for_run(load_scheme(), run.measurements[:n])
+    r = residuals_for_run(load_scheme(), run.measurements[:n], fuel=True)
     ff = r["fuel_residual"]  # the default isolator's fifth channel
     return [Residuals(sample=k, residual=[float(x) for x in r["residual"][k]],
                       fault_detected=bool(r["detected"][k]), ready=bool(r["ready"][k]),

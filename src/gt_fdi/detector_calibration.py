@@ -90,6 +90,12 @@ def detector_inputs(source: str, R: np.ndarray, ready: np.ndarray, measurements:
     return np.column_stack([R, f["residual"]]), ready & f["ready"]
 
 
+def fuel_channel(detector_input: np.ndarray) -> np.ndarray:
+    """The ``ff`` channel of a detector input built by :func:`detector_inputs` with a
+    fuel-path model (its last column)."""
+    return detector_input[:, -1]
+
+
 def source_residuals(scheme: Any, scenario: Any, fuel: Any = None,
                      parity: Any = None) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """``{source: (R, ready)}`` of one simulated scenario (the detector's inputs)."""

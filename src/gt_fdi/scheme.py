@@ -369,8 +369,8 @@ def _streaming(scheme: ResidualScheme, m: np.ndarray,
 
 
 def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
-                      samples: np.ndarray | None = None,
-                      streaming: bool = False) -> dict[str, np.ndarray]:
+                      samples: np.ndarray | None = None, streaming: bool = False,
+                      fuel: bool = False) -> dict[str, np.ndarray]:
     """Residuals r = y - yhat, alarms and detection of one whole run, offline.
 
     Args:
@@ -380,12 +380,14 @@ def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
         samples: sample indices (default ``0..N-1``); a jump resets the delay lines, and a
             duplicate or late sample is ignored (its row not ready), as in the node.
         streaming: force the sample-by-sample path (the node's computation).
+        fuel: report the fuel-path residual with the paper's rule too (the sequential
+            detector and the sample-by-sample path compute it anyway and always report it).
 
     Returns:
         ``{"residual": (N, 4), "alarm": (N, 4) bool, "detected": (N,) bool,
-        "ready": (N,) bool, "statistic": (N,)}`` and, with a fuel-path model,
-        ``"fuel_residual": (N,)``; residuals and statistic NaN where not ready; ``detected``
-        is the scheme's decision (paper's rule or sequential detector).
+        "ready": (N,) bool, "statistic": (N,)}`` and, with a fuel-path model (see
+        ``fuel``), ``"fuel_residual": (N,)``; residuals and statistic NaN where not ready;
+        ``detected`` is the scheme's decision (paper's rule or sequential detector).
         Equal to pushing every sample through ``scheme.generator()``; consecutive, plausible
         runs use a vectorised path (whole-run one-step prediction, or the free-run recursion
         per predictor).
@@ -409,11 +411,11 @@ def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
     alarm = scheme.band.alarms(R)
     extra = {}
     if scheme.sequential is not None:
-        from gt_fdi.detector_calibration import detector_inputs
+        from gt_fdi.detector_calibration import detector_inputs, fuel_channel
 
         Rd, rd = detector_inputs("mlp", R, ready, m, None, scheme.fuel, scheme.parity)
         if scheme.fuel is not None:
-            extra["fuel_residual"] = Rd[:, -1]  # the ff channel comes last
+            extra["fuel_residual"] = fuel_channel(Rd)
         out = scheme.sequential.run(Rd, rd, scheme.budget, scheme.family)
         detected, stat = out["detected"], out["statistic"]
     else:
@@ -421,7 +423,7 @@ def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
         b = scheme.band
         with np.errstate(invalid="ignore"):
             stat = np.max(np.abs(R - b.mu) / b.sigma, axis=1)
-        if scheme.fuel is not None:
+        if fuel and scheme.fuel is not None:
             extra["fuel_residual"] = scheme.fuel.residuals(m[:, 0], m[:, 1])["residual"]
     return {"residual": R, "alarm": alarm, "detected": detected, "ready": ready,
             "statistic": stat, **extra}

@@ -97,7 +97,7 @@ def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
     from gt_fdi.scheme import load_scheme, residuals_for_run
 
     sc = load_scenario(builtin_dir() / "f2_nominal.toml")
-    res = residuals_for_run(load_scheme(), simulate(sc).measurements[:900])
+    res = residuals_for_run(load_scheme(), simulate(sc).measurements[:900], fuel=True)
     model, meta = load_direction_model(models_dir() / "isolator.json")
     assert model.channels == 5  # the shipped isolator takes the fuel-path residual too
     ep = EpisodeConfig(**meta["extra"]["episode"]["chosen"])

@@ -47,6 +47,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 from scipy.special import logsumexp
 
+from gt_fdi import OUTPUTS
 from gt_fdi.isolate.classifier import FaultClassifier
 from gt_fdi.isolate.hybrid import code_posterior, mlp_from_dict, mlp_logits, mlp_to_dict
 from gt_fdi.isolate.symptoms import SymptomConfig
@@ -62,7 +63,7 @@ FORMAT_VERSION = 1
 EPS = 1e-9
 #: residual channels of the bank (qoc, toc, pocc, pccb); a model of one more channel also
 #: takes the fuel-path residual of ``ff`` (:mod:`gt_fdi.fuel_path`) as its last channel
-BANK_CHANNELS = 4
+BANK_CHANNELS = len(OUTPUTS)
 
 
 def isolator_input(channels: int, residual: np.ndarray, ready: np.ndarray | bool,

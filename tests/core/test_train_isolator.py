@@ -81,10 +81,11 @@ def test_training_refuses_a_test_role_run(small, tmp_path):
 
 
 def test_batched_scoring_equals_the_episode_isolator_run_by_run():
-    """The grid search scores settings with all runs stepped together; every run's published
-    classes equal isolate_episodes on that run alone."""
+    """The grid search scores settings with all runs stepped together, one recursion per
+    window; every run's published classes equal isolate_episodes on that run alone."""
     from gt_fdi.isolate.episode import EpisodeConfig, isolate_episodes
-    from gt_fdi.training.isolator import gate_scheme, load_suite, prepare, published
+    from gt_fdi.training.episode_grid import decide
+    from gt_fdi.training.isolator import _record, gate_scheme, load_suite, prepare, published
 
     model, _ = load_direction_model(project_root() / "models" / "isolator.json")
     sc = [s for s in load_suite(SUITES / "validation2")
@@ -99,6 +100,19 @@ def test_batched_scoring_equals_the_episode_isolator_run_by_run():
             want = isolate_episodes(model, R, r.detected, ready, cfg).fault
             np.testing.assert_array_equal(f, want)
         assert any(np.isin(f, (1, 2, 3, 4)).any() for f in got)
+    # the grid records one recursion per window and decides every min_samples and commit
+    # from it: each setting equals its own recursion, and the settings do differ
+    rec = _record(model, runs, EpisodeConfig(window=50))
+    seen = set()
+    for m, c in ((5, 0.8), (20, 0.9), (None, 0.95)):
+        cfg = EpisodeConfig(window=50, commit=c, min_samples=m)
+        got, _ = decide(rec, cfg, model.faults)
+        for r, f in zip(runs, got, strict=True):
+            R, ready = r.isolator_input(model.channels)
+            np.testing.assert_array_equal(
+                f, isolate_episodes(model, R, r.detected, ready, cfg).fault)
+        seen.add(tuple(int(np.argmax(np.isin(f, (1, 2, 3, 4)))) for f in got))
+    assert len(seen) > 1  # the settings name at different samples
 
 
 def test_near_miss_score_is_the_highest_wrong_window_score_before_a_name():

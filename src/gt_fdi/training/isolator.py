@@ -28,7 +28,6 @@ import numpy as np
 
 from gt_fdi import FAULT_LABELS, NONE, UNKNOWN
 from gt_fdi.dataset import RunData, _simulate, check_not_test
-from gt_fdi.fleet.episodes import EpisodeArrays
 from gt_fdi.isolate.direction import (
     BANK_CHANNELS,
     DirectionModel,
@@ -49,6 +48,7 @@ from gt_fdi.isolate.symptoms import SymptomConfig, compute_symptoms
 from gt_fdi.paths import project_root
 from gt_fdi.scenario import Scenario, load_scenario
 from gt_fdi.scheme import ResidualScheme, load_scheme, residuals_for_run
+from gt_fdi.training.episode_grid import Recorded, decide, record
 
 FAULTS = (1, 2, 3, 4)
 ISOLATOR_FILE = "isolator.json"
@@ -251,15 +251,20 @@ def _published(model: DirectionModel, runs: Sequence[PreparedRun], config: Episo
                ) -> tuple[list[np.ndarray], np.ndarray]:
     """:func:`published`, and per run the highest window score a wrong class (any class but
     the sample's truth) reached while no class was named yet (0 if none)."""
-    if not runs:
-        return [], np.zeros(0)
+    return decide(_record(model, runs, config, evidence), config, model.faults)
+
+
+def _record(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
+            evidence: Sequence[Evidence] | None = None) -> Recorded:
+    """The episode recursion of ``config``'s window over ``runs``, recorded for
+    :func:`gt_fdi.training.episode_grid.decide` (every ``min_samples`` and ``commit``)."""
     scfg = model.symptom_config or SymptomConfig()
-    n, T = len(runs), max(len(r.residual) for r in runs)
+    n, T = len(runs), max((len(r.residual) for r in runs), default=0)
     C = len(model.faults)
     valid = np.zeros((n, T), bool)
     det = np.zeros((n, T), bool)
     count = np.zeros((n, T), np.int64)
-    post, proj = np.zeros((n, T, C)), np.zeros((n, T, C))
+    post = np.zeros((n, T, C))
     acc = np.zeros((n, T), bool)
     wrong = np.ones((n, T, C), bool)  # class c is not the truth of run i at sample k
     for i, r in enumerate(runs):
@@ -269,33 +274,24 @@ def _published(model: DirectionModel, runs: Sequence[PreparedRun], config: Episo
         ev = model.evaluate(r.symptoms) if evidence is None else evidence[i]
         N = len(d)
         valid[i, :N], det[i, :N], count[i, :N], acc[i, :N] = v, d, c, ev.accepted
-        post[i, :N], proj[i, :N] = ev.posterior, ev.projection
-    st = EpisodeArrays(config, model, config.warmup_samples(scfg), n)
-    out = np.full((n, T), NONE, np.int64)
-    top = np.zeros(n)
-    for k in range(T):
-        st.clear(np.flatnonzero(~valid[:, k] & st.active))
-        a = np.flatnonzero(valid[:, k])
-        if not a.size:
-            continue
-        d, nv = det[a, k], count[a, k]
-        rows = st.evidence_rows(d, nv)
-        out[a, k] = st.step(a, d, nv, post[a, k], acc[a, k], proj[a[rows], k])[0]
-        p = a[(st.named[a] < 0) & (st.count[a] >= config.commit_after)]
-        if p.size:
-            sc = np.where(wrong[p, k], st.sum[p] / st.count[p][:, None], 0.0).max(axis=1)
-            top[p] = np.maximum(top[p], sc)
-    return [out[i, :len(r.residual)] for i, r in enumerate(runs)], top
+        post[i, :N] = ev.posterior
+    return record(model, config, config.warmup_samples(scfg), valid, det, count, post, acc,
+                  wrong, [len(r.residual) for r in runs])
 
 
 def score_runs(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
                evidence: Sequence[Evidence] | None = None) -> dict[str, Any]:
     """Episode decisions on prepared runs: per-run final class, confident false alarms,
     accuracy per validation suite and class (UNKNOWN counts as not right)."""
+    return _score(runs, *_published(model, runs, config, evidence), config)
+
+
+def _score(runs: Sequence[PreparedRun], faults: list[np.ndarray], top: np.ndarray,
+           config: EpisodeConfig) -> dict[str, Any]:
+    """:func:`score_runs` on the published classes and near-miss record of ``runs``."""
     per_run = []
     fa_named = fa_samples = 0
     acc: dict[str, dict[int, list[int]]] = {}
-    faults, top = _published(model, runs, config, evidence)
     for r, fault, t in zip(runs, faults, top, strict=True):
         f = r.code
         detected = r.detected & r.ready
@@ -366,13 +362,16 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
             model.min_norm = float(np.quantile(free_norm, q)) if q > 0 else 0.0
             ev, ef = _floored(model, ev_val), _floored(model, ev_fa)
             for w in WINDOWS:
+                # one recursion per window; every min_samples and commit decided from it
+                rec_v = _record(model, validation, EpisodeConfig(window=w), ev)
+                rec_f = _record(model, stand_in, EpisodeConfig(window=w), ef)
                 for m in MIN_SAMPLES:
                     if m is not None and m >= w:
                         continue
                     for c in COMMITS:
                         cfg = EpisodeConfig(window=w, commit=c, min_samples=m)
-                        s = score_runs(model, validation, cfg, ev)
-                        fa = score_runs(model, stand_in, cfg, ef)
+                        s = _score(validation, *decide(rec_v, cfg, model.faults), cfg)
+                        fa = _score(stand_in, *decide(rec_f, cfg, model.faults), cfg)
                         rows.append({"class_weight": float(a), "min_norm_quantile": q,
                                      "min_norm": model.min_norm, "window": w,
                                      "min_samples": m, "commit": c,

@@ -25,20 +25,22 @@ from pathlib import Path
 from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.paths import models_dir, project_root
-from gt_fdi.training.episode_grid import decide
-from gt_fdi.training.isolator import (
+from gt_fdi.training.episode_grid import (
     COMMITS,
-    ISOLATOR_FILE,
     MIN_SAMPLES,
+    WINDOWS,
+    decide,
+    record_runs,
+    score_published,
+    score_runs,
+)
+from gt_fdi.training.isolator import (
+    ISOLATOR_FILE,
     SAME_SIGNATURE,
     VALIDATION_DIRS,
-    WINDOWS,
-    _record,
-    _score,
     gate_scheme,
     load_suite,
     prepare,
-    score_runs,
     stand_in_alarms,
 )
 
@@ -58,11 +60,11 @@ def per_setting(model, val, stand_in, ev, ef) -> list[tuple[dict, dict]]:
 def per_window(model, val, stand_in, ev, ef) -> list[tuple[dict, dict]]:
     out = []
     for w in WINDOWS:
-        rv = _record(model, val, EpisodeConfig(window=w), ev)
-        rf = _record(model, stand_in, EpisodeConfig(window=w), ef)
+        rv = record_runs(model, val, EpisodeConfig(window=w), ev)
+        rf = record_runs(model, stand_in, EpisodeConfig(window=w), ef)
         for cfg in (c for c in settings() if c.window == w):
-            out.append((_score(val, *decide(rv, cfg, model.faults), cfg),
-                        _score(stand_in, *decide(rf, cfg, model.faults), cfg)))
+            out.append((score_published(val, *decide(rv, cfg, model.faults), cfg),
+                        score_published(stand_in, *decide(rf, cfg, model.faults), cfg)))
     return out
 
 

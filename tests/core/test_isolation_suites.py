@@ -93,7 +93,7 @@ def test_doc_prose_numbers_are_the_code_constants():
 
 
 def test_isolation_doc_states_the_near_miss_margin():
-    from gt_fdi.training.isolator import NEAR_MISS_MARGIN
+    from gt_fdi.training.episode_grid import NEAR_MISS_MARGIN
 
     text = (ROOT / "docs" / "isolation.md").read_text()
-    assert f"`NEAR_MISS_MARGIN` ({NEAR_MISS_MARGIN:g}, `gt_fdi.training.isolator`)" in text
+    assert f"`NEAR_MISS_MARGIN` ({NEAR_MISS_MARGIN:g}, `gt_fdi.training.episode_grid`)" in text

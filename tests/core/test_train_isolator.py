@@ -11,7 +11,8 @@ import pytest
 from gt_fdi.dataset import TestScenarioError
 from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.paths import project_root
-from gt_fdi.training.isolator import CLASS_WEIGHTS, MIN_NORM_QUANTILES, train_isolator
+from gt_fdi.training.episode_grid import CLASS_WEIGHTS, MIN_NORM_QUANTILES
+from gt_fdi.training.isolator import train_isolator
 
 SUITES = project_root() / "scenarios" / "isolation"
 
@@ -84,8 +85,8 @@ def test_batched_scoring_equals_the_episode_isolator_run_by_run():
     """The grid search scores settings with all runs stepped together, one recursion per
     window; every run's published classes equal isolate_episodes on that run alone."""
     from gt_fdi.isolate.episode import EpisodeConfig, isolate_episodes
-    from gt_fdi.training.episode_grid import decide
-    from gt_fdi.training.isolator import _record, gate_scheme, load_suite, prepare, published
+    from gt_fdi.training.episode_grid import decide, published, record_runs
+    from gt_fdi.training.isolator import gate_scheme, load_suite, prepare
 
     model, _ = load_direction_model(project_root() / "models" / "isolator.json")
     sc = [s for s in load_suite(SUITES / "validation2")
@@ -102,7 +103,7 @@ def test_batched_scoring_equals_the_episode_isolator_run_by_run():
         assert any(np.isin(f, (1, 2, 3, 4)).any() for f in got)
     # the grid records one recursion per window and decides every min_samples and commit
     # from it: each setting equals its own recursion, and the settings do differ
-    rec = _record(model, runs, EpisodeConfig(window=50))
+    rec = record_runs(model, runs, EpisodeConfig(window=50))
     seen = set()
     for m, c in ((5, 0.8), (20, 0.9), (None, 0.95)):
         cfg = EpisodeConfig(window=50, commit=c, min_samples=m)
@@ -113,6 +114,8 @@ def test_batched_scoring_equals_the_episode_isolator_run_by_run():
                 f, isolate_episodes(model, R, r.detected, ready, cfg).fault)
         seen.add(tuple(int(np.argmax(np.isin(f, (1, 2, 3, 4)))) for f in got))
     assert len(seen) > 1  # the settings name at different samples
+    with pytest.raises(ValueError, match="record is of window 50"):
+        decide(rec, EpisodeConfig(window=100), model.faults)
 
 
 def test_near_miss_score_is_the_highest_wrong_window_score_before_a_name():
@@ -121,14 +124,15 @@ def test_near_miss_score_is_the_highest_wrong_window_score_before_a_name():
     is named (and the window holds min_samples)."""
     from gt_fdi.isolate.episode import EpisodeConfig, EpisodeState
     from gt_fdi.isolate.online import batch_inputs
-    from gt_fdi.training.isolator import _published, gate_scheme, load_suite, prepare
+    from gt_fdi.training.episode_grid import published_and_top
+    from gt_fdi.training.isolator import gate_scheme, load_suite, prepare
 
     model, _ = load_direction_model(project_root() / "models" / "isolator.json")
     sc = [s for s in load_suite(SUITES / "validation")
           if s.name.endswith(("f1_random_08", "f3_steps_01", "ff_table_04"))]
     runs = prepare(gate_scheme(project_root() / "models"), sc)
     cfg = EpisodeConfig(window=50, commit=0.9, min_samples=10)
-    _, top = _published(model, runs, cfg)
+    _, top = published_and_top(model, runs, cfg)
     faults = np.asarray(model.faults)
     for r, t in zip(runs, top, strict=True):
         R, ready = r.isolator_input(model.channels)

@@ -1,8 +1,14 @@
-"""Many episode settings scored on the same runs for the cost of one recursion per window.
+"""Choosing the episode settings of the default isolator on validation runs (the grid).
 
-The window sums of the episode recursion depend on the window, the release and the warm-up,
-never on ``min_samples`` or ``commit``: naming a class changes what is published, not the
-evidence that enters the window. So :func:`record` steps the fleet's batched recursion
+:func:`choose_episode` scores every share of the class MLP, evidence floor, window,
+``min_samples`` and commit level (:data:`CLASS_WEIGHTS`, :data:`MIN_NORM_QUANTILES`,
+:data:`WINDOWS`, :data:`MIN_SAMPLES`, :data:`COMMITS`) on the validation runs and ranks them
+(docs/isolation.md, "What training chose"); :func:`score_runs` is the score of one setting.
+
+The grid costs one recursion per window, not per setting. The window sums of the episode
+recursion depend on the window, the release and the warm-up, never on ``min_samples`` or
+``commit``: naming a class changes what is published, not the evidence that enters the window.
+So :func:`record_runs` steps the fleet's batched recursion
 (:class:`gt_fdi.fleet.episodes.EpisodeArrays`) once for a window and keeps, per run and
 sample, the window's state after the step; :func:`decide` then derives, for any
 ``min_samples`` and ``commit``, the published class of every sample and each run's highest
@@ -12,16 +18,47 @@ stepping the recursion with that setting (``tests/core/test_train_isolator.py``)
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from gt_fdi import NONE, UNKNOWN
 from gt_fdi.fleet.episodes import EpisodeArrays
-from gt_fdi.isolate.direction import DirectionModel
+from gt_fdi.isolate.direction import DirectionModel, Evidence
 from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.isolate.online import batch_inputs
+from gt_fdi.isolate.symptoms import SymptomConfig
 
-__all__ = ["Recorded", "record", "decide"]
+if TYPE_CHECKING:
+    from gt_fdi.training.isolator import PreparedRun
+
+__all__ = ["CLASS_WEIGHTS", "COMMITS", "MIN_NORM_QUANTILES", "MIN_SAMPLES", "NEAR_MISS_MARGIN",
+           "WINDOWS", "Recorded", "choose_episode", "decide", "published", "published_and_top",
+           "record_runs", "score_published", "score_runs", "share_reason"]
+
+#: the isolator's classes, f1-f4
+KNOWN = (1, 2, 3, 4)
+#: candidate minimum evidence: quantiles of |v| on validation fault-free alarm samples; 0 is
+#: no floor (the noise widening alone keeps weak evidence flat): the sequential detector
+#: detects a fuel actuator friction while its symptom is still well under the band rule's
+#: chance alarms, so a floor set from those alarms rejects the first hundreds of f4 samples
+MIN_NORM_QUANTILES = (0.0, 0.5, 0.9)
+#: evidence windows, in detected samples
+WINDOWS = (25, 50, 100)
+#: fewest detected samples before naming (None = the full window): a short wait names the
+#: class sooner, and the noise-widened posterior keeps weak early evidence from committing
+MIN_SAMPLES = (5, 20, 40, None)
+#: commit levels: the window score a class needs to be named
+COMMITS = (0.8, 0.9, 0.95)
+#: a run is a near miss when, before any class is named, a wrong class's window score comes
+#: within this margin of the commit level (with the window holding ``min_samples``): the
+#: setting named the right class there, but a little more noise would have named a wrong one
+NEAR_MISS_MARGIN = 0.2
+#: shares of the class MLP in the class probabilities tried with the episode settings: the
+#: signature directions alone (0), the hybrid's mean of both (0.5), the MLP alone (1)
+CLASS_WEIGHTS = (0.0, 0.5, 1.0)
 
 
 @dataclass
@@ -29,6 +66,7 @@ class Recorded:
     """The window's state after every sample of ``n`` runs padded to ``T`` samples."""
 
     lengths: list[int]  #: samples of each run
+    recursion: tuple[int, int, int]  #: the window, release and warm-up it was recorded with
     valid: np.ndarray  #: (n, T) valid samples (stepped)
     detected: np.ndarray  #: (n, T) detected valid samples
     evidence: np.ndarray  #: (n, T) samples that added evidence (detected, past the warm-up)
@@ -38,7 +76,7 @@ class Recorded:
     wrong: np.ndarray  #: (n, T, C) class c is not the truth of the sample
 
 
-def record(model: DirectionModel, config: EpisodeConfig, warmup: int, valid: np.ndarray,
+def _record_arrays(model: DirectionModel, config: EpisodeConfig, warmup: int, valid: np.ndarray,
            detected: np.ndarray, n_valid: np.ndarray, posterior: np.ndarray,
            accepted: np.ndarray, wrong: np.ndarray, lengths: list[int]) -> Recorded:
     """Step the recursion of ``config``'s window, release and warm-up over padded runs
@@ -63,8 +101,8 @@ def record(model: DirectionModel, config: EpisodeConfig, warmup: int, valid: np.
         evidence[a, k], episode[a, k], count[a, k] = rows, st.episodes[a], st.count[a]
         z = a[st.count[a] > 0]
         score[z, k] = st.sum[z] / st.count[z][:, None]
-    return Recorded(list(lengths), valid.copy(), valid & detected, evidence, episode, count,
-                    score, wrong)
+    return Recorded(list(lengths), (config.window, config.release, int(warmup)), valid.copy(),
+                    valid & detected, evidence, episode, count, score, wrong)
 
 
 def decide(rec: Recorded, config: EpisodeConfig,
@@ -72,6 +110,9 @@ def decide(rec: Recorded, config: EpisodeConfig,
     """The published class per sample of every run under ``config`` (whose window, release
     and warm-up made ``rec``), and per run the highest window score of a wrong class while
     no class was named and the window held ``min_samples`` (0 if never)."""
+    if (config.window, config.release) != rec.recursion[:2]:
+        raise ValueError(f"the record is of window {rec.recursion[0]}, release "
+                         f"{rec.recursion[1]}; config has {config.window}, {config.release}")
     n, T, C = rec.score.shape
     if not rec.score.size:  # no runs, or empty ones
         return [np.full(m, NONE, np.int64) for m in rec.lengths], np.zeros(n)
@@ -93,3 +134,174 @@ def decide(rec: Recorded, config: EpisodeConfig,
     sc = np.where(rec.wrong & pending[:, :, None], rec.score, 0.0).max(axis=2)
     top = np.maximum(sc.max(axis=1), 0.0)
     return [out[i, :m] for i, m in enumerate(rec.lengths)], top
+
+
+def published(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
+              evidence: Sequence[Evidence] | None = None) -> list[np.ndarray]:
+    """The published class per sample of every run, all runs stepped together through the
+    fleet's batched episode recursion (equal, sample by sample, to
+    :func:`gt_fdi.isolate.episode.isolate_episodes` on each run). ``evidence``: the model's
+    evidence per run, if already computed."""
+    return published_and_top(model, runs, config, evidence)[0]
+
+
+def published_and_top(model: DirectionModel, runs: Sequence[PreparedRun],
+                      config: EpisodeConfig, evidence: Sequence[Evidence] | None = None
+                      ) -> tuple[list[np.ndarray], np.ndarray]:
+    """:func:`published`, and per run the highest window score a wrong class (any class but
+    the sample's truth) reached while no class was named yet (0 if none)."""
+    return decide(record_runs(model, runs, config, evidence), config, model.faults)
+
+
+def record_runs(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
+                evidence: Sequence[Evidence] | None = None) -> Recorded:
+    """The episode recursion of ``config``'s window over prepared runs, recorded for
+    :func:`decide` (every ``min_samples`` and ``commit``)."""
+    scfg = model.symptom_config or SymptomConfig()
+    n, T = len(runs), max((len(r.residual) for r in runs), default=0)
+    C = len(model.faults)
+    valid = np.zeros((n, T), bool)
+    det = np.zeros((n, T), bool)
+    count = np.zeros((n, T), np.int64)
+    post = np.zeros((n, T, C))
+    acc = np.zeros((n, T), bool)
+    wrong = np.ones((n, T, C), bool)  # class c is not the truth of run i at sample k
+    for i, r in enumerate(runs):
+        wrong[i, :len(r.truth)] = r.truth[:, None] != np.asarray(model.faults)[None, :]
+        R, ready = r.isolator_input(model.channels)
+        _, d, v, c = batch_inputs(R, r.detected, ready)
+        ev = model.evaluate(r.symptoms) if evidence is None else evidence[i]
+        N = len(d)
+        valid[i, :N], det[i, :N], count[i, :N], acc[i, :N] = v, d, c, ev.accepted
+        post[i, :N] = ev.posterior
+    return _record_arrays(model, config, config.warmup_samples(scfg), valid, det, count, post,
+                          acc, wrong, [len(r.residual) for r in runs])
+
+
+def score_runs(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
+               evidence: Sequence[Evidence] | None = None) -> dict[str, Any]:
+    """Episode decisions on prepared runs: per-run final class, confident false alarms,
+    accuracy per validation suite and class (UNKNOWN counts as not right)."""
+    return score_published(runs, *published_and_top(model, runs, config, evidence), config)
+
+
+def score_published(runs: Sequence[PreparedRun], faults: list[np.ndarray], top: np.ndarray,
+                    config: EpisodeConfig) -> dict[str, Any]:
+    """:func:`score_runs` on the published classes and near-miss record of ``runs``."""
+    per_run = []
+    fa_named = fa_samples = 0
+    acc: dict[str, dict[int, list[int]]] = {}
+    for r, fault, t in zip(runs, faults, top, strict=True):
+        f = r.code
+        detected = r.detected & r.ready
+        pre = r.truth == NONE
+        fa = pre & detected
+        fa_samples += int(fa.sum())
+        fa_named += int((np.isin(fault, KNOWN) & fa).sum())
+        post = (r.truth != NONE) & detected
+        named = fault[np.isin(fault, KNOWN)]
+        if f in KNOWN and post.any():
+            a = acc.setdefault(r.run.scenario.suite, {}).setdefault(f, [0, 0])
+            a[0] += int((post & (fault == f)).sum())
+            a[1] += int(post.sum())
+        per_run.append({"run": r.run.name, "fault": f, "detected": bool(post.any()),
+                        "final": int(named[-1]) if named.size else UNKNOWN,
+                        "named_right": int((post & (fault == f)).sum()),
+                        "named_wrong": int((post & (fault != f) & (fault != UNKNOWN)).sum()),
+                        "present_detected": int(post.sum()),
+                        "wrong_score": round(float(t), 4)})
+    faulty = [p for p in per_run if p["fault"] != NONE and p["detected"]]
+    suite_acc = {s: float(np.mean([v[0] / v[1] for v in a.values()])) for s, a in acc.items()}
+    return {"runs": per_run,
+            "final_right": sum(p["final"] == p["fault"] for p in faulty),
+            "final_wrong": sum(p["final"] not in (p["fault"], UNKNOWN) for p in faulty),
+            "detected_runs": len(faulty),
+            "named_wrong": sum(p["named_wrong"] for p in faulty),
+            "named_right": sum(p["named_right"] for p in faulty),
+            "false_alarm_samples": fa_samples, "false_alarm_named": fa_named,
+            "near_misses": sum(p["final"] == UNKNOWN or p["final"] == p["fault"]
+                               for p in per_run
+                               if p["wrong_score"] >= config.commit - NEAR_MISS_MARGIN),
+            "suite_accuracy": suite_acc,
+            "worst_suite_accuracy": min(suite_acc.values()) if suite_acc else 0.0}
+
+
+
+def _floored(model: DirectionModel, evidence: Sequence[Evidence]) -> list[Evidence]:
+    """The same evidence with the acceptance of ``model``'s current reject levels."""
+    return [replace(e, accepted=model.accepts(e.norm, e.distance)) for e in evidence]
+
+
+def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
+                   free_norm: np.ndarray, stand_in: Sequence[PreparedRun] = (),
+                   class_weights: Sequence[float] = (0.0,)) -> dict[str, Any]:
+    """Share of the class MLP, minimum evidence and episode settings from the grid, on
+    validation runs only: the fewest wrong final classes (an unknown fault ending on f1-f4
+    is wrong) plus false-alarm samples named (the detector's and the band rule's chance
+    alarms ``stand_in``), then the most runs ending right, then the fewest near misses (runs
+    where a wrong class came within :data:`NEAR_MISS_MARGIN` of the commit level before a
+    name), then the highest accuracy of the worse validation suite (the mean of its
+    per-class accuracies), so that the choice holds on each suite, not on their sum.
+    ``free_norm``: evidence lengths of fault-free alarm samples; ``class_weights``: shares
+    of the MLP tried (0 = the signature directions alone; a weight above 0 needs
+    ``model.class_model``). Sets the chosen ``min_norm`` and ``class_weight`` on ``model``."""
+    rows = []
+    for a in class_weights:
+        model.class_weight = float(a)
+        ev_val = [model.evaluate(r.symptoms) for r in validation]
+        ev_fa = [model.evaluate(r.symptoms) for r in stand_in]
+        for q in MIN_NORM_QUANTILES:
+            model.min_norm = float(np.quantile(free_norm, q)) if q > 0 else 0.0
+            ev, ef = _floored(model, ev_val), _floored(model, ev_fa)
+            for w in WINDOWS:
+                # one recursion per window; every min_samples and commit decided from it
+                rec_v = record_runs(model, validation, EpisodeConfig(window=w), ev)
+                rec_f = record_runs(model, stand_in, EpisodeConfig(window=w), ef)
+                for m in MIN_SAMPLES:
+                    if m is not None and m >= w:
+                        continue
+                    for c in COMMITS:
+                        cfg = EpisodeConfig(window=w, commit=c, min_samples=m)
+                        s = score_published(validation, *decide(rec_v, cfg, model.faults), cfg)
+                        fa = score_published(stand_in, *decide(rec_f, cfg, model.faults), cfg)
+                        rows.append({"class_weight": float(a), "min_norm_quantile": q,
+                                     "min_norm": model.min_norm, "window": w,
+                                     "min_samples": m, "commit": c,
+                                     **{k: s[k] for k in (
+                                         "final_right", "final_wrong", "detected_runs",
+                                         "named_wrong", "named_right", "false_alarm_named",
+                                         "suite_accuracy", "worst_suite_accuracy")},
+                                     "near_misses": s["near_misses"] + fa["near_misses"],
+                                     "stand_in_alarm_named": fa["false_alarm_named"],
+                                     "stand_in_alarm_samples": fa["false_alarm_samples"]})
+
+    def rank(r: dict[str, Any]) -> tuple:
+        return (r["final_wrong"] + r["false_alarm_named"] + r["stand_in_alarm_named"],
+                r["detected_runs"] - r["final_right"], r["near_misses"],
+                -r["worst_suite_accuracy"])
+
+    best = min(rows, key=rank)
+    model.min_norm, model.class_weight = best["min_norm"], best["class_weight"]
+    per_weight = {f"{a:g}": min((r for r in rows if r["class_weight"] == a), key=rank)
+                  for a in class_weights}
+    return {"grid": rows, "chosen": {"window": best["window"], "commit": best["commit"],
+                                     "min_samples": best["min_samples"]},
+            "min_norm_quantile": best["min_norm_quantile"],
+            "class_weight": best["class_weight"],
+            "best_per_class_weight": {a: {k: r[k] for k in (
+                "min_norm_quantile", "window", "commit", "min_samples", "final_right",
+                "final_wrong", "detected_runs", "false_alarm_named", "stand_in_alarm_named",
+                "near_misses", "suite_accuracy", "worst_suite_accuracy")}
+                for a, r in per_weight.items()}}
+
+
+def share_reason(best: dict[str, dict[str, Any]], chosen: float) -> str:
+    """Why the chosen share of the MLP won, from the best grid row of each share."""
+    def say(a: str) -> str:
+        r = best[a]
+        return (f"class weight {a}: {r['final_wrong']} wrong final classes, "
+                f"{r['false_alarm_named'] + r['stand_in_alarm_named']} false-alarm samples "
+                f"named, {r['detected_runs'] - r['final_right']} detected runs not ending "
+                f"right, worse-suite accuracy {100 * r['worst_suite_accuracy']:.2f} %")
+    return (f"chosen class weight {chosen:g} by the episode rule on validation runs; best "
+            "setting per weight: " + "; ".join(say(a) for a in best))

@@ -13,8 +13,8 @@ Candidates: the nearest signature direction and the paper's 25-15-2 coded MLP tr
 same patterns (per-sample accuracy on every present-and-detected validation sample, recorded),
 and for the default the share of that MLP in the class probabilities of the episode decision
 (0, 0.5, 1; rejection, episode and size estimate stay the direction model's), chosen with the
-episode settings by :func:`choose_episode` on the validation runs. The record of the
-comparison and of every choice is kept in the model's metadata.
+episode settings on the validation runs (:mod:`gt_fdi.training.episode_grid`). The record of
+the comparison and of every choice is kept in the model's metadata.
 """
 
 from __future__ import annotations
@@ -26,12 +26,11 @@ from typing import Any
 
 import numpy as np
 
-from gt_fdi import FAULT_LABELS, NONE, UNKNOWN
+from gt_fdi import FAULT_LABELS, NONE
 from gt_fdi.dataset import RunData, _simulate, check_not_test
 from gt_fdi.isolate.direction import (
     BANK_CHANNELS,
     DirectionModel,
-    Evidence,
     fit_direction_model,
     fit_size_gains,
     fit_temperature,
@@ -42,40 +41,27 @@ from gt_fdi.isolate.direction import (
 )
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.isolate.hybrid import fit_code_temperature
-from gt_fdi.isolate.online import batch_inputs
 from gt_fdi.isolate.patterns import LabelledRun, select_patterns
 from gt_fdi.isolate.symptoms import SymptomConfig, compute_symptoms
 from gt_fdi.paths import project_root
 from gt_fdi.scenario import Scenario, load_scenario
 from gt_fdi.scheme import ResidualScheme, load_scheme, residuals_for_run
-from gt_fdi.training.episode_grid import Recorded, decide, record
+from gt_fdi.training.episode_grid import (
+    CLASS_WEIGHTS,
+    choose_episode,
+    score_runs,
+    share_reason,
+)
 
 FAULTS = (1, 2, 3, 4)
 ISOLATOR_FILE = "isolator.json"
 #: the fault's own unit and the factor from the plant's magnitude to it
 UNITS = {1: ("% flow capacity", 100.0), 2: ("K", 1.0), 3: ("% efficiency", 100.0),
          4: ("% of stroke", 100.0)}
-#: candidate minimum evidence: quantiles of |v| on validation fault-free alarm samples; 0 is
-#: no floor (the noise widening alone keeps weak evidence flat): the sequential detector
-#: detects a fuel actuator friction while its symptom is still well under the band rule's
-#: chance alarms, so a floor set from those alarms rejects the first hundreds of f4 samples
-MIN_NORM_QUANTILES = (0.0, 0.5, 0.9)
-WINDOWS = (25, 50, 100)
-#: fewest detected samples before naming (None = the full window): a short wait names the
-#: class sooner, and the noise-widened posterior keeps weak early evidence from committing
-MIN_SAMPLES = (5, 20, 40, None)
 #: held-out library faults left out of the reject calibration, and why: a toc sensor bias is
 #: an offset of the thermocouple that f2 (thermocouple drift) names, same sensor and sign; only
 #: the time course differs, which the symptom direction does not see
 SAME_SIGNATURE = {"toc_bias": "same sensor and sign as f2 (thermocouple drift)"}
-COMMITS = (0.8, 0.9, 0.95)
-#: a run is a near miss when, before any class is named, a wrong class's window score comes
-#: within this margin of the commit level (with the window holding ``min_samples``): the
-#: setting named the right class there, but a little more noise would have named a wrong one
-NEAR_MISS_MARGIN = 0.2
-#: shares of the class MLP in the class probabilities tried with the episode settings: the
-#: signature directions alone (0), the hybrid's mean of both (0.5), the MLP alone (1)
-CLASS_WEIGHTS = (0.0, 0.5, 1.0)
 #: the maximum distance is calibrated on samples whose |v| exceeds this quantile of the
 #: fault-free alarm evidence (weaker directions say little about the kind of fault)
 DISTANCE_NORM_QUANTILE = 0.9
@@ -237,182 +223,12 @@ def fit_sizes(model: DirectionModel, train: Sequence[PreparedRun],
     return {"gain": gains.tolist(), "validation_relative_rms": rel.tolist()}
 
 
-def published(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
-              evidence: Sequence[Evidence] | None = None) -> list[np.ndarray]:
-    """The published class per sample of every run, all runs stepped together through the
-    fleet's batched episode recursion (equal, sample by sample, to
-    :func:`gt_fdi.isolate.episode.isolate_episodes` on each run). ``evidence``: the model's
-    evidence per run, if already computed."""
-    return _published(model, runs, config, evidence)[0]
-
-
-def _published(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
-               evidence: Sequence[Evidence] | None = None
-               ) -> tuple[list[np.ndarray], np.ndarray]:
-    """:func:`published`, and per run the highest window score a wrong class (any class but
-    the sample's truth) reached while no class was named yet (0 if none)."""
-    return decide(_record(model, runs, config, evidence), config, model.faults)
-
-
-def _record(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
-            evidence: Sequence[Evidence] | None = None) -> Recorded:
-    """The episode recursion of ``config``'s window over ``runs``, recorded for
-    :func:`gt_fdi.training.episode_grid.decide` (every ``min_samples`` and ``commit``)."""
-    scfg = model.symptom_config or SymptomConfig()
-    n, T = len(runs), max((len(r.residual) for r in runs), default=0)
-    C = len(model.faults)
-    valid = np.zeros((n, T), bool)
-    det = np.zeros((n, T), bool)
-    count = np.zeros((n, T), np.int64)
-    post = np.zeros((n, T, C))
-    acc = np.zeros((n, T), bool)
-    wrong = np.ones((n, T, C), bool)  # class c is not the truth of run i at sample k
-    for i, r in enumerate(runs):
-        wrong[i, :len(r.truth)] = r.truth[:, None] != np.asarray(model.faults)[None, :]
-        R, ready = r.isolator_input(model.channels)
-        _, d, v, c = batch_inputs(R, r.detected, ready)
-        ev = model.evaluate(r.symptoms) if evidence is None else evidence[i]
-        N = len(d)
-        valid[i, :N], det[i, :N], count[i, :N], acc[i, :N] = v, d, c, ev.accepted
-        post[i, :N] = ev.posterior
-    return record(model, config, config.warmup_samples(scfg), valid, det, count, post, acc,
-                  wrong, [len(r.residual) for r in runs])
-
-
-def score_runs(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
-               evidence: Sequence[Evidence] | None = None) -> dict[str, Any]:
-    """Episode decisions on prepared runs: per-run final class, confident false alarms,
-    accuracy per validation suite and class (UNKNOWN counts as not right)."""
-    return _score(runs, *_published(model, runs, config, evidence), config)
-
-
-def _score(runs: Sequence[PreparedRun], faults: list[np.ndarray], top: np.ndarray,
-           config: EpisodeConfig) -> dict[str, Any]:
-    """:func:`score_runs` on the published classes and near-miss record of ``runs``."""
-    per_run = []
-    fa_named = fa_samples = 0
-    acc: dict[str, dict[int, list[int]]] = {}
-    for r, fault, t in zip(runs, faults, top, strict=True):
-        f = r.code
-        detected = r.detected & r.ready
-        pre = r.truth == NONE
-        fa = pre & detected
-        fa_samples += int(fa.sum())
-        fa_named += int((np.isin(fault, FAULTS) & fa).sum())
-        post = (r.truth != NONE) & detected
-        named = fault[np.isin(fault, FAULTS)]
-        if f in FAULTS and post.any():
-            a = acc.setdefault(r.run.scenario.suite, {}).setdefault(f, [0, 0])
-            a[0] += int((post & (fault == f)).sum())
-            a[1] += int(post.sum())
-        per_run.append({"run": r.run.name, "fault": f, "detected": bool(post.any()),
-                        "final": int(named[-1]) if named.size else UNKNOWN,
-                        "named_right": int((post & (fault == f)).sum()),
-                        "named_wrong": int((post & (fault != f) & (fault != UNKNOWN)).sum()),
-                        "present_detected": int(post.sum()),
-                        "wrong_score": round(float(t), 4)})
-    faulty = [p for p in per_run if p["fault"] != NONE and p["detected"]]
-    suite_acc = {s: float(np.mean([v[0] / v[1] for v in a.values()])) for s, a in acc.items()}
-    return {"runs": per_run,
-            "final_right": sum(p["final"] == p["fault"] for p in faulty),
-            "final_wrong": sum(p["final"] not in (p["fault"], UNKNOWN) for p in faulty),
-            "detected_runs": len(faulty),
-            "named_wrong": sum(p["named_wrong"] for p in faulty),
-            "named_right": sum(p["named_right"] for p in faulty),
-            "false_alarm_samples": fa_samples, "false_alarm_named": fa_named,
-            "near_misses": sum(p["final"] == UNKNOWN or p["final"] == p["fault"]
-                               for p in per_run
-                               if p["wrong_score"] >= config.commit - NEAR_MISS_MARGIN),
-            "suite_accuracy": suite_acc,
-            "worst_suite_accuracy": min(suite_acc.values()) if suite_acc else 0.0}
-
-
 def stand_in_alarms(scheme: ResidualScheme,
                     runs: Sequence[PreparedRun]) -> list[PreparedRun]:
     """Fault-free runs with the band rule's chance alarms as the detection: false alarms to
     score the episode settings on, since the calibrated detector raises too few of its own."""
     return [replace(r, detected=r.ready & scheme.band.alarms(r.residual).any(axis=1))
             for r in runs if r.code == NONE]
-
-
-def _floored(model: DirectionModel, evidence: Sequence[Evidence]) -> list[Evidence]:
-    """The same evidence with the acceptance of ``model``'s current reject levels."""
-    return [replace(e, accepted=model.accepts(e.norm, e.distance)) for e in evidence]
-
-
-def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
-                   free_norm: np.ndarray, stand_in: Sequence[PreparedRun] = (),
-                   class_weights: Sequence[float] = (0.0,)) -> dict[str, Any]:
-    """Share of the class MLP, minimum evidence and episode settings from the grid, on
-    validation runs only: the fewest wrong final classes (an unknown fault ending on f1-f4
-    is wrong) plus false-alarm samples named (the detector's and the band rule's chance
-    alarms ``stand_in``), then the most runs ending right, then the fewest near misses (runs
-    where a wrong class came within :data:`NEAR_MISS_MARGIN` of the commit level before a
-    name), then the highest accuracy of the worse validation suite (the mean of its
-    per-class accuracies), so that the choice holds on each suite, not on their sum.
-    ``free_norm``: evidence lengths of fault-free alarm samples; ``class_weights``: shares
-    of the MLP tried (0 = the signature directions alone; a weight above 0 needs
-    ``model.class_model``). Sets the chosen ``min_norm`` and ``class_weight`` on ``model``."""
-    rows = []
-    for a in class_weights:
-        model.class_weight = float(a)
-        ev_val = [model.evaluate(r.symptoms) for r in validation]
-        ev_fa = [model.evaluate(r.symptoms) for r in stand_in]
-        for q in MIN_NORM_QUANTILES:
-            model.min_norm = float(np.quantile(free_norm, q)) if q > 0 else 0.0
-            ev, ef = _floored(model, ev_val), _floored(model, ev_fa)
-            for w in WINDOWS:
-                # one recursion per window; every min_samples and commit decided from it
-                rec_v = _record(model, validation, EpisodeConfig(window=w), ev)
-                rec_f = _record(model, stand_in, EpisodeConfig(window=w), ef)
-                for m in MIN_SAMPLES:
-                    if m is not None and m >= w:
-                        continue
-                    for c in COMMITS:
-                        cfg = EpisodeConfig(window=w, commit=c, min_samples=m)
-                        s = _score(validation, *decide(rec_v, cfg, model.faults), cfg)
-                        fa = _score(stand_in, *decide(rec_f, cfg, model.faults), cfg)
-                        rows.append({"class_weight": float(a), "min_norm_quantile": q,
-                                     "min_norm": model.min_norm, "window": w,
-                                     "min_samples": m, "commit": c,
-                                     **{k: s[k] for k in (
-                                         "final_right", "final_wrong", "detected_runs",
-                                         "named_wrong", "named_right", "false_alarm_named",
-                                         "suite_accuracy", "worst_suite_accuracy")},
-                                     "near_misses": s["near_misses"] + fa["near_misses"],
-                                     "stand_in_alarm_named": fa["false_alarm_named"],
-                                     "stand_in_alarm_samples": fa["false_alarm_samples"]})
-
-    def rank(r: dict[str, Any]) -> tuple:
-        return (r["final_wrong"] + r["false_alarm_named"] + r["stand_in_alarm_named"],
-                r["detected_runs"] - r["final_right"], r["near_misses"],
-                -r["worst_suite_accuracy"])
-
-    best = min(rows, key=rank)
-    model.min_norm, model.class_weight = best["min_norm"], best["class_weight"]
-    per_weight = {f"{a:g}": min((r for r in rows if r["class_weight"] == a), key=rank)
-                  for a in class_weights}
-    return {"grid": rows, "chosen": {"window": best["window"], "commit": best["commit"],
-                                     "min_samples": best["min_samples"]},
-            "min_norm_quantile": best["min_norm_quantile"],
-            "class_weight": best["class_weight"],
-            "best_per_class_weight": {a: {k: r[k] for k in (
-                "min_norm_quantile", "window", "commit", "min_samples", "final_right",
-                "final_wrong", "detected_runs", "false_alarm_named", "stand_in_alarm_named",
-                "near_misses", "suite_accuracy", "worst_suite_accuracy")}
-                for a, r in per_weight.items()}}
-
-
-def _reason(best: dict[str, dict[str, Any]], chosen: float) -> str:
-    """Why the chosen share of the MLP won, from the best grid row of each share."""
-    def say(a: str) -> str:
-        r = best[a]
-        return (f"class weight {a}: {r['final_wrong']} wrong final classes, "
-                f"{r['false_alarm_named'] + r['stand_in_alarm_named']} false-alarm samples "
-                f"named, {r['detected_runs'] - r['final_right']} detected runs not ending "
-                f"right, worse-suite accuracy {100 * r['worst_suite_accuracy']:.2f} %")
-    return (f"chosen class weight {chosen:g} by the episode rule on validation runs; best "
-            "setting per weight: " + "; ".join(say(a) for a in best))
 
 
 def compare_paper_mlp(X: np.ndarray, y: np.ndarray, Xv: np.ndarray, yv: np.ndarray,
@@ -536,7 +352,7 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
                   "default": "hybrid" if model.class_weight > 0 else
                   "nearest_signature_direction",
                   "class_weight": model.class_weight,
-                  "reason": _reason(best, model.class_weight)}
+                  "reason": share_reason(best, model.class_weight)}
     model.training = {"patterns": len(pats), "per_class": per_class, "seed": seed,
                       "ridge": model.training.get("ridge"),
                       "noise": "fault-free validation symptoms" if noise else None}

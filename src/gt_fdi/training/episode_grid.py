@@ -76,9 +76,10 @@ class Recorded:
     wrong: np.ndarray  #: (n, T, C) class c is not the truth of the sample
 
 
-def _record_arrays(model: DirectionModel, config: EpisodeConfig, warmup: int, valid: np.ndarray,
-           detected: np.ndarray, n_valid: np.ndarray, posterior: np.ndarray,
-           accepted: np.ndarray, wrong: np.ndarray, lengths: list[int]) -> Recorded:
+def _record_arrays(model: DirectionModel, config: EpisodeConfig, warmup: int,
+                   valid: np.ndarray, detected: np.ndarray, n_valid: np.ndarray,
+                   posterior: np.ndarray, accepted: np.ndarray, wrong: np.ndarray,
+                   lengths: list[int]) -> Recorded:
     """Step the recursion of ``config``'s window, release and warm-up over padded runs
     (``valid``, ``detected``, ``n_valid``, ``accepted``: (n, T); ``posterior``, ``wrong``:
     (n, T, C)) and record its state; ``min_samples`` and ``commit`` play no part."""

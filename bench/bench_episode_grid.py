@@ -9,7 +9,7 @@ scored two ways in the same process, alternately:
 
 * baseline: the recursion stepped once per setting (``score_runs``, as the grid did before);
 * grid: the recursion recorded once per window and every setting decided from the record
-  (``gt_fdi.training.episode_grid``, what ``choose_episode`` does).
+  (``gt_fdi.training.episode_grid.score_settings``, what ``choose_episode`` runs).
 
 Prints each way's wall time per repeat, the medians and their ratio, and whether every
 setting's scores are identical both ways (the bench fails if not).
@@ -23,17 +23,8 @@ import time
 from pathlib import Path
 
 from gt_fdi.isolate.direction import load_direction_model
-from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.paths import models_dir, project_root
-from gt_fdi.training.episode_grid import (
-    COMMITS,
-    MIN_SAMPLES,
-    WINDOWS,
-    decide,
-    record_runs,
-    score_published,
-    score_runs,
-)
+from gt_fdi.training.episode_grid import WINDOWS, score_runs, score_settings, settings
 from gt_fdi.training.isolator import (
     ISOLATOR_FILE,
     SAME_SIGNATURE,
@@ -47,25 +38,13 @@ from gt_fdi.training.isolator import (
 ROOT = project_root()
 
 
-def settings() -> list[EpisodeConfig]:
-    return [EpisodeConfig(window=w, commit=c, min_samples=m) for w in WINDOWS
-            for m in MIN_SAMPLES if m is None or m < w for c in COMMITS]
-
-
 def per_setting(model, val, stand_in, ev, ef) -> list[tuple[dict, dict]]:
     return [(score_runs(model, val, cfg, ev), score_runs(model, stand_in, cfg, ef))
             for cfg in settings()]
 
 
 def per_window(model, val, stand_in, ev, ef) -> list[tuple[dict, dict]]:
-    out = []
-    for w in WINDOWS:
-        rv = record_runs(model, val, EpisodeConfig(window=w), ev)
-        rf = record_runs(model, stand_in, EpisodeConfig(window=w), ef)
-        for cfg in (c for c in settings() if c.window == w):
-            out.append((score_published(val, *decide(rv, cfg, model.faults), cfg),
-                        score_published(stand_in, *decide(rf, cfg, model.faults), cfg)))
-    return out
+    return [(s, fa) for _, s, fa in score_settings(model, val, stand_in, ev, ef)]
 
 
 def main() -> int:

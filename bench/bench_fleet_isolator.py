@@ -28,7 +28,7 @@ import numpy as np
 
 from gt_fdi.fleet.isolator import BatchedIsolator
 from gt_fdi.fleet.isolator_model import load_isolator_model
-from gt_fdi.isolate.direction import isolator_input
+from gt_fdi.isolate.direction import BANK_CHANNELS, isolator_input
 from gt_fdi.plant import simulate
 from gt_fdi.scenario import FaultSpec, builtin_dir, load_scenario
 from gt_fdi.scheme import load_scheme, residuals_for_run
@@ -48,7 +48,7 @@ def _streams(length: int) -> tuple[dict, dict]:
 
 
 def fleet_inputs(n: int, samples: int, in_episode: float, seed: int = 0,
-                 channels: int = 4) -> dict:
+                 channels: int = BANK_CHANNELS) -> dict:
     """``(T, n, ...)`` arrays of sample, residual (of an isolator of ``channels`` residual
     channels, :func:`isolator_input`), detected, ready for the bench fleet."""
     T = WARMUP + samples
@@ -120,7 +120,8 @@ def isolator_cost(kind: str = "default", n: int = 1000, samples: int = 50,
     turbine-samples that took the per-turbine step and the memory per turbine."""
     model = load_isolator_model(None, kind)
     x = fleet_inputs(n, samples, in_episode,
-                     channels=4 if model.direction is None else model.direction.channels)
+                     channels=BANK_CHANNELS if model.direction is None
+                     else model.direction.channels)
     per = float(n * samples)
     tb, tl, share = [], [], []
     for _ in range(rounds):

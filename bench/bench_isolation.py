@@ -118,7 +118,7 @@ def choices_block(meta: dict) -> str:
         "ending right | near misses | worse-suite accuracy |", "|---|---|---|---|---|---|",
         *[f"| {a} | {b['final_wrong']} | {b['false_alarm_named'] + b['stand_in_alarm_named']}"
           f" | {b['detected_runs'] - b['final_right']} of {b['detected_runs']} | "
-          f"{b.get('near_misses', '—')} | {100 * b['worst_suite_accuracy']:.2f} % |"
+          f"{b['near_misses']} | {100 * b['worst_suite_accuracy']:.2f} % |"
           for a, b in x["episode"]["best_per_class_weight"].items()], "",
         f"Default: {c['default'].replace('_', ' ')} (MLP share {c['class_weight']:g}), the "
         "first by the episode rule (`choose_episode`).", "",
@@ -166,7 +166,7 @@ def _chosen_row(x: dict) -> str:
             f"(unknown-fault runs right when UNKNOWN), {g['final_wrong']} on a wrong one; "
             f"{g['false_alarm_named'] + g['stand_in_alarm_named']} false-alarm samples named, "
             f"of {g['stand_in_alarm_samples']} band-rule chance alarms on the fault-free runs "
-            f"and the detector's own; {g.get('near_misses', '—')} near misses; mean "
+            f"and the detector's own; {g['near_misses']} near misses; mean "
             f"per-class accuracy {acc}")
 
 

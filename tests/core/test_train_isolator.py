@@ -114,7 +114,7 @@ def test_batched_scoring_equals_the_episode_isolator_run_by_run():
                 f, isolate_episodes(model, R, r.detected, ready, cfg).fault)
         seen.add(tuple(int(np.argmax(np.isin(f, (1, 2, 3, 4)))) for f in got))
     assert len(seen) > 1  # the settings name at different samples
-    with pytest.raises(ValueError, match="record is of window 50"):
+    with pytest.raises(ValueError, match=r"window, release, warm-up \(50, 25, None\)"):
         decide(rec, EpisodeConfig(window=100), model.faults)
 
 

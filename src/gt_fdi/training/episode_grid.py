@@ -18,7 +18,7 @@ stepping the recursion with that setting (``tests/core/test_train_isolator.py``)
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
@@ -36,7 +36,8 @@ if TYPE_CHECKING:
 
 __all__ = ["CLASS_WEIGHTS", "COMMITS", "MIN_NORM_QUANTILES", "MIN_SAMPLES", "NEAR_MISS_MARGIN",
            "WINDOWS", "Recorded", "choose_episode", "decide", "published", "published_and_top",
-           "record_runs", "score_published", "score_runs", "share_reason"]
+           "record_runs", "score_published", "score_runs", "score_settings", "settings",
+           "share_reason"]
 
 #: the isolator's classes, f1-f4
 KNOWN = (1, 2, 3, 4)
@@ -66,7 +67,8 @@ class Recorded:
     """The window's state after every sample of ``n`` runs padded to ``T`` samples."""
 
     lengths: list[int]  #: samples of each run
-    recursion: tuple[int, int, int]  #: the window, release and warm-up it was recorded with
+    #: the window, release and warm-up setting (``EpisodeConfig.warmup``) it was recorded with
+    recursion: tuple[int, int, int | None]
     valid: np.ndarray  #: (n, T) valid samples (stepped)
     detected: np.ndarray  #: (n, T) detected valid samples
     evidence: np.ndarray  #: (n, T) samples that added evidence (detected, past the warm-up)
@@ -102,8 +104,12 @@ def _record_arrays(model: DirectionModel, config: EpisodeConfig, warmup: int,
         evidence[a, k], episode[a, k], count[a, k] = rows, st.episodes[a], st.count[a]
         z = a[st.count[a] > 0]
         score[z, k] = st.sum[z] / st.count[z][:, None]
-    return Recorded(list(lengths), (config.window, config.release, int(warmup)), valid.copy(),
+    return Recorded(list(lengths), _recursion(config), valid.copy(),
                     valid & detected, evidence, episode, count, score, wrong)
+
+
+def _recursion(config: EpisodeConfig) -> tuple[int, int, int | None]:
+    return config.window, config.release, config.warmup
 
 
 def decide(rec: Recorded, config: EpisodeConfig,
@@ -111,9 +117,9 @@ def decide(rec: Recorded, config: EpisodeConfig,
     """The published class per sample of every run under ``config`` (whose window, release
     and warm-up made ``rec``), and per run the highest window score of a wrong class while
     no class was named and the window held ``min_samples`` (0 if never)."""
-    if (config.window, config.release) != rec.recursion[:2]:
-        raise ValueError(f"the record is of window {rec.recursion[0]}, release "
-                         f"{rec.recursion[1]}; config has {config.window}, {config.release}")
+    if _recursion(config) != rec.recursion:
+        raise ValueError("the record is of window, release, warm-up "
+                         f"{rec.recursion}; config has {_recursion(config)}")
     n, T, C = rec.score.shape
     if not rec.score.size:  # no runs, or empty ones
         return [np.full(m, NONE, np.int64) for m in rec.lengths], np.zeros(n)
@@ -233,6 +239,26 @@ def _floored(model: DirectionModel, evidence: Sequence[Evidence]) -> list[Eviden
     return [replace(e, accepted=model.accepts(e.norm, e.distance)) for e in evidence]
 
 
+def settings() -> list[EpisodeConfig]:
+    """The grid's episode settings, window by window (``min_samples`` below the window)."""
+    return [EpisodeConfig(window=w, commit=c, min_samples=m) for w in WINDOWS
+            for m in MIN_SAMPLES if m is None or m < w for c in COMMITS]
+
+
+def score_settings(model: DirectionModel, validation: Sequence[PreparedRun],
+                   stand_in: Sequence[PreparedRun], ev: Sequence[Evidence],
+                   ef: Sequence[Evidence]) -> Iterator[tuple[EpisodeConfig, dict, dict]]:
+    """Every setting of :func:`settings` with its :func:`score_runs` on the validation runs
+    and on the stand-in alarms (evidence ``ev``, ``ef``), one recursion per window."""
+    rec_v = rec_f = None
+    for cfg in settings():
+        if rec_v is None or rec_v.recursion[0] != cfg.window:
+            rec_v = record_runs(model, validation, EpisodeConfig(window=cfg.window), ev)
+            rec_f = record_runs(model, stand_in, EpisodeConfig(window=cfg.window), ef)
+        yield (cfg, score_published(validation, *decide(rec_v, cfg, model.faults), cfg),
+               score_published(stand_in, *decide(rec_f, cfg, model.faults), cfg))
+
+
 def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
                    free_norm: np.ndarray, stand_in: Sequence[PreparedRun] = (),
                    class_weights: Sequence[float] = (0.0,)) -> dict[str, Any]:
@@ -254,27 +280,17 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
         for q in MIN_NORM_QUANTILES:
             model.min_norm = float(np.quantile(free_norm, q)) if q > 0 else 0.0
             ev, ef = _floored(model, ev_val), _floored(model, ev_fa)
-            for w in WINDOWS:
-                # one recursion per window; every min_samples and commit decided from it
-                rec_v = record_runs(model, validation, EpisodeConfig(window=w), ev)
-                rec_f = record_runs(model, stand_in, EpisodeConfig(window=w), ef)
-                for m in MIN_SAMPLES:
-                    if m is not None and m >= w:
-                        continue
-                    for c in COMMITS:
-                        cfg = EpisodeConfig(window=w, commit=c, min_samples=m)
-                        s = score_published(validation, *decide(rec_v, cfg, model.faults), cfg)
-                        fa = score_published(stand_in, *decide(rec_f, cfg, model.faults), cfg)
-                        rows.append({"class_weight": float(a), "min_norm_quantile": q,
-                                     "min_norm": model.min_norm, "window": w,
-                                     "min_samples": m, "commit": c,
-                                     **{k: s[k] for k in (
-                                         "final_right", "final_wrong", "detected_runs",
-                                         "named_wrong", "named_right", "false_alarm_named",
-                                         "suite_accuracy", "worst_suite_accuracy")},
-                                     "near_misses": s["near_misses"] + fa["near_misses"],
-                                     "stand_in_alarm_named": fa["false_alarm_named"],
-                                     "stand_in_alarm_samples": fa["false_alarm_samples"]})
+            for cfg, s, fa in score_settings(model, validation, stand_in, ev, ef):
+                rows.append({"class_weight": float(a), "min_norm_quantile": q,
+                             "min_norm": model.min_norm, "window": cfg.window,
+                             "min_samples": cfg.min_samples, "commit": cfg.commit,
+                             **{k: s[k] for k in (
+                                 "final_right", "final_wrong", "detected_runs", "named_wrong",
+                                 "named_right", "false_alarm_named", "suite_accuracy",
+                                 "worst_suite_accuracy")},
+                             "near_misses": s["near_misses"] + fa["near_misses"],
+                             "stand_in_alarm_named": fa["false_alarm_named"],
+                             "stand_in_alarm_samples": fa["false_alarm_samples"]})
 
     def rank(r: dict[str, Any]) -> tuple:
         return (r["final_wrong"] + r["false_alarm_named"] + r["stand_in_alarm_named"],

@@ -207,10 +207,53 @@ def leaks_block(res: dict) -> str:
     return "\n".join(lines)
 
 
+BOUND = ROOT / "bench" / "results" / "isolation_bound.json"
+
+
+def _alarms(d: dict, what: str) -> str:
+    lean = ", ".join(f"f{f} {n}" for f, n in d["lean"].items())
+    stretches = "stretch" if d["episodes"] == 1 else "stretches"
+    return (f"{what}: {d['samples']} samples in {d['episodes']} {stretches} (longest "
+            f"{d['longest_episode']} samples), |v| median {d['norm']['0.5']}, 0.9 quantile "
+            f"{d['norm']['0.9']}, largest {d['norm']['1']} σ; the class their direction leans "
+            f"to: {lean}")
+
+
+def bound_block(res: dict) -> str:
+    """The oracle bounds on validation runs, from bench/results/isolation_bound.json."""
+    det, si = res["detector_false_alarm"], res["stand_in"]
+    lines = [
+        f"Measured by `{res['command']}` on the present-and-detected samples of "
+        f"{res['validation_runs']} validation runs of both suites (no test run), with the "
+        f"shipped bank, detector and isolator (evidence floor {res['floor']} σ).", "",
+        "- " + _alarms(det, f"The detector's own false alarms on the {res['fault_free_samples']}"
+                       " fault-free samples of these runs"),
+        "- " + _alarms(si, f"The band rule's chance alarms on the {res['fault_free_runs']} "
+                       "fault-free runs (the stand-in false alarms)"), "",
+        "| fault | goal | samples (runs) | UNKNOWN allowed per run, median | shipped isolator | "
+        "oracle: first accepted sample with the right class on top | oracle: evidence reaches "
+        "the floor | oracle: evidence reaches the detector false alarms' median / largest | "
+        "the goal needs a name by evidence | detector false-alarm samples that reach it "
+        "(leaning to the fault) | chance alarms that reach it (leaning to the fault) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for f, v in res["faults"].items():
+        b = v["bound"]
+        d, c = v["detector_false_alarm_at_or_above"], v["stand_in_at_or_above"]
+        lines.append(
+            f"| f{f} | {100 * v['goal']:g} % | {v['samples']} ({v['runs']}) | "
+            f"{v['unknown_allowed_median']} | {100 * v['shipped']:.2f} % | "
+            f"{100 * v['bound_accepted_right']:.2f} % | {100 * b['floor']:.2f} % | "
+            f"{100 * b['detector_false_alarm_0.5']:.2f} / "
+            f"{100 * b['detector_false_alarm_1']:.2f} % | {v['level_for_goal']} σ | "
+            f"{d['samples']} ({d['leaning_to_it']}) | {c['samples']} ({c['leaning_to_it']}) |")
+    return "\n".join(lines)
+
+
 RENDER = {"isolation-choices": lambda: choices_block(json.loads(
     (ROOT / "models" / ISOLATOR_FILE).read_text())),
           "isolation-goals": lambda: goals_block(json.loads(RESULT.read_text())),
-          "isolation-leaks": lambda: leaks_block(json.loads(LEAKS.read_text()))}
+          "isolation-leaks": lambda: leaks_block(json.loads(LEAKS.read_text())),
+          "isolation-bound": lambda: bound_block(json.loads(BOUND.read_text()))}
 
 
 def block(name: str) -> str:

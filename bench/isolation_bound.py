@@ -1,0 +1,175 @@
+"""How early can any isolator name a fault without naming false alarms? A bound, on validation.
+
+    python bench/isolation_bound.py [--json bench/results/isolation_bound.json]
+
+The isolation accuracy counts every present-and-detected sample published UNKNOWN as not
+right, so an accuracy goal ``g`` allows at most ``(1 - g)`` of a run's detected samples
+before the name. This script asks what evidence there is in those first samples, on the
+validation runs of ``scenarios/isolation/validation`` and ``validation2`` (never on test
+runs), with the shipped bank, its default (calibrated sequential) detector and the shipped
+isolator's symptoms:
+
+* an **oracle bound** per fault: an isolator that knows the true fault and names it, right,
+  at the first detected sample whose evidence length ``|v|`` (the symptom vector's length, in
+  sigma) reaches a level ``L``, and never before. Its accuracy is an upper bound for every
+  rule that names only once the evidence has reached ``L``; the script gives it at the
+  shipped isolator's evidence floor and at levels of the detector's own false alarms, and the
+  highest ``L`` at which the bound still meets the fault's goal;
+* a second oracle that names the fault at the first detected sample the shipped isolator
+  accepts (evidence over its floor, direction near a known class) with the true class most
+  probable: the bound for rules that name only on accepted evidence pointing the right way,
+  beside the shipped isolator's accuracy on the same samples;
+* the **false alarms** a rule naming at that level would face: the default detector's own
+  detected samples on the fault-free stretches of the same runs (count, episodes, longest
+  episode, ``|v|``, and the class their direction leans to), and the band rule's chance
+  alarms on the fault-free runs, the stand-in false alarms training scores the episode
+  settings on (``gt_fdi.training.isolator.stand_in_alarms``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from gt_fdi import NONE
+from gt_fdi.isolate.direction import load_direction_model
+from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.paths import models_dir, project_root
+from gt_fdi.training.episode_grid import score_runs
+from gt_fdi.training.isolator import (
+    ISOLATOR_FILE,
+    VALIDATION_DIRS,
+    gate_scheme,
+    load_suite,
+    prepare,
+    stand_in_alarms,
+)
+
+ROOT = project_root()
+#: the accuracy goals of the isolation issue, per fault (present-and-detected samples)
+GOALS = {1: 0.99, 2: 0.99, 3: 0.99, 4: 0.97}
+QUANTILES = (0.5, 0.9, 1.0)
+
+
+def _episodes(mask: np.ndarray) -> list[int]:
+    """Lengths of the runs of True in ``mask``."""
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return (np.flatnonzero(d == -1) - np.flatnonzero(d == 1)).tolist()
+
+
+def alarm_figures(model, runs, mask_of) -> dict:
+    """Count, episodes, |v| quantiles and direction lean of the samples ``mask_of(run)``."""
+    norms, best, eps = [np.zeros(0)], [np.zeros(0, np.int64)], []
+    for r in runs:
+        m = mask_of(r) & np.all(np.isfinite(r.symptoms), axis=1)
+        eps += _episodes(m)
+        if m.any():
+            ev = model.evaluate(r.symptoms[m])
+            norms.append(ev.norm)
+            best.append(np.asarray(model.faults)[ev.best])
+    n, b = np.concatenate(norms), np.concatenate(best)
+    return {"samples": int(n.size), "episodes": len(eps), "longest_episode": max(eps, default=0),
+            "norm": {f"{q:g}": round(float(np.quantile(n, q)), 3) for q in QUANTILES}
+            if n.size else {}, "norms": n, "best": b,
+            "lean": {str(f): int(np.sum(b == f)) for f in model.faults}}
+
+
+def reached(model, runs) -> tuple[dict[int, list[np.ndarray]], dict[int, list[np.ndarray]]]:
+    """Per fault, per run, over the present-and-detected samples: the running maximum of |v|,
+    and whether an accepted sample with the true class most probable has come yet (0/1)."""
+    norm: dict[int, list[np.ndarray]] = {f: [] for f in GOALS}
+    right: dict[int, list[np.ndarray]] = {f: [] for f in GOALS}
+    for r in runs:
+        if r.code not in GOALS:
+            continue
+        k = np.flatnonzero((r.truth != NONE) & r.detected & r.ready)
+        if k.size:
+            ev = model.evaluate(r.symptoms[k])
+            norm[r.code].append(np.maximum.accumulate(np.nan_to_num(ev.norm, nan=0.0)))
+            ok = ev.accepted & (ev.best == model.index(r.code))
+            right[r.code].append(np.maximum.accumulate(ok.astype(float)))
+    return norm, right
+
+
+def bound(runs: list[np.ndarray], level: float) -> float:
+    """Accuracy of the oracle that names the fault at the first sample with |v| >= level."""
+    n = sum(len(c) for c in runs)
+    right = sum(len(c) - int(np.searchsorted(c, level)) for c in runs)
+    return right / n
+
+
+def level_for(runs: list[np.ndarray], goal: float) -> float:
+    """The highest level at which the oracle bound still meets ``goal`` (bisection)."""
+    lo, hi = 0.0, max(float(c[-1]) for c in runs)
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if bound(runs, mid) >= goal else (lo, mid)
+    return lo
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", default=str(ROOT / "bench" / "results" / "isolation_bound.json"))
+    args = ap.parse_args(argv)
+    scheme = gate_scheme(models_dir())
+    model, meta = load_direction_model(models_dir() / ISOLATOR_FILE)
+    scenarios = [s for d in VALIDATION_DIRS for s in load_suite(ROOT / d)]
+    if any(s.role == "test" for s in scenarios):
+        raise SystemExit("isolation_bound reads validation runs only")
+    runs = prepare(scheme, scenarios, model.symptom_config)
+    det = alarm_figures(model, runs, lambda r: (r.truth == NONE) & r.detected & r.ready)
+    free = [r for r in runs if r.code == NONE]
+    chance = alarm_figures(model, stand_in_alarms(scheme, free),
+                           lambda r: r.detected & r.ready)
+    levels = {"floor": model.min_norm,
+              **{f"detector_false_alarm_{q}": det["norm"][q] for q in det["norm"]}}
+    res = {"command": "python bench/isolation_bound.py",
+           "validation_runs": len(runs), "fault_free_runs": len(free),
+           "fault_free_samples": int(sum(int((r.truth == NONE).sum()) for r in runs)),
+           "floor": round(model.min_norm, 3), "faults": {}}
+    norm, right = reached(model, runs)
+    shipped = score_runs(model, runs, EpisodeConfig(**meta["extra"]["episode"]["chosen"]))
+    for f, cm in norm.items():
+        goal = GOALS[f]
+        L = level_for(cm, goal)
+        lengths = np.array([len(c) for c in cm])
+        res["faults"][str(f)] = {
+            "goal": goal, "runs": len(cm), "samples": int(lengths.sum()),
+            "unknown_allowed_median": int(np.median(np.floor((1 - goal) * lengths))),
+            "bound": {k: round(bound(cm, v), 4) for k, v in levels.items()},
+            "bound_accepted_right": round(bound(right[f], 1.0), 4),
+            "shipped": round(sum(p["named_right"] for p in shipped["runs"] if p["fault"] == f)
+                             / int(lengths.sum()), 4),
+            "level_for_goal": round(L, 3),
+            **{f"{name}_at_or_above": {
+                "samples": int(np.sum(d["norms"] >= L)),
+                "leaning_to_it": int(np.sum((d["norms"] >= L) & (d["best"] == f)))}
+               for name, d in (("detector_false_alarm", det), ("stand_in", chance))}}
+    for d in (det, chance):
+        d.pop("norms"), d.pop("best")
+    res["detector_false_alarm"], res["stand_in"] = det, chance
+    print(f"{len(runs)} validation runs, {res['fault_free_samples']} fault-free samples; "
+          f"shipped evidence floor {res['floor']} sigma")
+    for name, d in (("detector's own false alarms", det), ("band-rule chance alarms", chance)):
+        print(f"{name}: {d['samples']} samples in {d['episodes']} episodes (longest "
+              f"{d['longest_episode']}); |v| quantiles {d['norm']}; lean {d['lean']}")
+    for f, v in res["faults"].items():
+        print(f"f{f}: {v['runs']} runs, {v['samples']} samples, goal {100 * v['goal']:g} % "
+              f"(median {v['unknown_allowed_median']} UNKNOWN samples allowed per run); bound "
+              + ", ".join(f"{k} {100 * b:.2f} %" for k, b in v["bound"].items())
+              + f", first accepted and right {100 * v['bound_accepted_right']:.2f} % (the "
+              f"shipped isolator {100 * v['shipped']:.2f} %); goal "
+              f"needs a name by |v| {v['level_for_goal']} sigma, reached by " + " and ".join(
+                  f"{v[k]['samples']} {name} ({v[k]['leaning_to_it']} leaning to f{f})"
+                  for k, name in (("detector_false_alarm_at_or_above",
+                                   "detector false-alarm samples"),
+                                  ("stand_in_at_or_above", "chance alarms"))))
+    Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -22,6 +22,7 @@ from gt_fdi.isolation_eval import load_paper, pair_ok, score
 from gt_fdi.paths import models_dir, project_root
 from gt_fdi.training.isolator import (
     ISOLATOR_FILE,
+    budget_alarms,
     gate_scheme,
     load_suite,
     prepare,
@@ -29,6 +30,9 @@ from gt_fdi.training.isolator import (
 )
 
 ROOT = project_root()
+#: looser false-alarm budgets of the sequential detector (episodes per day) whose false alarms
+#: on the fault-free test runs are scored too: the default budget raises (almost) none there
+LOOSER_BUDGETS = (10.0, 100.0, 1000.0)
 
 
 def _optional(folder: Path) -> list:
@@ -80,6 +84,12 @@ def table(res: dict) -> str:
         sd, sp = d["stand_in_false_alarm"], p["stand_in_false_alarm"]
         rows.append(f"| band-rule chance alarms on the fault-free test runs (stand-in false "
                     f"alarms) published with a fault name | {_pct(sd['named'], sd['of'])} | "
+                    f"{_pct(sp['named'], sp['of'])} |")
+    for b, sd in d.get("budget_false_alarm", {}).items():
+        sp = p["budget_false_alarm"][b]
+        rows.append(f"| the detector's own false alarms at a budget of {float(b):g} per day "
+                    f"(default {res['budget']:g}) on the fault-free test runs, published with a "
+                    f"fault name | {_pct(sd['named'], sd['of'])} | "
                     f"{_pct(sp['named'], sp['of'])} |")
     per = {kind: _unknown_by_fault(v) for kind, v in (("default", d), ("paper", p))}
     for name, (u, n, e, runs) in per["default"].items():
@@ -246,6 +256,13 @@ def bound_block(res: dict) -> str:
             f"{100 * b['detector_false_alarm_0.5']:.2f} / "
             f"{100 * b['detector_false_alarm_1']:.2f} % | {v['level_for_goal']} σ | "
             f"{d['samples']} ({d['leaning_to_it']}) | {c['samples']} ({c['leaning_to_it']}) |")
+    lines += ["", f"The shipped isolator on the detector's own false alarms at looser budgets, "
+              f"on the {res['fault_free_runs']} fault-free validation runs:", "",
+              "| budget (false alarms per day) | detected samples (episodes) | published with a "
+              "fault name | runs ending on a fault name |", "|---|---|---|---|"]
+    for b, v in res["budgets"].items():
+        ends = ", ".join(f"{run} (f{f})" for run, f in v["runs_ending_named"]) or "none"
+        lines.append(f"| {b} | {v['samples']} ({v['episodes']}) | {v['named']} | {ends} |")
     return "\n".join(lines)
 
 
@@ -297,9 +314,15 @@ def main(argv: list[str] | None = None) -> int:
     # the calibrated detector raises (almost) no false alarm on the test runs: the band rule's
     # chance alarms on the same fault-free residuals stand in for them
     stand_in = stand_in_alarms(scheme, known_r)
+    # and the detector's own kind of false alarm: the same detector at looser budgets
+    looser = {f"{b:g}": budget_alarms(scheme, known_r, b) for b in LOOSER_BUDGETS}
     for kind in res:
         res[kind]["stand_in_false_alarm"] = score(kind, stand_in, model=model, episode=ep,
                                                   paper=paper)["false_alarm"]
+        res[kind]["budget_false_alarm"] = {
+            b: score(kind, runs, model=model, episode=ep, paper=paper)["false_alarm"]
+            for b, runs in looser.items()}
+    res["budget"] = scheme.budget
     res["runs"] = {"test": len(test), "unknown": len(unknown), "pairs": len(pairs)}
     res["episode"] = meta["extra"]["episode"]["chosen"]
     print(f"test runs: {len(test)} (scenarios/isolation/test), unknown-fault runs: "

@@ -23,7 +23,10 @@ isolator's symptoms:
   detected samples on the fault-free stretches of the same runs (count, episodes, longest
   episode, ``|v|``, and the class their direction leans to), and the band rule's chance
   alarms on the fault-free runs, the stand-in false alarms training scores the episode
-  settings on (``gt_fdi.training.isolator.stand_in_alarms``).
+  settings on (``gt_fdi.training.isolator.stand_in_alarms``);
+* the shipped isolator on the detector's own false alarms at looser budgets
+  (:data:`BUDGETS`, episodes per day; ``gt_fdi.training.isolator.budget_alarms``): how many
+  of their samples it names, and which fault-free runs end named.
 """
 
 from __future__ import annotations
@@ -42,6 +45,7 @@ from gt_fdi.training.episode_grid import score_runs
 from gt_fdi.training.isolator import (
     ISOLATOR_FILE,
     VALIDATION_DIRS,
+    budget_alarms,
     gate_scheme,
     load_suite,
     prepare,
@@ -52,6 +56,9 @@ ROOT = project_root()
 #: the accuracy goals of the isolation issue, per fault (present-and-detected samples)
 GOALS = {1: 0.99, 2: 0.99, 3: 0.99, 4: 0.97}
 QUANTILES = (0.5, 0.9, 1.0)
+#: false-alarm budgets of the sequential detector (episodes per day) scored on the fault-free
+#: validation runs: the default, and looser ones with more of the detector's own false alarms
+BUDGETS = (1.0, 10.0, 100.0, 300.0, 1000.0)
 
 
 def _episodes(mask: np.ndarray) -> list[int]:
@@ -150,6 +157,16 @@ def main(argv: list[str] | None = None) -> int:
                for name, d in (("detector_false_alarm", det), ("stand_in", chance))}}
     for d in (det, chance):
         d.pop("norms"), d.pop("best")
+    episode = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
+    res["budgets"] = {}
+    for b in BUDGETS:
+        alarms = budget_alarms(scheme, free, b)
+        scored = score_runs(model, alarms, episode)
+        res["budgets"][f"{b:g}"] = {
+            "samples": scored["false_alarm_samples"], "named": scored["false_alarm_named"],
+            "episodes": sum(len(_episodes(r.detected)) for r in alarms),
+            "runs_ending_named": [[p["run"], p["final"]] for p in scored["runs"]
+                                  if p["final"] in GOALS]}
     res["detector_false_alarm"], res["stand_in"] = det, chance
     print(f"{len(runs)} validation runs, {res['fault_free_samples']} fault-free samples; "
           f"shipped evidence floor {res['floor']} sigma")
@@ -167,6 +184,10 @@ def main(argv: list[str] | None = None) -> int:
                   for k, name in (("detector_false_alarm_at_or_above",
                                    "detector false-alarm samples"),
                                   ("stand_in_at_or_above", "chance alarms"))))
+    for b, v in res["budgets"].items():
+        print(f"detector at {b} false alarms per day on the fault-free runs: {v['samples']} "
+              f"samples in {v['episodes']} episodes, {v['named']} named by the shipped "
+              f"isolator; runs ending named: {v['runs_ending_named'] or 'none'}")
     Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
     return 0
 

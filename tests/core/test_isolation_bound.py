@@ -56,3 +56,7 @@ def test_published_bound_is_consistent():
         # the oracle is an upper bound of the shipped isolator on the same samples
         assert v["shipped"] <= v["bound_accepted_right"] + 1e-9
     assert sum(res["stand_in"]["lean"].values()) == res["stand_in"]["samples"]
+    assert [float(b) for b in res["budgets"]] == list(ib.BUDGETS)
+    for v in res["budgets"].values():
+        assert 0 <= v["named"] <= v["samples"]
+        assert all(f in ib.GOALS for _, f in v["runs_ending_named"])

@@ -152,3 +152,23 @@ def test_near_miss_score_is_the_highest_wrong_window_score_before_a_name():
                 want = max(want, float(score[faults != r.truth[k]].max()))
         assert t == pytest.approx(want, abs=1e-12), r.run.name
     assert top.max() > 0  # some wrong class scored before a name
+
+
+def test_budget_alarms_are_the_detector_at_a_looser_budget():
+    """budget_alarms keeps the fault-free runs with the gating detector's decision at another
+    budget: at the default budget that is the run's own detection, and a looser budget
+    detects every sample a tighter one does, and more."""
+    from gt_fdi.training.isolator import budget_alarms, gate_scheme, load_suite, prepare
+
+    scheme = gate_scheme(project_root() / "models")
+    sc = [s for s in load_suite(SUITES / "validation")
+          if s.name.endswith(("ff_steps_01", "f1_steps_01"))]
+    runs = prepare(scheme, sc)
+    assert sorted(r.code for r in runs) == [0, 1]
+    [own] = budget_alarms(scheme, runs, scheme.budget)  # the f1 run is left out
+    free = next(r for r in runs if r.code == 0)
+    np.testing.assert_array_equal(own.detected, free.detected)
+    det = {b: budget_alarms(scheme, runs, b)[0].detected for b in (1.0, 10.0, 1000.0)}
+    assert not (det[1.0] & ~det[10.0]).any() and not (det[10.0] & ~det[1000.0]).any()
+    assert det[1000.0].sum() > det[1.0].sum()
+    assert not (det[1000.0] & ~free.ready).any()

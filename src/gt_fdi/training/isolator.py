@@ -231,6 +231,16 @@ def stand_in_alarms(scheme: ResidualScheme,
             for r in runs if r.code == NONE]
 
 
+def budget_alarms(scheme: ResidualScheme, runs: Sequence[PreparedRun],
+                  budget: float) -> list[PreparedRun]:
+    """Fault-free runs with ``scheme``'s sequential detector at another false-alarm budget
+    (episodes per day) as the detection: the detector's own kind of false alarm (latched
+    CUSUM episodes), more of them at a looser budget."""
+    looser = scheme.with_budget(budget)
+    return [replace(r, detected=r.ready & detection(looser, r.run)["detected"])
+            for r in runs if r.code == NONE]
+
+
 def compare_paper_mlp(X: np.ndarray, y: np.ndarray, Xv: np.ndarray, yv: np.ndarray,
                       seed: int, epochs: int) -> dict[str, Any]:
     """The paper's 25-15-2 coded MLP trained on the same patterns, scored on validation

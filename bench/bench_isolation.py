@@ -221,6 +221,8 @@ BOUND = ROOT / "bench" / "results" / "isolation_bound.json"
 
 
 def _alarms(d: dict, what: str) -> str:
+    if not d["samples"]:
+        return f"{what}: none"
     lean = ", ".join(f"f{f} {n}" for f, n in d["lean"].items())
     stretches = "stretch" if d["episodes"] == 1 else "stretches"
     return (f"{what}: {d['samples']} samples in {d['episodes']} {stretches} (longest "

@@ -1,5 +1,6 @@
 """bench/isolation_bound.py: the oracle's accuracy and the level a goal needs, on runs made
-by hand; and the figures of its JSON are what docs/isolation.md's block shows."""
+by hand, and its published JSON holds together (docs/isolation.md's block is checked against
+that JSON with the other isolation blocks, in test_isolation_suites.py)."""
 
 from __future__ import annotations
 

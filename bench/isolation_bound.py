@@ -40,6 +40,7 @@ import numpy as np
 from gt_fdi import NONE
 from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.metrics import episodes
 from gt_fdi.paths import models_dir, project_root
 from gt_fdi.training.episode_grid import score_runs
 from gt_fdi.training.isolator import (
@@ -63,20 +64,18 @@ BUDGETS = (1.0, 10.0, 100.0, 300.0, 1000.0)
 
 def _episodes(mask: np.ndarray) -> list[int]:
     """Lengths of the runs of True in ``mask``."""
-    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return (np.flatnonzero(d == -1) - np.flatnonzero(d == 1)).tolist()
+    return np.diff(episodes(mask), axis=1).ravel().tolist()
 
 
-def alarm_figures(model, runs, mask_of) -> dict:
-    """Count, episodes, |v| quantiles and direction lean of the samples ``mask_of(run)``."""
+def alarm_figures(model, runs, evidence, mask_of) -> dict:
+    """Count, episodes, |v| quantiles and direction lean of the samples ``mask_of(run)``
+    (``evidence``: the model's evidence per run)."""
     norms, best, eps = [np.zeros(0)], [np.zeros(0, np.int64)], []
-    for r in runs:
+    for r, ev in zip(runs, evidence, strict=True):
         m = mask_of(r) & np.all(np.isfinite(r.symptoms), axis=1)
         eps += _episodes(m)
-        if m.any():
-            ev = model.evaluate(r.symptoms[m])
-            norms.append(ev.norm)
-            best.append(np.asarray(model.faults)[ev.best])
+        norms.append(ev.norm[m])
+        best.append(np.asarray(model.faults)[ev.best[m]])
     n, b = np.concatenate(norms), np.concatenate(best)
     return {"samples": int(n.size), "episodes": len(eps), "longest_episode": max(eps, default=0),
             "norm": {f"{q:g}": round(float(np.quantile(n, q)), 3) for q in QUANTILES}
@@ -84,19 +83,19 @@ def alarm_figures(model, runs, mask_of) -> dict:
             "lean": {str(f): int(np.sum(b == f)) for f in model.faults}}
 
 
-def reached(model, runs) -> tuple[dict[int, list[np.ndarray]], dict[int, list[np.ndarray]]]:
+def reached(model, runs, evidence
+            ) -> tuple[dict[int, list[np.ndarray]], dict[int, list[np.ndarray]]]:
     """Per fault, per run, over the present-and-detected samples: the running maximum of |v|,
     and whether an accepted sample with the true class most probable has come yet (0/1)."""
     norm: dict[int, list[np.ndarray]] = {f: [] for f in GOALS}
     right: dict[int, list[np.ndarray]] = {f: [] for f in GOALS}
-    for r in runs:
+    for r, ev in zip(runs, evidence, strict=True):
         if r.code not in GOALS:
             continue
         k = np.flatnonzero((r.truth != NONE) & r.detected & r.ready)
         if k.size:
-            ev = model.evaluate(r.symptoms[k])
-            norm[r.code].append(np.maximum.accumulate(np.nan_to_num(ev.norm, nan=0.0)))
-            ok = ev.accepted & (ev.best == model.index(r.code))
+            norm[r.code].append(np.maximum.accumulate(np.nan_to_num(ev.norm[k], nan=0.0)))
+            ok = ev.accepted[k] & (ev.best[k] == model.index(r.code))
             right[r.code].append(np.maximum.accumulate(ok.astype(float)))
     return norm, right
 
@@ -127,9 +126,14 @@ def main(argv: list[str] | None = None) -> int:
     if any(s.role == "test" for s in scenarios):
         raise SystemExit("isolation_bound reads validation runs only")
     runs = prepare(scheme, scenarios, model.symptom_config)
-    det = alarm_figures(model, runs, lambda r: (r.truth == NONE) & r.detected & r.ready)
+    episode = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
+    # one evaluation per run: the alarm kinds below change only the detection, not the symptoms
+    evidence = [model.evaluate(r.symptoms) for r in runs]
+    det = alarm_figures(model, runs, evidence,
+                        lambda r: (r.truth == NONE) & r.detected & r.ready)
     free = [r for r in runs if r.code == NONE]
-    chance = alarm_figures(model, stand_in_alarms(scheme, free),
+    free_ev = [e for r, e in zip(runs, evidence, strict=True) if r.code == NONE]
+    chance = alarm_figures(model, stand_in_alarms(scheme, free), free_ev,
                            lambda r: r.detected & r.ready)
     levels = {"floor": model.min_norm,
               **{f"detector_false_alarm_{q}": det["norm"][q] for q in det["norm"]}}
@@ -137,8 +141,8 @@ def main(argv: list[str] | None = None) -> int:
            "validation_runs": len(runs), "fault_free_runs": len(free),
            "fault_free_samples": int(sum(int((r.truth == NONE).sum()) for r in runs)),
            "floor": round(model.min_norm, 3), "faults": {}}
-    norm, right = reached(model, runs)
-    shipped = score_runs(model, runs, EpisodeConfig(**meta["extra"]["episode"]["chosen"]))
+    norm, right = reached(model, runs, evidence)
+    shipped = score_runs(model, runs, episode, evidence)
     for f, cm in norm.items():
         goal = GOALS[f]
         L = level_for(cm, goal)
@@ -157,11 +161,10 @@ def main(argv: list[str] | None = None) -> int:
                for name, d in (("detector_false_alarm", det), ("stand_in", chance))}}
     for d in (det, chance):
         d.pop("norms"), d.pop("best")
-    episode = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
     res["budgets"] = {}
     for b in BUDGETS:
         alarms = budget_alarms(scheme, free, b)
-        scored = score_runs(model, alarms, episode)
+        scored = score_runs(model, alarms, episode, free_ev)
         res["budgets"][f"{b:g}"] = {
             "samples": scored["false_alarm_samples"], "named": scored["false_alarm_named"],
             "episodes": sum(len(_episodes(r.detected)) for r in alarms),

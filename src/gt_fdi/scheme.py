@@ -51,6 +51,7 @@ __all__ = [
     "load_scheme",
     "predictor_entries_sha256",
     "residuals_for_run",
+    "sequential_detection",
     "scheme_paths",
 ]
 
@@ -368,6 +369,25 @@ def _streaming(scheme: ResidualScheme, m: np.ndarray,
     return {**out, "fuel_residual": F} if scheme.fuel is not None else out
 
 
+def sequential_detection(scheme: ResidualScheme, R: np.ndarray, ready: np.ndarray,
+                         measurements: np.ndarray) -> dict[str, np.ndarray]:
+    """The sequential detector's decision on a whole run's bank residuals ``R`` (``ready``
+    rows) and ``(N, 6)`` measurements: ``{"detected", "statistic"}`` and, with a fuel-path
+    model, ``"fuel_residual"``. The detection step of :func:`residuals_for_run`, so a
+    caller holding the residuals can re-decide at another budget
+    (``scheme.with_budget(b)``) without predicting again."""
+    from gt_fdi.detector_calibration import detector_inputs, fuel_channel
+
+    if scheme.sequential is None:
+        raise ValueError("the scheme has no sequential detector (detector='paper')")
+    Rd, rd = detector_inputs("mlp", R, ready, measurements, None, scheme.fuel, scheme.parity)
+    out = scheme.sequential.run(Rd, rd, scheme.budget, scheme.family)
+    res = {"detected": out["detected"], "statistic": out["statistic"]}
+    if scheme.fuel is not None:
+        res["fuel_residual"] = fuel_channel(Rd)
+    return res
+
+
 def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
                       samples: np.ndarray | None = None, streaming: bool = False,
                       fuel: bool = False) -> dict[str, np.ndarray]:
@@ -411,13 +431,9 @@ def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
     alarm = scheme.band.alarms(R)
     extra = {}
     if scheme.sequential is not None:
-        from gt_fdi.detector_calibration import detector_inputs, fuel_channel
-
-        Rd, rd = detector_inputs("mlp", R, ready, m, None, scheme.fuel, scheme.parity)
-        if scheme.fuel is not None:
-            extra["fuel_residual"] = fuel_channel(Rd)
-        out = scheme.sequential.run(Rd, rd, scheme.budget, scheme.family)
-        detected, stat = out["detected"], out["statistic"]
+        out = sequential_detection(scheme, R, ready, m)
+        detected, stat = out.pop("detected"), out.pop("statistic")
+        extra.update(out)
     else:
         detected = scheme.rule.apply(alarm.any(axis=1), ready)
         b = scheme.band

@@ -45,7 +45,7 @@ from gt_fdi.isolate.patterns import LabelledRun, select_patterns
 from gt_fdi.isolate.symptoms import SymptomConfig, compute_symptoms
 from gt_fdi.paths import project_root
 from gt_fdi.scenario import Scenario, load_scenario
-from gt_fdi.scheme import ResidualScheme, load_scheme, residuals_for_run
+from gt_fdi.scheme import ResidualScheme, load_scheme, residuals_for_run, sequential_detection
 from gt_fdi.training.episode_grid import (
     CLASS_WEIGHTS,
     choose_episode,
@@ -235,9 +235,11 @@ def budget_alarms(scheme: ResidualScheme, runs: Sequence[PreparedRun],
                   budget: float) -> list[PreparedRun]:
     """Fault-free runs with ``scheme``'s sequential detector at another false-alarm budget
     (episodes per day) as the detection: the detector's own kind of false alarm (latched
-    CUSUM episodes), more of them at a looser budget."""
+    CUSUM episodes), more of them at a looser budget. Decided on the runs' residuals, not
+    predicted again."""
     looser = scheme.with_budget(budget)
-    return [replace(r, detected=r.ready & detection(looser, r.run)["detected"])
+    return [replace(r, detected=r.ready & sequential_detection(
+                looser, r.residual, r.ready, r.run.measurements)["detected"])
             for r in runs if r.code == NONE]
 
 

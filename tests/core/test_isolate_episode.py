@@ -207,3 +207,56 @@ def test_episode_config_errors():
         EpisodeConfig(commit=1.5)
     with pytest.raises(ValueError, match="window"):
         EpisodeConfig(window=0)
+
+
+def test_a_streak_names_the_class_before_the_window_would(model):
+    """From early detection the window holds the weak start's rejected samples; a streak of
+    confident samples names the class sooner, at a sample ending such a streak, and the
+    streaming isolator agrees sample by sample."""
+    r = synthetic_residual_run(3, 8100, size=6.0, detect_delay=30)
+    slow = EpisodeConfig(window=100, commit=0.8)
+    fast = EpisodeConfig(window=100, commit=0.8, streak=5)
+    late = isolate_episodes(model, r.residuals, r.detected, r.ready, slow)
+    soon = isolate_episodes(model, r.residuals, r.detected, r.ready, fast)
+    first = [int(np.argmax(np.isin(d.fault, FAULTS))) for d in (late, soon)]
+    assert late.fault[-1] == soon.fault[-1] == 3
+    assert first[1] < first[0]
+    k = first[1]
+    tail = slice(k - 4, k + 1)
+    assert soon.detected[tail].all() and soon.accepted[tail].all()
+    assert (np.argmax(soon.posterior[tail], axis=1) == FAULTS.index(3)).all()
+    assert (soon.posterior[tail, FAULTS.index(3)] >= 0.8).all()
+    iso = DirectionIsolator(model, fast)
+    got = [iso.push(r.residuals[i], bool(r.detected[i]), bool(r.ready[i]), sample=i).fault
+           for i in range(len(r.truth))]
+    np.testing.assert_array_equal(got, soon.fault)
+
+
+def test_a_streak_counts_consecutive_confident_samples_only(model):
+    """An undetected, rejected or less certain sample starts the streak again; the window
+    (commit 0.99 over 50 samples) never names here."""
+    from gt_fdi.isolate.episode import EpisodeState
+
+    cfg = EpisodeConfig(window=50, commit=0.9, streak=4)
+    st = EpisodeState(cfg, model, warmup=0)
+    sure = np.array([0.02, 0.95, 0.02, 0.01])
+    weak = np.array([0.10, 0.85, 0.03, 0.02])
+    proj = np.zeros(4)
+
+    def push(post, accepted=True, detected=True):
+        return st.step(detected, 100, post, accepted, proj)[0]
+
+    for breaker in (dict(detected=False), dict(accepted=False), dict(post=weak)):
+        for _ in range(3):
+            assert push(sure) == UNKNOWN
+        kw = {"post": sure, **breaker}
+        assert push(**kw) in (UNKNOWN, NONE)
+    for _ in range(3):
+        assert push(sure) == UNKNOWN
+    assert push(sure) == FAULTS[1] and st.changes == 1
+    assert push(np.array([0.95, 0.02, 0.02, 0.01])) == FAULTS[1]  # held for the episode
+
+
+def test_streak_must_be_positive():
+    with pytest.raises(ValueError, match="streak must be >= 1"):
+        EpisodeConfig(streak=0)

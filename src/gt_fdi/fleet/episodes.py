@@ -1,11 +1,11 @@
 """The one-decision-per-episode recursion for N turbines in numpy.
 
 :class:`EpisodeArrays` is :class:`gt_fdi.isolate.episode.EpisodeState` with one row per
-turbine: the same rules (release, warm-up, evidence window, commit, size estimate) and the same
-floating-point operations in the same order, so every turbine's answers equal the single
-class's bit for bit. The evidence windows live in a pool of ring buffers that only the turbines
-inside an episode hold (a slot is taken at the first evidence and given back when the episode
-ends), so a long window costs memory for the turbines in episodes only.
+turbine: the same rules (release, warm-up, evidence window, commit, streak, size estimate) and
+the same floating-point operations in the same order, so every turbine's answers equal the
+single class's bit for bit. The evidence windows live in a pool of ring buffers that only the
+turbines inside an episode hold (a slot is taken at the first evidence and given back when the
+episode ends), so a long window costs memory for the turbines in episodes only.
 """
 
 from __future__ import annotations
@@ -33,6 +33,8 @@ class EpisodeArrays:
                                                                         float)
         self.active = np.zeros(n, bool)  #: inside an episode
         self.undetected = np.zeros(n, np.int64)
+        self.run = np.zeros(n, np.int64)  #: detected samples in a row accepted for run_class
+        self.run_class = np.full(n, -1, np.int64)
         self.named = np.full(n, -1, np.int64)  #: index of the named class, -1 = none yet
         self.count = np.zeros(n, np.int64)  #: samples of evidence in the window
         self.head = np.zeros(n, np.int64)  #: ring position of the oldest evidence
@@ -56,6 +58,7 @@ class EpisodeArrays:
         self.proj[idx] = 0.0
         self.named[idx] = -1
         self.undetected[idx] = 0
+        self.run[idx], self.run_class[idx] = 0, -1
         self.active[idx] = False
         self.count[idx] = 0
         self.head[idx] = 0
@@ -90,6 +93,7 @@ class EpisodeArrays:
         q = idx[~detected & self.active[idx]]  # outside an episode nothing to count or end
         if q.size:
             self.undetected[q] += 1
+            self.run[q], self.run_class[q] = 0, -1
             end = q[self.undetected[q] >= self.config.release]
             if end.size:
                 self.clear(end)
@@ -123,9 +127,18 @@ class EpisodeArrays:
         best = np.argmax(score, axis=1)
         r = np.arange(J.size)
         lead = score[r, best]
+        post = posterior[rows]
+        top = np.argmax(np.nan_to_num(post, nan=-1.0), axis=1)
+        sure = accepted[rows] & (post[r, top] >= self.config.commit)
+        self.run[J] = np.where(sure, np.where(top == self.run_class[J], self.run[J] + 1, 1), 0)
+        self.run_class[J] = np.where(sure, top, -1)
         unnamed = self.named[J] < 0
         commit = unnamed & (n >= self.config.commit_after) & (lead >= self.config.commit)
         self.named[J[commit]] = best[commit]
+        if self.config.streak is not None:
+            run = unnamed & ~commit & (self.run[J] >= self.config.streak)
+            self.named[J[run]] = self.run_class[J[run]]
+            commit = commit | run
         self.changes[J[commit]] += 1
         k = self.named[J]
         out = np.flatnonzero(rows)

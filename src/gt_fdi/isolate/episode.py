@@ -13,7 +13,13 @@ once, from UNKNOWN to a fault:
   when it rejects it (too weak, or unlike every known fault). The **score** of a class is its
   mean over the window (the samples so far while fewer than ``window``); the first time the
   window holds at least ``min_samples`` samples (all ``window`` by default) and one class
-  scores at least ``commit``, that class is named and held until the episode ends.
+  scores at least ``commit``, that class is named and held until the episode ends;
+* with ``streak`` set, a class is also named as soon as ``streak`` detected samples in a row
+  were each accepted with that class the most probable at probability ``commit`` or more
+  (an undetected, rejected or less certain sample starts the count again). Consistent strong
+  evidence names the fault without waiting for the window to forget its early zeros; a
+  false alarm's sporadic, flat evidence does not build such a run (the streak length is
+  chosen on validation runs with that in mind, docs/isolation.md).
 
 So a false alarm (weak, direction-less evidence) or a fault outside the known four (rejected
 evidence) stays UNKNOWN, and a named class is never replaced by another within the episode.
@@ -55,6 +61,8 @@ class EpisodeConfig:
         release: consecutive undetected samples that end an episode.
         warmup: valid samples after a reset that publish UNKNOWN when detected; ``None`` =
             ``round(tau_signed / sample_time)`` of the symptom filter.
+        streak: detected samples in a row, each accepted for the same class at probability
+            ``commit`` or more, that name that class at once (``None``: only the window).
     """
 
     window: int = 50
@@ -62,6 +70,7 @@ class EpisodeConfig:
     release: int = 25
     warmup: int | None = None
     min_samples: int | None = None
+    streak: int | None = None
 
     def __post_init__(self) -> None:
         if self.window < 1 or self.release < 1:
@@ -73,6 +82,8 @@ class EpisodeConfig:
             raise ValueError(f"commit must be in (0, 1], got {self.commit}")
         if self.warmup is not None and self.warmup < 0:
             raise ValueError("warmup must be >= 0")
+        if self.streak is not None and self.streak < 1:
+            raise ValueError(f"streak must be >= 1 (or None: off), got {self.streak}")
 
     @property
     def commit_after(self) -> int:
@@ -100,6 +111,8 @@ class EpisodeState:
         self._proj = np.zeros(C)
         self.named: int | None = None
         self.undetected = 0
+        self.run = 0  #: detected samples in a row accepted for class ``run_class``
+        self.run_class = -1
         self.active = False  #: inside an episode
         self.episodes = 0  #: episodes started
         self.changes = 0  #: classes named (at most one per episode)
@@ -112,6 +125,7 @@ class EpisodeState:
         self._proj = np.zeros(len(self.model.faults))
         self.named = None
         self.undetected = 0
+        self.run, self.run_class = 0, -1
         self.active = False
 
     def step(self, detected: bool, n_valid: int, posterior: np.ndarray, accepted: bool,
@@ -119,6 +133,7 @@ class EpisodeState:
         """One valid sample: ``(fault, confidence, size, size_sd)``."""
         if not detected:
             self.undetected += 1
+            self.run, self.run_class = 0, -1
             if self.undetected >= self.config.release:
                 self.clear()
             return NONE, 0.0, math.nan, math.nan
@@ -139,10 +154,19 @@ class EpisodeState:
             self._proj = self._proj - self.projection.popleft()
         n = len(self.evidence)
         score = self._sum / n
+        top = int(np.argmax(np.nan_to_num(posterior, nan=-1.0)))
+        if accepted and posterior[top] >= self.config.commit:
+            self.run = self.run + 1 if top == self.run_class else 1
+            self.run_class = top
+        else:
+            self.run, self.run_class = 0, -1
         if self.named is None:
             best = int(np.argmax(score))
             if n >= self.config.commit_after and score[best] >= self.config.commit:
                 self.named = self.model.faults[best]
+                self.changes += 1
+            elif self.config.streak is not None and self.run >= self.config.streak:
+                self.named = self.model.faults[self.run_class]
                 self.changes += 1
             else:
                 return UNKNOWN, float(score[best]), math.nan, math.nan

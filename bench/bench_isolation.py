@@ -6,7 +6,8 @@ Runs: ``scenarios/isolation/test`` (f1-f4 at 0.3-2x nominal, ramps 0-1500, incep
 200-1500, every profile kind, and fault-free runs), plus, when present, the held-out library
 faults and the two-fault runs of ``scenarios/unknown/`` (test role only). Both
 isolators see the same residuals and detection of the shipped bank in the same run; the
-figures are defined in ``gt_fdi.isolation_eval`` and docs/isolation.md.
+figures are defined in ``gt_fdi.isolation_eval`` and docs/isolation.md. A third column is the
+default isolator with its streak off (``EpisodeConfig.streak`` None), the streak's baseline.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+from dataclasses import replace
 from pathlib import Path
 
 from gt_fdi.isolate.direction import load_direction_model
@@ -55,51 +57,55 @@ def _unknown_by_fault(v: dict) -> dict[str, list[int]]:
     return per
 
 
+#: the columns of the goal table: result key and heading (a key absent from the JSON is left
+#: out); ``streak_off`` is the default isolator with its streak off, the baseline of the streak
+COLUMNS = (("default", "default"), ("streak_off", "default, streak off"),
+           ("paper", "paper preset"))
+
+
 def table(res: dict) -> str:
-    rows = ["| figure | default | paper preset |", "|---|---|---|"]
-    d, p = res["default"], res["paper"]
+    cols = [(res[k], head) for k, head in COLUMNS if k in res]
+    d = cols[0][0]
+    rows = ["| figure | " + " | ".join(h for _, h in cols) + " |",
+            "|---|" + "---|" * len(cols)]
+
+    def row(label: str, cell) -> None:
+        rows.append(f"| {label} | " + " | ".join(cell(v) for v, _ in cols) + " |")
+
     for f in ("f1", "f2", "f3", "f4"):
-        rows.append(f"| {f} accuracy on present-and-detected samples | "
-                    f"{_pct(d['accuracy'][f]['right'], d['accuracy'][f]['of'])} | "
-                    f"{_pct(p['accuracy'][f]['right'], p['accuracy'][f]['of'])} |")
+        row(f"{f} accuracy on present-and-detected samples",
+            lambda v, f=f: _pct(v["accuracy"][f]["right"], v["accuracy"][f]["of"]))
     for f in ("f1", "f2", "f3", "f4"):
-        rows.append(f"| {f} present-and-detected samples named another fault | "
-                    f"{_pct(d['accuracy'][f]['named_wrong'], d['accuracy'][f]['of'])} | "
-                    f"{_pct(p['accuracy'][f]['named_wrong'], p['accuracy'][f]['of'])} |")
-    rows.append(f"| detected runs whose fault name changes (max changes in one run) | "
-                f"{d['name_changes_runs']} ({d['name_changes_max']}) | "
-                f"{p['name_changes_runs']} ({p['name_changes_max']}) |")
+        row(f"{f} present-and-detected samples named another fault",
+            lambda v, f=f: _pct(v["accuracy"][f]["named_wrong"], v["accuracy"][f]["of"]))
+    row("detected runs whose fault name changes (max changes in one run)",
+        lambda v: f"{v['name_changes_runs']} ({v['name_changes_max']})")
     for f in ("f1", "f2", "f3", "f4"):
-        rows.append(f"| {f} final class right, of detected runs | "
-                    f"{d['final_class'][f]['right']} of {d['final_class'][f]['of']} | "
-                    f"{p['final_class'][f]['right']} of {p['final_class'][f]['of']} |")
+        row(f"{f} final class right, of detected runs",
+            lambda v, f=f: f"{v['final_class'][f]['right']} of {v['final_class'][f]['of']}")
     for f in ("f1", "f2", "f3", "f4"):
-        e = d["size_error_median_percent"][f]
-        rows.append(f"| {f} size error at full size (median over {d['size_runs'][f]} runs) | "
-                    f"{'—' if e is None else f'{e:.1f} %'} | — |")
-    rows.append(f"| false-alarm samples published with a fault name | "
-                f"{_pct(d['false_alarm']['named'], d['false_alarm']['of'])} | "
-                f"{_pct(p['false_alarm']['named'], p['false_alarm']['of'])} |")
+        def size(v, f=f) -> str:  # the paper preset estimates no size
+            e = None if v is res.get("paper") else v["size_error_median_percent"][f]
+            return "—" if e is None else f"{e:.1f} %"
+        row(f"{f} size error at full size (median over {d['size_runs'][f]} runs)", size)
+    row("false-alarm samples published with a fault name",
+        lambda v: _pct(v["false_alarm"]["named"], v["false_alarm"]["of"]))
     if "stand_in_false_alarm" in d:
-        sd, sp = d["stand_in_false_alarm"], p["stand_in_false_alarm"]
-        rows.append(f"| band-rule chance alarms on the fault-free test runs (stand-in false "
-                    f"alarms) published with a fault name | {_pct(sd['named'], sd['of'])} | "
-                    f"{_pct(sp['named'], sp['of'])} |")
-    for b, sd in d.get("budget_false_alarm", {}).items():
-        sp = p["budget_false_alarm"][b]
-        rows.append(f"| the detector's own false alarms at a budget of {float(b):g} per day "
-                    f"(default {res['budget']:g}) on the fault-free test runs, published with a "
-                    f"fault name | {_pct(sd['named'], sd['of'])} | "
-                    f"{_pct(sp['named'], sp['of'])} |")
-    per = {kind: _unknown_by_fault(v) for kind, v in (("default", d), ("paper", p))}
-    for name, (u, n, e, runs) in per["default"].items():
-        pu, pn, pe, pr = per["paper"][name]
-        rows.append(f"| unknown fault {name}: detected samples not named f1-f4; runs ending "
-                    f"on f1-f4 | {_pct(u, n)}; {e} of {runs} | {_pct(pu, pn)}; {pe} of {pr} |")
-    ok = [(sum(pair_ok(r) for r in v["pairs"] if r["detected"]),
-           sum(r["detected"] for r in v["pairs"])) for v in (d, p)]
-    rows.append(f"| two faults at once: detected runs ending UNKNOWN or on one of the pair | "
-                f"{ok[0][0]} of {ok[0][1]} | {ok[1][0]} of {ok[1][1]} |")
+        row("band-rule chance alarms on the fault-free test runs (stand-in false alarms) "
+            "published with a fault name",
+            lambda v: _pct(v["stand_in_false_alarm"]["named"], v["stand_in_false_alarm"]["of"]))
+    for b in d.get("budget_false_alarm", {}):
+        row(f"the detector's own false alarms at a budget of {float(b):g} per day (default "
+            f"{res['budget']:g}) on the fault-free test runs, published with a fault name",
+            lambda v, b=b: _pct(v["budget_false_alarm"][b]["named"],
+                                v["budget_false_alarm"][b]["of"]))
+    for name in _unknown_by_fault(d):
+        row(f"unknown fault {name}: detected samples not named f1-f4; runs ending on f1-f4",
+            lambda v, name=name: (lambda u, n, e, runs: f"{_pct(u, n)}; {e} of {runs}")(
+                *_unknown_by_fault(v)[name]))
+    row("two faults at once: detected runs ending UNKNOWN or on one of the pair",
+        lambda v: f"{sum(pair_ok(r) for r in v['pairs'] if r['detected'])} of "
+                  f"{sum(r['detected'] for r in v['pairs'])}")
     return "\n".join(rows)
 
 
@@ -146,11 +152,16 @@ def choices_block(meta: dict) -> str:
         "named after at least "
         + (f"{ep['window']} (the full window)" if ep.get("min_samples") is None
            else f"{ep['min_samples']}")
-        + f" detected samples (grid {len(x['episode']['grid'])} settings, rule in "
+        + " detected samples"
+        + ("" if ep.get("streak") is None else
+           f" or by a streak of {ep['streak']} detected samples in a row accepted for it at "
+           f"{ep['commit']:g} or more")
+        + f" (grid {len(x['episode']['grid'])} settings, rule in "
         f"`choose_episode`; on the validation runs: {_chosen_row(x)}). Noise widening of the "
         "class covariances: "
         + ("on (fault-free validation symptoms)" if meta.get("noise_cov") is not None
            else "off") + ".", "",
+        *_streak_rows(x),
         "| class | size gain | validation relative RMS error | unit |", "|---|---|---|---|"]
     for i, f in enumerate(meta["faults"]):
         e = size["validation_relative_rms"][i]
@@ -164,12 +175,31 @@ def _quantiles(x: dict) -> str:
     return ", ".join(f"{q:g}" for q in qs)
 
 
+def _streak_rows(x: dict) -> list[str]:
+    """Each streak of the grid with the other chosen settings, from the grid record."""
+    ch, rj = x["episode"]["chosen"], x["reject"]
+    rows = [g for g in x["episode"]["grid"] if g["min_norm"] == rj["min_norm"]
+            and g.get("class_weight", 0.0) == x["episode"].get("class_weight", 0.0)
+            and all(g.get(k) == ch.get(k) for k in ("window", "commit", "min_samples"))
+            and "streak" in g]
+    if len(rows) < 2:
+        return []
+    return ["Each streak with the other chosen settings, on the same validation runs:", "",
+            "| streak | wrong final classes | false-alarm samples named | near misses | "
+            "worse-suite accuracy |", "|---|---|---|---|---|",
+            *[f"| {'off' if g['streak'] is None else g['streak']} | {g['final_wrong']} | "
+              f"{g['false_alarm_named'] + g['stand_in_alarm_named']} | {g['near_misses']} | "
+              f"{100 * g['worst_suite_accuracy']:.2f} % |"
+              for g in sorted(rows, key=lambda g: g["streak"] or 0)], ""]
+
+
 def _chosen_row(x: dict) -> str:
     """What the chosen setting did on the validation runs, from the grid record."""
     ch, rj = x["episode"]["chosen"], x["reject"]
     g = next(g for g in x["episode"]["grid"] if g["min_norm"] == rj["min_norm"]
              and g.get("class_weight", 0.0) == x["episode"].get("class_weight", 0.0)
-             and all(g[k] == ch[k] for k in ("window", "commit", "min_samples")))
+             and all(g.get(k) == ch.get(k) for k in ("window", "commit", "min_samples",
+                                                     "streak")))
     acc = ", ".join(f"{s.removeprefix('isolation-')} {100 * a:.1f} %"
                     for s, a in sorted(g["suite_accuracy"].items()))
     return (f"{g['final_right']} of {g['detected_runs']} detected runs end on the right class "
@@ -311,18 +341,22 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [s for s in lib if len(s.fault_labels) == 1]
     pairs = [s for s in lib if len(s.fault_labels) > 1]
     known_r, unk_r, pair_r = (prepare(scheme, s) for s in (test, unknown, pairs))
-    res = {kind: score(kind, known_r, unk_r, pair_r, model=model, episode=ep, paper=paper)
-           for kind in ("default", "paper")}
+    # the default isolator with its streak off, as the baseline of the streak in the same run
+    episodes = {"default": ep, "streak_off": replace(ep, streak=None), "paper": ep}
+    kinds = {"default": "default", "streak_off": "default", "paper": "paper"}
+    res = {key: score(kinds[key], known_r, unk_r, pair_r, model=model, episode=episodes[key],
+                      paper=paper) for key in episodes}
     # the calibrated detector raises (almost) no false alarm on the test runs: the band rule's
     # chance alarms on the same fault-free residuals stand in for them
     stand_in = stand_in_alarms(scheme, known_r)
     # and the detector's own kind of false alarm: the same detector at looser budgets
     looser = {f"{b:g}": budget_alarms(scheme, known_r, b) for b in LOOSER_BUDGETS}
-    for kind in res:
-        res[kind]["stand_in_false_alarm"] = score(kind, stand_in, model=model, episode=ep,
-                                                  paper=paper)["false_alarm"]
-        res[kind]["budget_false_alarm"] = {
-            b: score(kind, runs, model=model, episode=ep, paper=paper)["false_alarm"]
+    for key in episodes:
+        kind, e = kinds[key], episodes[key]
+        res[key]["stand_in_false_alarm"] = score(kind, stand_in, model=model, episode=e,
+                                                 paper=paper)["false_alarm"]
+        res[key]["budget_false_alarm"] = {
+            b: score(kind, runs, model=model, episode=e, paper=paper)["false_alarm"]
             for b, runs in looser.items()}
     res["budget"] = scheme.budget
     res["runs"] = {"test": len(test), "unknown": len(unknown), "pairs": len(pairs)}

@@ -67,6 +67,9 @@ PARAMS = {
                     "(0 = the value chosen on validation, stored in isolator.json)", 0, 5000),
     "commit": Param(0.0, "default isolator: score needed to name a class (0 = the value chosen "
                     "on validation)", 0.0, 1.0),
+    "streak": Param(0, "default isolator: detected samples in a row, each accepted for one "
+                    "class at the commit score or more, that name it at once (0 = the value "
+                    "chosen on validation, -1 = never)", -1, 5000),
     "vote_window": Param(15, "paper isolator: majority vote over the last N detected samples",
                          1, 500),
     "release": Param(25, "undetected samples that end an episode (default) or clear the vote "
@@ -114,7 +117,7 @@ class FdiClassifierNode(ManagedFdiNode):
             return Isolator.from_classifier(self.classifier, cfg)
         model, ep = direction_settings(self.direction, self.dmeta, self.p["isolator"],
                                        window=self.p["window"], commit=self.p["commit"],
-                                       release=self.p["release"])
+                                       streak=self.p["streak"], release=self.p["release"])
         return DirectionIsolator(model, ep)
 
     def on_parameters(self, new: dict) -> str | None:

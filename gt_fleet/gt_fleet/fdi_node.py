@@ -60,7 +60,7 @@ FAULT_ARRAY = "fdi/fault_array"
 STATUS = "fleet/status"
 
 _LIVE = ("beta", "false_alarms_per_day")  #: residual settings kept live; isolator ones all are
-_ISOLATOR = ("isolator", "window", "commit", "vote_window", "release")
+_ISOLATOR = ("isolator", "window", "commit", "streak", "vote_window", "release")
 
 
 def _fixed(p: Param) -> Param:
@@ -148,7 +148,8 @@ class FleetFdiNode(ManagedFdiNode):
     def _isolator_model(self, p: dict):
         return load_isolator_model(p["model_dir"] or models_dir(), p["isolator"],
                                    window=p["window"], commit=p["commit"],
-                                   vote_window=p["vote_window"], release=p["release"])
+                                   streak=p["streak"], vote_window=p["vote_window"],
+                                   release=p["release"])
 
     def on_parameters(self, new: dict) -> str | None:
         if self.monitor is not None and set(new) & set(_ISOLATOR):

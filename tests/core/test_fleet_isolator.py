@@ -50,7 +50,8 @@ def direction():
     chosen = meta["extra"]["episode"]["chosen"]
     assert chosen.get("min_samples") is not None  # naming before the window is full
     return model, EpisodeConfig(window=int(chosen["window"]), commit=float(chosen["commit"]),
-                                min_samples=int(chosen["min_samples"]))
+                                min_samples=int(chosen["min_samples"]),
+                                streak=chosen.get("streak"))
 
 
 @pytest.fixture(scope="module")
@@ -291,8 +292,12 @@ def test_direction_preset_is_the_directions_alone_with_their_settings():
     assert d.direction.class_weight == 0.0 and not d.direction.hybrid
     assert h.direction.class_weight == ep["class_weight"]
     for im, want in ((d, ep["best_per_class_weight"]["0"]), (h, ep["chosen"])):
-        assert (im.episode.window, im.episode.commit, im.episode.min_samples) == (
-            want["window"], want["commit"], want["min_samples"])
+        assert (im.episode.window, im.episode.commit, im.episode.min_samples,
+                im.episode.streak) == (want["window"], want["commit"], want["min_samples"],
+                                       want["streak"])
+    off = load_isolator_model(None, "default", streak=-1)
+    assert off.episode.streak is None and off.episode.window == h.episode.window
+    assert load_isolator_model(None, "default", streak=7).episode.streak == 7
     with pytest.raises(ValueError, match="unknown isolator"):
         load_isolator_model(None, "hybrid")
 
@@ -322,16 +327,17 @@ def test_fed_by_the_reference_monitors_steps_it_gives_its_decisions(kind):
     assert named > 0
 
 
-@pytest.mark.parametrize("least", [None, 3])
-def test_episode_arrays_equal_episode_state_on_random_evidence(direction, least):
+@pytest.mark.parametrize("least, streak", [(None, None), (3, None), (None, 3), (3, 2)])
+def test_episode_arrays_equal_episode_state_on_random_evidence(direction, least, streak):
     """The vectorised episode recursion against EpisodeState itself: a short window (the
-    ring buffers wrap), naming on a full or a part-filled window, drop-outs shorter and
-    longer than the release, resets, NaN projections, slots given back and reused."""
+    ring buffers wrap), naming on a full or a part-filled window or by a streak, drop-outs
+    shorter and longer than the release, resets, NaN projections, slots given back and
+    reused."""
     from gt_fdi.fleet.episodes import EpisodeArrays
     from gt_fdi.isolate.episode import EpisodeState
 
     model, _ = direction
-    cfg = EpisodeConfig(window=6, commit=0.55, release=4, min_samples=least)
+    cfg = EpisodeConfig(window=6, commit=0.55, release=4, min_samples=least, streak=streak)
     n, T, C = 30, 400, len(model.faults)
     rng = np.random.default_rng(7)
     arr = EpisodeArrays(cfg, model, 3, n)

@@ -57,6 +57,7 @@ def test_small_training_writes_a_model_chosen_on_validation(small):
     chosen = next(g for g in grid if g["window"] == rec["episode"]["chosen"]["window"]
                   and g["commit"] == rec["episode"]["chosen"]["commit"]
                   and g["min_samples"] == rec["episode"]["chosen"]["min_samples"]
+                  and g["streak"] == rec["episode"]["chosen"]["streak"]
                   and g["min_norm"] == model.min_norm
                   and g["class_weight"] == model.class_weight)
     assert chosen["final_wrong"] == 0 and chosen["false_alarm_named"] == 0
@@ -94,7 +95,8 @@ def test_batched_scoring_equals_the_episode_isolator_run_by_run():
     runs = prepare(gate_scheme(project_root() / "models"), sc)
     assert len(runs) == 3 and all(r.detected.any() for r in runs[:2])
     for cfg in (EpisodeConfig(window=25, commit=0.8, min_samples=5),
-                EpisodeConfig(window=100, commit=0.95)):
+                EpisodeConfig(window=100, commit=0.95),
+                EpisodeConfig(window=100, commit=0.9, min_samples=40, streak=5)):
         got = published(model, runs, cfg)
         for r, f in zip(runs, got, strict=True):
             R, ready = r.isolator_input(model.channels)
@@ -105,9 +107,10 @@ def test_batched_scoring_equals_the_episode_isolator_run_by_run():
     # from it: each setting equals its own recursion, and the settings do differ
     rec = record_runs(model, runs, EpisodeConfig(window=50))
     seen = set()
-    for m, c in ((5, 0.8), (20, 0.9), (None, 0.95)):
-        cfg = EpisodeConfig(window=50, commit=c, min_samples=m)
-        got, _ = decide(rec, cfg, model.faults)
+    for m, c, k in ((5, 0.8, None), (20, 0.9, None), (None, 0.95, None), (None, 0.9, 3),
+                    (20, 0.8, 10)):
+        cfg = EpisodeConfig(window=50, commit=c, min_samples=m, streak=k)
+        got, _, _ = decide(rec, cfg, model.faults)
         for r, f in zip(runs, got, strict=True):
             R, ready = r.isolator_input(model.channels)
             np.testing.assert_array_equal(
@@ -132,7 +135,7 @@ def test_near_miss_score_is_the_highest_wrong_window_score_before_a_name():
           if s.name.endswith(("f1_random_08", "f3_steps_01", "ff_table_04"))]
     runs = prepare(gate_scheme(project_root() / "models"), sc)
     cfg = EpisodeConfig(window=50, commit=0.9, min_samples=10)
-    _, top = published_and_top(model, runs, cfg)
+    _, top, _ = published_and_top(model, runs, cfg)
     faults = np.asarray(model.faults)
     for r, t in zip(runs, top, strict=True):
         R, ready = r.isolator_input(model.channels)
@@ -152,6 +155,41 @@ def test_near_miss_score_is_the_highest_wrong_window_score_before_a_name():
                 want = max(want, float(score[faults != r.truth[k]].max()))
         assert t == pytest.approx(want, abs=1e-12), r.run.name
     assert top.max() > 0  # some wrong class scored before a name
+
+
+def test_near_miss_streak_is_the_longest_wrong_streak_before_a_name():
+    """The grid's streak near-miss record equals a single episode recursion followed by
+    hand: per run, the longest streak of a class other than the sample's truth while no
+    class is named (a fault-free run: of any class)."""
+    from gt_fdi.isolate.episode import EpisodeConfig, EpisodeState
+    from gt_fdi.isolate.online import batch_inputs
+    from gt_fdi.training.episode_grid import published_and_top
+    from gt_fdi.training.isolator import gate_scheme, load_suite, prepare
+
+    model, _ = load_direction_model(project_root() / "models" / "isolator.json")
+    sc = [s for s in load_suite(SUITES / "validation")
+          if s.name.endswith(("f1_random_08", "f3_steps_01", "f2_table_04"))]
+    runs = prepare(gate_scheme(project_root() / "models"), sc)
+    cfg = EpisodeConfig(window=100, commit=0.8, streak=1000)  # the streak never names
+    _, _, longest = published_and_top(model, runs, cfg)
+    faults = np.asarray(model.faults)
+    for r, got in zip(runs, longest, strict=True):
+        R, ready = r.isolator_input(model.channels)
+        _, det, valid, count = batch_inputs(R, r.detected, ready)
+        ev = model.evaluate(r.symptoms)
+        st, want = EpisodeState(cfg, model, cfg.warmup_samples(model.symptom_config)), 0
+        for k in range(len(det)):
+            if not valid[k]:
+                st.clear()
+                continue
+            if not det[k] and not st.active:
+                continue
+            st.step(bool(det[k]), int(count[k]), ev.posterior[k], bool(ev.accepted[k]),
+                    ev.projection[k])
+            if st.named is None and st.run and faults[st.run_class] != r.truth[k]:
+                want = max(want, st.run)
+        assert got == want, r.run.name
+    assert longest.max() > 0  # some wrong class built a streak before a name
 
 
 def test_budget_alarms_are_the_detector_at_a_looser_budget():

@@ -135,7 +135,7 @@ def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
 
     alone, chosen = preset(model, meta, "direction")
     iso = DirectionIsolator(alone, EpisodeConfig(**{k: chosen[k] for k in (
-        "window", "commit", "min_samples")}))
+        "window", "commit", "min_samples", "streak")}))
     want = [iso.push(np.append(R[-1], ff[-1]), True, True).output for _ in range(40)]
     np.testing.assert_allclose([list(m.output) for m in out[n0:n0 + 40]], want, atol=1e-12)
     assert out[-1].isolator == "direction" and not alone.hybrid

@@ -88,10 +88,11 @@ class IsolatorModel:
 
 
 def load_isolator_model(model_dir: str | Path | None = None, isolator: str = "default", *,
-                        window: int = 0, commit: float = 0.0, vote_window: int = 15,
-                        release: int = 25) -> IsolatorModel:
+                        window: int = 0, commit: float = 0.0, streak: int = 0,
+                        vote_window: int = 15, release: int = 25) -> IsolatorModel:
     """Load the isolator like the classifier node with the same parameters (``window`` /
-    ``commit`` 0: the values chosen on validation and stored in ``isolator.json``).
+    ``commit`` / ``streak`` 0: the values chosen on validation and stored in
+    ``isolator.json``; ``streak`` -1: no naming by a streak).
 
     Raises:
         ModelFileError: a model file is missing or damaged.
@@ -106,28 +107,32 @@ def load_isolator_model(model_dir: str | Path | None = None, isolator: str = "de
                              paper=IsolatorConfig(vote_window=vote_window, release=release))
     direction, meta = load_direction_model(path.with_name(ISOLATOR_FILE))
     direction, ep = direction_settings(direction, meta, isolator, window=window, commit=commit,
-                                       release=release)
+                                       streak=streak, release=release)
     return IsolatorModel(isolator, direction=direction, episode=ep)
 
 
 def direction_settings(model: DirectionModel, meta: dict[str, Any], isolator: str, *,
-                       window: int = 0, commit: float = 0.0,
+                       window: int = 0, commit: float = 0.0, streak: int = 0,
                        release: int = 25) -> tuple[DirectionModel, EpisodeConfig]:
     """The direction model of ``isolator`` (``"default"`` or ``"direction"``, see
-    :func:`preset`) and its episode settings (``window`` / ``commit`` 0: the values chosen on
-    validation)."""
+    :func:`preset`) and its episode settings (``window`` / ``commit`` / ``streak`` 0: the
+    values chosen on validation; ``streak`` -1: off)."""
     model, chosen = preset(model, meta, isolator)
     window = window or int(chosen.get("window", 50))
     least = chosen.get("min_samples")  # None: the full window
+    if streak == 0:
+        streak = chosen.get("streak")  # None (or absent, an older file): off
+    elif streak < 0:
+        streak = None
     return model, EpisodeConfig(window=window, commit=commit or float(chosen.get("commit", 0.9)),
-                                release=release,
+                                release=release, streak=streak,
                                 min_samples=None if least is None else min(int(least), window))
 
 
 def preset(model: DirectionModel, meta: dict[str, Any],
            isolator: str) -> tuple[DirectionModel, dict[str, Any]]:
     """The direction model and its episode settings chosen on validation (``window``,
-    ``commit``, ``min_samples``) for ``isolator`` ``"default"`` (as shipped) or
+    ``commit``, ``min_samples``, ``streak``) for ``isolator`` ``"default"`` (as shipped) or
     ``"direction"`` (the signature directions alone, with the settings best for them)."""
     ep = meta.get("extra", {}).get("episode", {})
     if isolator == "direction" and model.hybrid:

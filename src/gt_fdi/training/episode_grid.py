@@ -1,18 +1,20 @@
 """Choosing the episode settings of the default isolator on validation runs (the grid).
 
 :func:`choose_episode` scores every share of the class MLP, evidence floor, window,
-``min_samples`` and commit level (:data:`CLASS_WEIGHTS`, :data:`MIN_NORM_QUANTILES`,
-:data:`WINDOWS`, :data:`MIN_SAMPLES`, :data:`COMMITS`) on the validation runs and ranks them
+``min_samples``, commit level and streak (:data:`CLASS_WEIGHTS`, :data:`MIN_NORM_QUANTILES`,
+:data:`WINDOWS`, :data:`MIN_SAMPLES`, :data:`COMMITS`, :data:`STREAKS`) on the validation runs
+and ranks them
 (docs/isolation.md, "What training chose"); :func:`score_runs` is the score of one setting.
 
 The grid costs one recursion per window, not per setting. The window sums of the episode
-recursion depend on the window, the release and the warm-up, never on ``min_samples`` or
-``commit``: naming a class changes what is published, not the evidence that enters the window.
-So :func:`record_runs` steps the fleet's batched recursion
+recursion depend on the window, the release and the warm-up, never on ``min_samples``,
+``commit`` or ``streak``: naming a class changes what is published, not the evidence that
+enters the window. So :func:`record_runs` steps the fleet's batched recursion
 (:class:`gt_fdi.fleet.episodes.EpisodeArrays`) once for a window and keeps, per run and
-sample, the window's state after the step; :func:`decide` then derives, for any
-``min_samples`` and ``commit``, the published class of every sample and each run's highest
-wrong-class score before a name (the near-miss record) in numpy. Both equal, sample by sample,
+sample, the window's state after the step and the sample's own most probable class; then
+:func:`decide` derives, for any ``min_samples``, ``commit`` and ``streak``, the published
+class of every sample and each run's near-miss record (the highest wrong-class score and the
+longest wrong-class streak before a name) in numpy. Both equal, sample by sample,
 stepping the recursion with that setting (``tests/core/test_train_isolator.py``).
 """
 
@@ -35,9 +37,9 @@ if TYPE_CHECKING:
     from gt_fdi.training.isolator import PreparedRun
 
 __all__ = ["CLASS_WEIGHTS", "COMMITS", "MIN_NORM_QUANTILES", "MIN_SAMPLES", "NEAR_MISS_MARGIN",
-           "WINDOWS", "Recorded", "choose_episode", "decide", "published", "published_and_top",
-           "record_runs", "score_published", "score_runs", "score_settings", "settings",
-           "share_reason"]
+           "NEAR_MISS_STREAK", "STREAKS", "WINDOWS", "Recorded", "choose_episode", "decide",
+           "published", "published_and_top", "record_runs", "score_published", "score_runs",
+           "score_settings", "settings", "share_reason"]
 
 #: the isolator's classes, f1-f4
 KNOWN = (1, 2, 3, 4)
@@ -57,6 +59,12 @@ COMMITS = (0.8, 0.9, 0.95)
 #: within this margin of the commit level (with the window holding ``min_samples``): the
 #: setting named the right class there, but a little more noise would have named a wrong one
 NEAR_MISS_MARGIN = 0.2
+#: streaks tried (None: off): detected samples in a row, each accepted for one class at the
+#: commit level or more, that name the class at once (:class:`EpisodeConfig`)
+STREAKS = (None, 5, 10, 15, 20)
+#: a run is also a near miss when, before any class is named, a wrong class's streak reaches
+#: this share of the streak length
+NEAR_MISS_STREAK = 0.5
 #: shares of the class MLP in the class probabilities tried with the episode settings: the
 #: signature directions alone (0), the hybrid's mean of both (0.5), the MLP alone (1)
 CLASS_WEIGHTS = (0.0, 0.5, 1.0)
@@ -76,6 +84,9 @@ class Recorded:
     count: np.ndarray  #: (n, T) samples in the window (0 outside an episode)
     score: np.ndarray  #: (n, T, C) window mean of the evidence (0 where ``count`` is 0)
     wrong: np.ndarray  #: (n, T, C) class c is not the truth of the sample
+    accepted: np.ndarray  #: (n, T) the model accepted the sample
+    top: np.ndarray  #: (n, T) index of the sample's most probable class
+    top_p: np.ndarray  #: (n, T) its probability
 
 
 def _record_arrays(model: DirectionModel, config: EpisodeConfig, warmup: int,
@@ -104,34 +115,61 @@ def _record_arrays(model: DirectionModel, config: EpisodeConfig, warmup: int,
         evidence[a, k], episode[a, k], count[a, k] = rows, st.episodes[a], st.count[a]
         z = a[st.count[a] > 0]
         score[z, k] = st.sum[z] / st.count[z][:, None]
+    top = np.argmax(np.nan_to_num(posterior, nan=-1.0), axis=2)
+    top_p = np.take_along_axis(posterior, top[:, :, None], axis=2)[:, :, 0]
     return Recorded(list(lengths), _recursion(config), valid.copy(),
-                    valid & detected, evidence, episode, count, score, wrong)
+                    valid & detected, evidence, episode, count, score, wrong,
+                    accepted & valid, top, np.nan_to_num(top_p, nan=0.0))
 
 
 def _recursion(config: EpisodeConfig) -> tuple[int, int, int | None]:
     return config.window, config.release, config.warmup
 
 
-def decide(rec: Recorded, config: EpisodeConfig,
-           faults: tuple[int, ...]) -> tuple[list[np.ndarray], np.ndarray]:
+def _streaks(sure: np.ndarray, top: np.ndarray) -> np.ndarray:
+    """Per sample, the length of the run of consecutive ``sure`` samples of the same ``top``
+    class ending there (0 where not ``sure``); ``sure``, ``top``: (n, T)."""
+    n, T = sure.shape
+    out = np.zeros((n, T), np.int64)
+    run, cls = np.zeros(n, np.int64), np.full(n, -1, np.int64)
+    for k in range(T):
+        s, c = sure[:, k], top[:, k]
+        run = np.where(s, np.where(c == cls, run + 1, 1), 0)
+        cls = np.where(s, c, -1)
+        out[:, k] = run
+    return out
+
+
+def decide(rec: Recorded, config: EpisodeConfig, faults: tuple[int, ...]
+           ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     """The published class per sample of every run under ``config`` (whose window, release
     and warm-up made ``rec``), and per run the highest window score of a wrong class while
-    no class was named and the window held ``min_samples`` (0 if never)."""
+    no class was named and the window held ``min_samples`` (0 if never) and the longest
+    streak of a wrong class while no class was named (0 if never, or ``streak`` off)."""
     if _recursion(config) != rec.recursion:
         raise ValueError("the record is of window, release, warm-up "
                          f"{rec.recursion}; config has {_recursion(config)}")
     n, T, C = rec.score.shape
     if not rec.score.size:  # no runs, or empty ones
-        return [np.full(m, NONE, np.int64) for m in rec.lengths], np.zeros(n)
+        return [np.full(m, NONE, np.int64) for m in rec.lengths], np.zeros(n), np.zeros(n)
     E = rec.episode + np.arange(n)[:, None] * (int(rec.episode.max()) + 1)  # unique per run
     lead = rec.score.max(axis=2)
     best = rec.score.argmax(axis=2)
     enough = rec.count >= config.commit_after
-    cand = np.flatnonzero(rec.evidence & enough & (lead >= config.commit))
+    by_window = rec.evidence & enough & (lead >= config.commit)
+    if config.streak is not None:
+        sure = rec.evidence & rec.accepted & (rec.top_p >= config.commit)
+        run = _streaks(sure, rec.top)
+        by_run = run >= config.streak
+    else:
+        run = np.zeros((n, T), np.int64)
+        by_run = np.zeros((n, T), bool)
+    cand = np.flatnonzero(by_window | by_run)
+    cls = np.where(by_window, best, rec.top)  # the window's class first on the same sample
     first = np.full(int(E.max()) + 1, n * T)  # flat index of each episode's name, n*T = none
     named = np.full(int(E.max()) + 1, -1)
     ep, i0 = np.unique(E.ravel()[cand], return_index=True)
-    first[ep], named[ep] = cand[i0], best.ravel()[cand[i0]]
+    first[ep], named[ep] = cand[i0], cls.ravel()[cand[i0]]
     flat = np.arange(n * T).reshape(n, T)
     after = flat >= first[E]  # a class is named at or before this sample in its episode
     out = np.where(rec.detected, UNKNOWN, NONE).astype(np.int64)
@@ -140,7 +178,9 @@ def decide(rec: Recorded, config: EpisodeConfig,
     pending = rec.valid & ~after & enough
     sc = np.where(rec.wrong & pending[:, :, None], rec.score, 0.0).max(axis=2)
     top = np.maximum(sc.max(axis=1), 0.0)
-    return [out[i, :m] for i, m in enumerate(rec.lengths)], top
+    wrong_top = np.take_along_axis(rec.wrong, rec.top[:, :, None], axis=2)[:, :, 0]
+    wrong_run = np.where(rec.valid & ~after & wrong_top, run, 0).max(axis=1)
+    return [out[i, :m] for i, m in enumerate(rec.lengths)], top, wrong_run
 
 
 def published(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
@@ -154,9 +194,10 @@ def published(model: DirectionModel, runs: Sequence[PreparedRun], config: Episod
 
 def published_and_top(model: DirectionModel, runs: Sequence[PreparedRun],
                       config: EpisodeConfig, evidence: Sequence[Evidence] | None = None
-                      ) -> tuple[list[np.ndarray], np.ndarray]:
+                      ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     """:func:`published`, and per run the highest window score a wrong class (any class but
-    the sample's truth) reached while no class was named yet (0 if none)."""
+    the sample's truth) reached while no class was named yet (0 if none) and the longest
+    streak of a wrong class then."""
     return decide(record_runs(model, runs, config, evidence), config, model.faults)
 
 
@@ -193,12 +234,13 @@ def score_runs(model: DirectionModel, runs: Sequence[PreparedRun], config: Episo
 
 
 def score_published(runs: Sequence[PreparedRun], faults: list[np.ndarray], top: np.ndarray,
-                    config: EpisodeConfig) -> dict[str, Any]:
-    """:func:`score_runs` on the published classes and near-miss record of ``runs``."""
+                    wrong_run: np.ndarray, config: EpisodeConfig) -> dict[str, Any]:
+    """:func:`score_runs` on the published classes and near-miss record (``top``,
+    ``wrong_run``, see :func:`decide`) of ``runs``."""
     per_run = []
     fa_named = fa_samples = 0
     acc: dict[str, dict[int, list[int]]] = {}
-    for r, fault, t in zip(runs, faults, top, strict=True):
+    for r, fault, t, w in zip(runs, faults, top, wrong_run, strict=True):
         f = r.code
         detected = r.detected & r.ready
         pre = r.truth == NONE
@@ -216,7 +258,7 @@ def score_published(runs: Sequence[PreparedRun], faults: list[np.ndarray], top: 
                         "named_right": int((post & (fault == f)).sum()),
                         "named_wrong": int((post & (fault != f) & (fault != UNKNOWN)).sum()),
                         "present_detected": int(post.sum()),
-                        "wrong_score": round(float(t), 4)})
+                        "wrong_score": round(float(t), 4), "wrong_streak": int(w)})
     faulty = [p for p in per_run if p["fault"] != NONE and p["detected"]]
     suite_acc = {s: float(np.mean([v[0] / v[1] for v in a.values()])) for s, a in acc.items()}
     return {"runs": per_run,
@@ -227,11 +269,19 @@ def score_published(runs: Sequence[PreparedRun], faults: list[np.ndarray], top: 
             "named_right": sum(p["named_right"] for p in faulty),
             "false_alarm_samples": fa_samples, "false_alarm_named": fa_named,
             "near_misses": sum(p["final"] == UNKNOWN or p["final"] == p["fault"]
-                               for p in per_run
-                               if p["wrong_score"] >= config.commit - NEAR_MISS_MARGIN),
+                               for p in per_run if _near_miss(p, config)),
             "suite_accuracy": suite_acc,
             "worst_suite_accuracy": min(suite_acc.values()) if suite_acc else 0.0}
 
+
+
+def _near_miss(run: dict[str, Any], config: EpisodeConfig) -> bool:
+    """A wrong class came close to being named: its window score within
+    :data:`NEAR_MISS_MARGIN` of the commit level, or its streak at :data:`NEAR_MISS_STREAK` of
+    the streak length."""
+    return (run["wrong_score"] >= config.commit - NEAR_MISS_MARGIN
+            or (config.streak is not None
+                and run["wrong_streak"] >= NEAR_MISS_STREAK * config.streak))
 
 
 def _floored(model: DirectionModel, evidence: Sequence[Evidence]) -> list[Evidence]:
@@ -241,8 +291,8 @@ def _floored(model: DirectionModel, evidence: Sequence[Evidence]) -> list[Eviden
 
 def settings() -> list[EpisodeConfig]:
     """The grid's episode settings, window by window (``min_samples`` below the window)."""
-    return [EpisodeConfig(window=w, commit=c, min_samples=m) for w in WINDOWS
-            for m in MIN_SAMPLES if m is None or m < w for c in COMMITS]
+    return [EpisodeConfig(window=w, commit=c, min_samples=m, streak=k) for w in WINDOWS
+            for m in MIN_SAMPLES if m is None or m < w for c in COMMITS for k in STREAKS]
 
 
 def score_settings(model: DirectionModel, validation: Sequence[PreparedRun],
@@ -266,12 +316,13 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
     validation runs only: the fewest wrong final classes (an unknown fault ending on f1-f4
     is wrong) plus false-alarm samples named (the detector's and the band rule's chance
     alarms ``stand_in``), then the most runs ending right, then the fewest near misses (runs
-    where a wrong class came within :data:`NEAR_MISS_MARGIN` of the commit level before a
-    name), then the highest accuracy of the worse validation suite (the mean of its
-    per-class accuracies), so that the choice holds on each suite, not on their sum.
-    ``free_norm``: evidence lengths of fault-free alarm samples; ``class_weights``: shares
-    of the MLP tried (0 = the signature directions alone; a weight above 0 needs
-    ``model.class_model``). Sets the chosen ``min_norm`` and ``class_weight`` on ``model``."""
+    where a wrong class came within :data:`NEAR_MISS_MARGIN` of the commit level, or its
+    streak to :data:`NEAR_MISS_STREAK` of the streak length, before a name), then the highest
+    accuracy of the worse validation suite (the mean of its per-class accuracies), so that
+    the choice holds on each suite, not on their sum. ``free_norm``: evidence lengths of
+    fault-free alarm samples; ``class_weights``: shares of the MLP tried (0 = the signature
+    directions alone; a weight above 0 needs ``model.class_model``). Sets the chosen
+    ``min_norm`` and ``class_weight`` on ``model``."""
     rows = []
     for a in class_weights:
         model.class_weight = float(a)
@@ -284,6 +335,7 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
                 rows.append({"class_weight": float(a), "min_norm_quantile": q,
                              "min_norm": model.min_norm, "window": cfg.window,
                              "min_samples": cfg.min_samples, "commit": cfg.commit,
+                             "streak": cfg.streak,
                              **{k: s[k] for k in (
                                  "final_right", "final_wrong", "detected_runs", "named_wrong",
                                  "named_right", "false_alarm_named", "suite_accuracy",
@@ -302,11 +354,12 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
     per_weight = {f"{a:g}": min((r for r in rows if r["class_weight"] == a), key=rank)
                   for a in class_weights}
     return {"grid": rows, "chosen": {"window": best["window"], "commit": best["commit"],
-                                     "min_samples": best["min_samples"]},
+                                     "min_samples": best["min_samples"],
+                                     "streak": best["streak"]},
             "min_norm_quantile": best["min_norm_quantile"],
             "class_weight": best["class_weight"],
             "best_per_class_weight": {a: {k: r[k] for k in (
-                "min_norm_quantile", "window", "commit", "min_samples", "final_right",
+                "min_norm_quantile", "window", "commit", "min_samples", "streak", "final_right",
                 "final_wrong", "detected_runs", "false_alarm_named", "stand_in_alarm_named",
                 "near_misses", "suite_accuracy", "worst_suite_accuracy")}
                 for a, r in per_weight.items()}}

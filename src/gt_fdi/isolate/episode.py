@@ -18,8 +18,8 @@ once, from UNKNOWN to a fault:
   were each accepted with that class the most probable at probability ``commit`` or more
   (an undetected, rejected or less certain sample starts the count again). Consistent strong
   evidence names the fault without waiting for the window to forget its early zeros; a
-  false alarm's sporadic, flat evidence does not build such a run (the streak length is
-  chosen on validation runs with that in mind, docs/isolation.md).
+  false alarm's sporadic, flat evidence rarely builds such a run (the streak length is
+  chosen on validation runs against that, docs/isolation.md).
 
 So a false alarm (weak, direction-less evidence) or a fault outside the known four (rejected
 evidence) stays UNKNOWN, and a named class is never replaced by another within the episode.

@@ -258,7 +258,11 @@ def _alarms(d: dict, what: str) -> str:
     return (f"{what}: {d['samples']} samples in {d['episodes']} {stretches} (longest "
             f"{d['longest_episode']} samples), |v| median {d['norm']['0.5']}, 0.9 quantile "
             f"{d['norm']['0.9']}, largest {d['norm']['1']} σ; the class their direction leans "
-            f"to: {lean}")
+            f"to: {lean}; longest streak: {_streaks(d['longest_streak'])}")
+
+
+def _streaks(longest: dict[str, int]) -> str:
+    return ", ".join(f"f{f} {n}" for f, n in longest.items())
 
 
 def bound_block(res: dict) -> str:
@@ -267,7 +271,12 @@ def bound_block(res: dict) -> str:
     lines = [
         f"Measured by `{res['command']}` on the present-and-detected samples of "
         f"{res['validation_runs']} validation runs of both suites (no test run), with the "
-        f"shipped bank, detector and isolator (evidence floor {res['floor']} σ).", "",
+        f"shipped bank, detector and isolator (evidence floor {res['floor']} σ"
+        + ("" if res.get("streak") is None else
+           f"; streak {res['streak']} at the commit level {res['commit']:g}; a false alarm's "
+           "longest streak counts, per class, the samples in a row it holds accepted with the "
+           "class most probable at that level or more, at most what the rule would count")
+        + ").", "",
         "- " + _alarms(det, f"The detector's own false alarms on the {res['fault_free_samples']}"
                        " fault-free samples of these runs"),
         "- " + _alarms(si, f"The band rule's chance alarms on the {res['fault_free_runs']} "
@@ -291,10 +300,12 @@ def bound_block(res: dict) -> str:
     lines += ["", f"The shipped isolator on the detector's own false alarms at looser budgets, "
               f"on the {res['fault_free_runs']} fault-free validation runs:", "",
               "| budget (false alarms per day) | detected samples (episodes) | published with a "
-              "fault name | runs ending on a fault name |", "|---|---|---|---|"]
+              "fault name | runs ending on a fault name | longest streak |",
+              "|---|---|---|---|---|"]
     for b, v in res["budgets"].items():
         ends = ", ".join(f"{run} (f{f})" for run, f in v["runs_ending_named"]) or "none"
-        lines.append(f"| {b} | {v['samples']} ({v['episodes']}) | {v['named']} | {ends} |")
+        lines.append(f"| {b} | {v['samples']} ({v['episodes']}) | {v['named']} | {ends} | "
+                     f"{_streaks(v['longest_streak'])} |")
     return "\n".join(lines)
 
 

@@ -26,7 +26,10 @@ isolator's symptoms:
   settings on (``gt_fdi.training.isolator.stand_in_alarms``);
 * the shipped isolator on the detector's own false alarms at looser budgets
   (:data:`BUDGETS`, episodes per day; ``gt_fdi.training.isolator.budget_alarms``): how many
-  of their samples it names, and which fault-free runs end named.
+  of their samples it names, and which fault-free runs end named;
+* for every kind of false alarm, the longest streak per class the episode rule would count
+  (samples in a row each accepted with that class most probable at the shipped commit level
+  or more), against the shipped streak length.
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.metrics import episodes
 from gt_fdi.paths import models_dir, project_root
-from gt_fdi.training.episode_grid import score_runs
+from gt_fdi.training.episode_grid import score_runs, streak_lengths
 from gt_fdi.training.isolator import (
     ISOLATOR_FILE,
     VALIDATION_DIRS,
@@ -67,9 +70,24 @@ def _episodes(mask: np.ndarray) -> list[int]:
     return np.diff(episodes(mask), axis=1).ravel().tolist()
 
 
-def alarm_figures(model, runs, evidence, mask_of) -> dict:
-    """Count, episodes, |v| quantiles and direction lean of the samples ``mask_of(run)``
-    (``evidence``: the model's evidence per run)."""
+def longest_streaks(model, runs, evidence, mask_of, commit: float) -> dict[str, int]:
+    """Per class, the longest streak (the episode rule's, ``EpisodeConfig.streak``) in the
+    samples ``mask_of(run)``: consecutive samples each accepted with that class most probable
+    at probability ``commit`` or more."""
+    out = dict.fromkeys(map(str, model.faults), 0)
+    for r, ev in zip(runs, evidence, strict=True):
+        top = ev.best
+        sure = mask_of(r) & ev.accepted & (np.nan_to_num(ev.posterior.max(axis=1)) >= commit)
+        run = streak_lengths(sure[None], top[None])[0]
+        for i, f in enumerate(model.faults):
+            out[str(f)] = max(out[str(f)], int(run[top == i].max(initial=0)))
+    return out
+
+
+def alarm_figures(model, runs, evidence, mask_of, commit: float) -> dict:
+    """Count, episodes, |v| quantiles, direction lean and longest streaks per class (at the
+    commit level ``commit``) of the samples ``mask_of(run)`` (``evidence``: the model's
+    evidence per run)."""
     norms, best, eps = [np.zeros(0)], [np.zeros(0, np.int64)], []
     for r, ev in zip(runs, evidence, strict=True):
         m = mask_of(r) & np.all(np.isfinite(r.symptoms), axis=1)
@@ -80,7 +98,8 @@ def alarm_figures(model, runs, evidence, mask_of) -> dict:
     return {"samples": int(n.size), "episodes": len(eps), "longest_episode": max(eps, default=0),
             "norm": {f"{q:g}": round(float(np.quantile(n, q)), 3) for q in QUANTILES}
             if n.size else {}, "norms": n, "best": b,
-            "lean": {str(f): int(np.sum(b == f)) for f in model.faults}}
+            "lean": {str(f): int(np.sum(b == f)) for f in model.faults},
+            "longest_streak": longest_streaks(model, runs, evidence, mask_of, commit)}
 
 
 def reached(model, runs, evidence
@@ -130,17 +149,18 @@ def main(argv: list[str] | None = None) -> int:
     # one evaluation per run: the alarm kinds below change only the detection, not the symptoms
     evidence = [model.evaluate(r.symptoms) for r in runs]
     det = alarm_figures(model, runs, evidence,
-                        lambda r: (r.truth == NONE) & r.detected & r.ready)
+                        lambda r: (r.truth == NONE) & r.detected & r.ready, episode.commit)
     free = [r for r in runs if r.code == NONE]
     free_ev = [e for r, e in zip(runs, evidence, strict=True) if r.code == NONE]
     chance = alarm_figures(model, stand_in_alarms(scheme, free), free_ev,
-                           lambda r: r.detected & r.ready)
+                           lambda r: r.detected & r.ready, episode.commit)
     levels = {"floor": model.min_norm,
               **{f"detector_false_alarm_{q}": det["norm"][q] for q in det["norm"]}}
     res = {"command": "python bench/isolation_bound.py",
            "validation_runs": len(runs), "fault_free_runs": len(free),
            "fault_free_samples": int(sum(int((r.truth == NONE).sum()) for r in runs)),
-           "floor": round(model.min_norm, 3), "faults": {}}
+           "floor": round(model.min_norm, 3), "commit": episode.commit,
+           "streak": episode.streak, "faults": {}}
     norm, right = reached(model, runs, evidence)
     shipped = score_runs(model, runs, episode, evidence)
     for f, cm in norm.items():
@@ -169,13 +189,16 @@ def main(argv: list[str] | None = None) -> int:
             "samples": scored["false_alarm_samples"], "named": scored["false_alarm_named"],
             "episodes": sum(len(_episodes(r.detected)) for r in alarms),
             "runs_ending_named": [[p["run"], p["final"]] for p in scored["runs"]
-                                  if p["final"] in GOALS]}
+                                  if p["final"] in GOALS],
+            "longest_streak": longest_streaks(model, alarms, free_ev,
+                                              lambda r: r.detected & r.ready, episode.commit)}
     res["detector_false_alarm"], res["stand_in"] = det, chance
     print(f"{len(runs)} validation runs, {res['fault_free_samples']} fault-free samples; "
           f"shipped evidence floor {res['floor']} sigma")
     for name, d in (("detector's own false alarms", det), ("band-rule chance alarms", chance)):
         print(f"{name}: {d['samples']} samples in {d['episodes']} episodes (longest "
-              f"{d['longest_episode']}); |v| quantiles {d['norm']}; lean {d['lean']}")
+              f"{d['longest_episode']}); |v| quantiles {d['norm']}; lean {d['lean']}; "
+              f"longest streak per class {d['longest_streak']}")
     for f, v in res["faults"].items():
         print(f"f{f}: {v['runs']} runs, {v['samples']} samples, goal {100 * v['goal']:g} % "
               f"(median {v['unknown_allowed_median']} UNKNOWN samples allowed per run); bound "
@@ -190,7 +213,8 @@ def main(argv: list[str] | None = None) -> int:
     for b, v in res["budgets"].items():
         print(f"detector at {b} false alarms per day on the fault-free runs: {v['samples']} "
               f"samples in {v['episodes']} episodes, {v['named']} named by the shipped "
-              f"isolator; runs ending named: {v['runs_ending_named'] or 'none'}")
+              f"isolator; runs ending named: {v['runs_ending_named'] or 'none'}; longest "
+              f"streak per class {v['longest_streak']}")
     Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
     return 0
 

@@ -61,3 +61,32 @@ def test_published_bound_is_consistent():
     for v in res["budgets"].values():
         assert 0 <= v["named"] <= v["samples"]
         assert all(f in ib.GOALS for _, f in v["runs_ending_named"])
+
+
+def test_longest_streaks_count_confident_samples_in_a_row_per_class():
+    from types import SimpleNamespace
+
+    from gt_fdi.isolate.direction import Evidence
+
+    model = SimpleNamespace(faults=(1, 2, 3, 4))
+    # samples: f2 sure x3, f2 unsure, f2 sure x2, f3 sure, masked-out f3 sure, f3 sure, f1 rejected
+    post = np.zeros((10, 4))
+    top = [1, 1, 1, 1, 1, 1, 2, 2, 2, 0]
+    post[np.arange(10), top] = [0.95, 0.95, 0.95, 0.5, 0.95, 0.95, 0.95, 0.95, 0.95, 0.99]
+    accepted = np.r_[np.ones(9, bool), False]
+    ev = Evidence(posterior=post, distance=np.zeros(10), norm=np.ones(10), accepted=accepted,
+                  projection=np.zeros((10, 4)))
+    mask = np.r_[np.ones(7, bool), False, True, True]
+    run = SimpleNamespace(mask=mask)
+    got = ib.longest_streaks(model, [run], [ev], lambda r: r.mask, 0.9)
+    assert got == {"1": 0, "2": 3, "3": 1, "4": 0}
+
+
+def test_published_streaks_are_under_the_shipped_streak_at_the_default_budget():
+    """The shipped streak is longer than any streak of the default detector's false alarms
+    and of the chance alarms on the validation runs (what training's near-miss key keeps)."""
+    res = json.loads((ROOT / "bench" / "results" / "isolation_bound.json").read_text())
+    if res.get("streak") is None:
+        pytest.skip("the shipped isolator names by the window alone")
+    for d in (res["detector_false_alarm"], res["stand_in"], res["budgets"]["1"]):
+        assert max(d["longest_streak"].values()) < res["streak"]

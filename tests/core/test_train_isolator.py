@@ -121,75 +121,56 @@ def test_batched_scoring_equals_the_episode_isolator_run_by_run():
         decide(rec, EpisodeConfig(window=100), model.faults)
 
 
-def test_near_miss_score_is_the_highest_wrong_window_score_before_a_name():
+def _near_miss_by_hand(model, r, cfg) -> tuple[float, int]:
+    """One episode recursion followed by hand over a prepared run: the highest window score
+    and the longest streak of a class other than the sample's truth while no class is named
+    (the score once the window holds min_samples)."""
+    from gt_fdi.isolate.episode import EpisodeState
+    from gt_fdi.isolate.online import batch_inputs
+
+    faults = np.asarray(model.faults)
+    R, ready = r.isolator_input(model.channels)
+    _, det, valid, count = batch_inputs(R, r.detected, ready)
+    ev = model.evaluate(r.symptoms)
+    st = EpisodeState(cfg, model, cfg.warmup_samples(model.symptom_config))
+    score, streak = 0.0, 0
+    for k in range(len(det)):
+        if not valid[k]:
+            st.clear()
+            continue
+        if not det[k] and not st.active:
+            continue
+        st.step(bool(det[k]), int(count[k]), ev.posterior[k], bool(ev.accepted[k]),
+                ev.projection[k])
+        if st.named is not None:
+            continue
+        if len(st.evidence) >= cfg.commit_after:
+            mean = st._sum / len(st.evidence)
+            score = max(score, float(mean[faults != r.truth[k]].max()))
+        if st.run and faults[st.run_class] != r.truth[k]:
+            streak = max(streak, st.run)
+    return score, streak
+
+
+def test_near_miss_record_is_the_wrong_classes_best_before_a_name():
     """The grid's near-miss record equals a single episode recursion followed by hand: per
-    run, the highest window score of a class other than the sample's truth while no class
-    is named (and the window holds min_samples)."""
-    from gt_fdi.isolate.episode import EpisodeConfig, EpisodeState
-    from gt_fdi.isolate.online import batch_inputs
+    run, the highest window score and the longest streak of a class other than the sample's
+    truth while no class is named (a fault-free run: of any class)."""
+    from gt_fdi.isolate.episode import EpisodeConfig
     from gt_fdi.training.episode_grid import published_and_top
     from gt_fdi.training.isolator import gate_scheme, load_suite, prepare
 
     model, _ = load_direction_model(project_root() / "models" / "isolator.json")
-    sc = [s for s in load_suite(SUITES / "validation")
-          if s.name.endswith(("f1_random_08", "f3_steps_01", "ff_table_04"))]
+    sc = [s for s in load_suite(SUITES / "validation") if s.name.endswith(
+        ("f1_random_08", "f3_steps_01", "f2_table_04", "ff_table_04"))]
     runs = prepare(gate_scheme(project_root() / "models"), sc)
-    cfg = EpisodeConfig(window=50, commit=0.9, min_samples=10)
-    _, top, _ = published_and_top(model, runs, cfg)
-    faults = np.asarray(model.faults)
-    for r, t in zip(runs, top, strict=True):
-        R, ready = r.isolator_input(model.channels)
-        _, det, valid, count = batch_inputs(R, r.detected, ready)
-        ev = model.evaluate(r.symptoms)
-        st, want = EpisodeState(cfg, model, cfg.warmup_samples(model.symptom_config)), 0.0
-        for k in range(len(det)):
-            if not valid[k]:
-                st.clear()
-                continue
-            if not det[k] and not st.active:
-                continue
-            st.step(bool(det[k]), int(count[k]), ev.posterior[k], bool(ev.accepted[k]),
-                    ev.projection[k])
-            if st.named is None and len(st.evidence) >= cfg.commit_after:
-                score = st._sum / len(st.evidence)
-                want = max(want, float(score[faults != r.truth[k]].max()))
-        assert t == pytest.approx(want, abs=1e-12), r.run.name
-    assert top.max() > 0  # some wrong class scored before a name
-
-
-def test_near_miss_streak_is_the_longest_wrong_streak_before_a_name():
-    """The grid's streak near-miss record equals a single episode recursion followed by
-    hand: per run, the longest streak of a class other than the sample's truth while no
-    class is named (a fault-free run: of any class)."""
-    from gt_fdi.isolate.episode import EpisodeConfig, EpisodeState
-    from gt_fdi.isolate.online import batch_inputs
-    from gt_fdi.training.episode_grid import published_and_top
-    from gt_fdi.training.isolator import gate_scheme, load_suite, prepare
-
-    model, _ = load_direction_model(project_root() / "models" / "isolator.json")
-    sc = [s for s in load_suite(SUITES / "validation")
-          if s.name.endswith(("f1_random_08", "f3_steps_01", "f2_table_04"))]
-    runs = prepare(gate_scheme(project_root() / "models"), sc)
-    cfg = EpisodeConfig(window=100, commit=0.8, streak=1000)  # the streak never names
-    _, _, longest = published_and_top(model, runs, cfg)
-    faults = np.asarray(model.faults)
-    for r, got in zip(runs, longest, strict=True):
-        R, ready = r.isolator_input(model.channels)
-        _, det, valid, count = batch_inputs(R, r.detected, ready)
-        ev = model.evaluate(r.symptoms)
-        st, want = EpisodeState(cfg, model, cfg.warmup_samples(model.symptom_config)), 0
-        for k in range(len(det)):
-            if not valid[k]:
-                st.clear()
-                continue
-            if not det[k] and not st.active:
-                continue
-            st.step(bool(det[k]), int(count[k]), ev.posterior[k], bool(ev.accepted[k]),
-                    ev.projection[k])
-            if st.named is None and st.run and faults[st.run_class] != r.truth[k]:
-                want = max(want, st.run)
-        assert got == want, r.run.name
-    assert longest.max() > 0  # some wrong class built a streak before a name
+    # a streak too long to name, so that every wrong streak before the window's name counts
+    cfg = EpisodeConfig(window=50, commit=0.8, min_samples=10, streak=1000)
+    _, top, longest = published_and_top(model, runs, cfg)
+    for r, t, n in zip(runs, top, longest, strict=True):
+        score, streak = _near_miss_by_hand(model, r, cfg)
+        assert t == pytest.approx(score, abs=1e-12) and n == streak, r.run.name
+    assert top.max() > 0 and longest.max() > 0  # wrong classes scored and built streaks
 
 
 def test_budget_alarms_are_the_detector_at_a_looser_budget():

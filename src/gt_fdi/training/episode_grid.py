@@ -39,7 +39,7 @@ if TYPE_CHECKING:
 __all__ = ["CLASS_WEIGHTS", "COMMITS", "MIN_NORM_QUANTILES", "MIN_SAMPLES", "NEAR_MISS_MARGIN",
            "NEAR_MISS_STREAK", "STREAKS", "WINDOWS", "Recorded", "choose_episode", "decide",
            "published", "published_and_top", "record_runs", "score_published", "score_runs",
-           "score_settings", "settings", "share_reason"]
+           "score_settings", "settings", "share_reason", "streak_lengths"]
 
 #: the isolator's classes, f1-f4
 KNOWN = (1, 2, 3, 4)
@@ -126,7 +126,7 @@ def _recursion(config: EpisodeConfig) -> tuple[int, int, int | None]:
     return config.window, config.release, config.warmup
 
 
-def _streaks(sure: np.ndarray, top: np.ndarray) -> np.ndarray:
+def streak_lengths(sure: np.ndarray, top: np.ndarray) -> np.ndarray:
     """Per sample, the length of the run of consecutive ``sure`` samples of the same ``top``
     class ending there (0 where not ``sure``); ``sure``, ``top``: (n, T)."""
     n, T = sure.shape
@@ -159,7 +159,7 @@ def decide(rec: Recorded, config: EpisodeConfig, faults: tuple[int, ...]
     by_window = rec.evidence & enough & (lead >= config.commit)
     if config.streak is not None:
         sure = rec.evidence & rec.accepted & (rec.top_p >= config.commit)
-        run = _streaks(sure, rec.top)
+        run = streak_lengths(sure, rec.top)
         by_run = run >= config.streak
     else:
         run = np.zeros((n, T), np.int64)

@@ -216,7 +216,7 @@ def goals_block(res: dict) -> str:
     return "\n".join([
         f"Measured by `python bench/bench_isolation.py` on {r['test']} test-role runs "
         f"(`scenarios/isolation/test`), {r['unknown']} unknown-fault runs and {r['pairs']} "
-        f"two-fault runs; both isolators on the same residuals and detection:", "",
+        f"two-fault runs; every column on the same residuals and detection:", "",
         table(res)])
 
 

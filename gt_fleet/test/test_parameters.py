@@ -21,5 +21,5 @@ def test_site_and_fleet_checks(tmp_path):
 
 def test_thresholds_and_isolator_settings_are_live():
     assert [n for n, p in FDI.items() if not p.read_only] == [
-        "beta", "false_alarms_per_day", "isolator", "window", "commit", "vote_window",
-        "release"]
+        "beta", "false_alarms_per_day", "isolator", "window", "commit", "streak",
+        "vote_window", "release"]

@@ -200,11 +200,17 @@ class Graph:
         return [p for p in self.procs.values() if not p.alive() and p.popen.returncode != 0]
 
     def stop(self, name: str | None = None, timeout: float = 10.0) -> None:
+        """Stop ``name`` (default: every process, last started first): SIGINT, then SIGTERM,
+        then SIGKILL, each after ``timeout`` s. A process still alive after SIGTERM is first
+        sent SIGUSR1, on which the project's nodes print every thread's stack to their log
+        (``gt_fdi_ros.runner``), so that the log shows where it hung."""
         names = [name] if name else list(reversed(self.procs))
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
             live = [self.procs[n] for n in names if self.procs[n].alive()]
             if not live:
                 return
+            if sig == signal.SIGKILL and hasattr(signal, "SIGUSR1"):
+                _dump_stacks(live)
             for p in live:
                 try:
                     os.killpg(p.popen.pid, sig)
@@ -219,6 +225,17 @@ class Graph:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+def _dump_stacks(live: list[Proc], wait: float = 1.0) -> None:
+    """SIGUSR1 to each process of ``live`` (not its group), then ``wait`` s for the stacks to
+    reach the logs."""
+    for p in live:
+        try:
+            os.kill(p.popen.pid, signal.SIGUSR1)
+        except ProcessLookupError:
+            pass
+    time.sleep(wait)
 
 
 @dataclass

@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
+import sys
 import threading
 import time
 
@@ -102,3 +103,33 @@ def test_wait_returns_on_a_stop_request_and_stop_ends_the_process(tmp_path, defa
         # SIGINT, or SIGTERM where the child was started ignoring SIGINT
         assert g.procs["sleeper"].popen.returncode in (-signal.SIGINT, -signal.SIGTERM)
         assert g.wait("sleeper", 1) == g.procs["sleeper"].popen.returncode
+
+
+HANGS = """
+import faulthandler, signal, sys, time
+signal.signal(signal.SIGINT, signal.SIG_IGN)
+signal.signal(signal.SIGTERM, signal.SIG_IGN)
+faulthandler.register(signal.SIGUSR1, all_threads=True)
+def stuck_in_cleanup():
+    while True:
+        time.sleep(0.05)
+print("ready", flush=True)
+stuck_in_cleanup()
+"""
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGUSR1"), reason="no SIGUSR1 here")
+def test_stop_dumps_the_stacks_of_a_process_that_ignores_sigint_and_sigterm(tmp_path):
+    """A process that outlives SIGINT and SIGTERM is asked for its stacks (SIGUSR1) before
+    SIGKILL, so its log shows where it hung."""
+    g = Graph(log_dir=tmp_path)
+    log = tmp_path / "stuck.log"
+    with log.open("w") as fh:
+        p = subprocess.Popen([sys.executable, "-c", HANGS], stdout=fh, stderr=subprocess.STDOUT,
+                             start_new_session=True)
+    g.procs["stuck"] = Proc("stuck", p, log)
+    assert g.wait_for_output("stuck", ["ready"], 30), g.procs["stuck"].tail()
+    g.stop(timeout=0.5)
+    assert p.returncode == -signal.SIGKILL
+    text = log.read_text()
+    assert "Current thread" in text and "stuck_in_cleanup" in text

@@ -31,8 +31,12 @@ def small(tmp_path_factory):
                          for k, i in (("random", 3), ("steps", 6))], d / "train")
     va = _copy("validation", [f"iso_valid_f{f}_random_03" for f in range(1, 5)]
                + ["iso_valid_ff_random_03", "iso_valid_ff_steps_06"], d / "validation")
-    rec = train_isolator(d / "out", train_dir=tr, validation_dir=va, unknown_dir=None,
-                         per_class=200, mlp_epochs=3)
+    # two streaks of the grid (off and one length) keep the fixture short; the grid's other
+    # axes are the shipped ones
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr("gt_fdi.training.episode_grid.STREAKS", (None, 10))
+        rec = train_isolator(d / "out", train_dir=tr, validation_dir=va, unknown_dir=None,
+                             per_class=200, mlp_epochs=3)
     return d, rec
 
 
@@ -62,6 +66,7 @@ def test_small_training_writes_a_model_chosen_on_validation(small):
                   and g["class_weight"] == model.class_weight)
     assert chosen["final_wrong"] == 0 and chosen["false_alarm_named"] == 0
     assert {g["class_weight"] for g in grid} == set(CLASS_WEIGHTS)
+    assert {g["streak"] for g in grid} == {None, 10}  # the fixture's streaks, each scored
     # no share of the MLP beats the chosen one by the rule's first two keys
     for a, b in rec["episode"]["best_per_class_weight"].items():
         assert (b["final_wrong"] + b["false_alarm_named"] + b["stand_in_alarm_named"],

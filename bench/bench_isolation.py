@@ -63,6 +63,14 @@ COLUMNS = (("default", "default"), ("streak_off", "default, streak off"),
            ("paper", "paper preset"))
 
 
+def _percent_or_dash(e: float | None) -> str:
+    return "—" if e is None else f"{e:.1f} %"
+
+
+def _unknown_cell(not_named: int, detected: int, ended_named: int, runs: int) -> str:
+    return f"{_pct(not_named, detected)}; {ended_named} of {runs}"
+
+
 def table(res: dict) -> str:
     cols = [(res[k], head) for k, head in COLUMNS if k in res]
     d = cols[0][0]
@@ -83,11 +91,9 @@ def table(res: dict) -> str:
     for f in ("f1", "f2", "f3", "f4"):
         row(f"{f} final class right, of detected runs",
             lambda v, f=f: f"{v['final_class'][f]['right']} of {v['final_class'][f]['of']}")
-    for f in ("f1", "f2", "f3", "f4"):
-        def size(v, f=f) -> str:  # the paper preset estimates no size
-            e = None if v is res.get("paper") else v["size_error_median_percent"][f]
-            return "—" if e is None else f"{e:.1f} %"
-        row(f"{f} size error at full size (median over {d['size_runs'][f]} runs)", size)
+    for f in ("f1", "f2", "f3", "f4"):  # None where an isolator estimates no size
+        row(f"{f} size error at full size (median over {d['size_runs'][f]} runs)",
+            lambda v, f=f: _percent_or_dash(v["size_error_median_percent"][f]))
     row("false-alarm samples published with a fault name",
         lambda v: _pct(v["false_alarm"]["named"], v["false_alarm"]["of"]))
     if "stand_in_false_alarm" in d:
@@ -99,10 +105,10 @@ def table(res: dict) -> str:
             f"{res['budget']:g}) on the fault-free test runs, published with a fault name",
             lambda v, b=b: _pct(v["budget_false_alarm"][b]["named"],
                                 v["budget_false_alarm"][b]["of"]))
-    for name in _unknown_by_fault(d):
+    unknown = {id(v): _unknown_by_fault(v) for v, _ in cols}
+    for name in unknown[id(d)]:
         row(f"unknown fault {name}: detected samples not named f1-f4; runs ending on f1-f4",
-            lambda v, name=name: (lambda u, n, e, runs: f"{_pct(u, n)}; {e} of {runs}")(
-                *_unknown_by_fault(v)[name]))
+            lambda v, name=name: _unknown_cell(*unknown[id(v)][name]))
     row("two faults at once: detected runs ending UNKNOWN or on one of the pair",
         lambda v: f"{sum(pair_ok(r) for r in v['pairs'] if r['detected'])} of "
                   f"{sum(r['detected'] for r in v['pairs'])}")

@@ -127,15 +127,16 @@ class EpisodeArrays:
         best = np.argmax(score, axis=1)
         r = np.arange(J.size)
         lead = score[r, best]
-        post = posterior[rows]
-        top = np.argmax(np.nan_to_num(post, nan=-1.0), axis=1)
-        sure = accepted[rows] & (post[r, top] >= self.config.commit)
-        self.run[J] = np.where(sure, np.where(top == self.run_class[J], self.run[J] + 1, 1), 0)
-        self.run_class[J] = np.where(sure, top, -1)
         unnamed = self.named[J] < 0
         commit = unnamed & (n >= self.config.commit_after) & (lead >= self.config.commit)
         self.named[J[commit]] = best[commit]
         if self.config.streak is not None:
+            post = posterior[rows]
+            top = np.argmax(np.nan_to_num(post, nan=-1.0), axis=1)
+            sure = accepted[rows] & (post[r, top] >= self.config.commit)
+            self.run[J] = np.where(sure, np.where(top == self.run_class[J], self.run[J] + 1, 1),
+                                   0)
+            self.run_class[J] = np.where(sure, top, -1)
             run = unnamed & ~commit & (self.run[J] >= self.config.streak)
             self.named[J[run]] = self.run_class[J[run]]
             commit = commit | run

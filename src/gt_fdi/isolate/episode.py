@@ -111,7 +111,7 @@ class EpisodeState:
         self._proj = np.zeros(C)
         self.named: int | None = None
         self.undetected = 0
-        self.run = 0  #: detected samples in a row accepted for class ``run_class``
+        self.run = 0  #: detected samples in a row accepted for ``run_class`` (streak on)
         self.run_class = -1
         self.active = False  #: inside an episode
         self.episodes = 0  #: episodes started
@@ -154,12 +154,13 @@ class EpisodeState:
             self._proj = self._proj - self.projection.popleft()
         n = len(self.evidence)
         score = self._sum / n
-        top = int(np.argmax(np.nan_to_num(posterior, nan=-1.0)))
-        if accepted and posterior[top] >= self.config.commit:
-            self.run = self.run + 1 if top == self.run_class else 1
-            self.run_class = top
-        else:
-            self.run, self.run_class = 0, -1
+        if self.config.streak is not None:
+            top = int(np.argmax(np.nan_to_num(posterior, nan=-1.0)))
+            if accepted and posterior[top] >= self.config.commit:
+                self.run = self.run + 1 if top == self.run_class else 1
+                self.run_class = top
+            else:
+                self.run, self.run_class = 0, -1
         if self.named is None:
             best = int(np.argmax(score))
             if n >= self.config.commit_after and score[best] >= self.config.commit:

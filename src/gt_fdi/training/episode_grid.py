@@ -21,7 +21,7 @@ stepping the recursion with that setting (``tests/core/test_train_isolator.py``)
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -87,6 +87,15 @@ class Recorded:
     accepted: np.ndarray  #: (n, T) the model accepted the sample
     top: np.ndarray  #: (n, T) index of the sample's most probable class
     top_p: np.ndarray  #: (n, T) its probability
+    _runs: dict[float, np.ndarray] = field(default_factory=dict, repr=False)
+
+    def runs(self, commit: float) -> np.ndarray:
+        """(n, T) streak length at every sample for the commit level ``commit`` (computed
+        once per level: every ``min_samples`` and ``streak`` of the grid shares it)."""
+        if commit not in self._runs:
+            sure = self.evidence & self.accepted & (self.top_p >= commit)
+            self._runs[commit] = streak_lengths(sure, self.top)
+        return self._runs[commit]
 
 
 def _record_arrays(model: DirectionModel, config: EpisodeConfig, warmup: int,
@@ -158,11 +167,9 @@ def decide(rec: Recorded, config: EpisodeConfig, faults: tuple[int, ...]
     enough = rec.count >= config.commit_after
     by_window = rec.evidence & enough & (lead >= config.commit)
     if config.streak is not None:
-        sure = rec.evidence & rec.accepted & (rec.top_p >= config.commit)
-        run = streak_lengths(sure, rec.top)
+        run = rec.runs(config.commit)
         by_run = run >= config.streak
     else:
-        run = np.zeros((n, T), np.int64)
         by_run = np.zeros((n, T), bool)
     cand = np.flatnonzero(by_window | by_run)
     cls = np.where(by_window, best, rec.top)  # the window's class first on the same sample
@@ -178,8 +185,10 @@ def decide(rec: Recorded, config: EpisodeConfig, faults: tuple[int, ...]
     pending = rec.valid & ~after & enough
     sc = np.where(rec.wrong & pending[:, :, None], rec.score, 0.0).max(axis=2)
     top = np.maximum(sc.max(axis=1), 0.0)
-    wrong_top = np.take_along_axis(rec.wrong, rec.top[:, :, None], axis=2)[:, :, 0]
-    wrong_run = np.where(rec.valid & ~after & wrong_top, run, 0).max(axis=1)
+    wrong_run = np.zeros(n, np.int64)
+    if config.streak is not None:
+        wrong_top = np.take_along_axis(rec.wrong, rec.top[:, :, None], axis=2)[:, :, 0]
+        wrong_run = np.where(rec.valid & ~after & wrong_top, run, 0).max(axis=1)
     return [out[i, :m] for i, m in enumerate(rec.lengths)], top, wrong_run
 
 

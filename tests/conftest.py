@@ -22,9 +22,22 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
+
+def worker_domain(base: int, worker: str) -> int:
+    """The ``ROS_DOMAIN_ID`` of pytest-xdist worker ``worker`` ("gw0", "gw1", ...) of a session
+    that picked ``base``: the next domains after it, wrapping inside 1..101."""
+    return 1 + (base - 1 + int(worker.removeprefix("gw"))) % 101
+
+
 if "ROS_DOMAIN_ID" not in os.environ:
     # 1..101: inside every RMW's valid range; random so parallel runs rarely collide.
     os.environ["ROS_DOMAIN_ID"] = str(random.SystemRandom().randint(1, 101))
+    os.environ["GT_FDI_TEST_DOMAIN_BASE"] = os.environ["ROS_DOMAIN_ID"]
+if os.environ.get("GT_FDI_TEST_DOMAIN_BASE") and os.environ.get("PYTEST_XDIST_WORKER"):
+    # a worker inherits the session's pick (and its marker): tests running at the same time on
+    # two workers never see each other's nodes
+    os.environ["ROS_DOMAIN_ID"] = str(worker_domain(int(os.environ["GT_FDI_TEST_DOMAIN_BASE"]),
+                                                    os.environ["PYTEST_XDIST_WORKER"]))
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 

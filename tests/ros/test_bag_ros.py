@@ -396,8 +396,12 @@ def test_record_reports_disk_full_and_keeps_what_it_wrote(ros, procs, tmp_path):
     errors: list = []
     node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: errors.extend(
         s for s in m.status if s.level == DiagnosticStatus.ERROR and "record" in s.name), 50)
-    assert ros.spin_until(lambda: pub.get_subscription_count() >= 1 or p.poll() is not None,
-                          timeout=30.0) and p.poll() is None, p.stderr.read()
+    # the recorder's /diagnostics must have matched ours before it fails: on a loaded machine
+    # the second topic's discovery can lag the first's, and a status published unmatched is lost
+    assert ros.spin_until(lambda: p.poll() is not None or (
+        pub.get_subscription_count() >= 1 and any(
+            i.node_namespace == ros.ns for i in node.get_publishers_info_by_topic("/diagnostics"))),
+        timeout=30.0) and p.poll() is None, p.stderr.read()
     k = 0
     deadline = time.monotonic() + 40.0
     while p.poll() is None and time.monotonic() < deadline:

@@ -17,17 +17,20 @@ from gt_fdi.scenario import builtin_dir
 from gt_sim_node.node import GtSimNode
 
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
-#: the simulator's rate factor: 125 samples/s, well inside what the three nodes and the
+#: the simulator's rate factor: 62.5 samples/s, well inside what the three nodes and the
 #: collector handle in one executor thread on a shared core. At 25x (312/s) the graph ran
 #: near that limit, a backlog beyond the nodes' queue depth (200) dropped samples, and a run
-#: could end short of its 2000 decisions.
-SPEED = 10.0
+#: could end short of its 2000 decisions. At 10x, one of five runs of the whole suite on two
+#: workers (the other worker busy on the other core) failed one of these runs (its output
+#: was not kept); 5x doubles the margin.
+SPEED = 5.0
 SCENARIOS = {0: "fault_free.toml", 1: "f1_nominal.toml", 2: "f2_nominal.toml",
              3: "f3_nominal.toml", 4: "f4_nominal.toml"}
 
 
 class Collector:
     def __init__(self, node) -> None:
+        self.node = node
         self.res, self.iso, self.truth = [], [], []
         node.create_subscription(Residuals, "fdi/residuals", self.res.append, QOS)
         node.create_subscription(FaultIsolation, "fdi/fault", self.iso.append, QOS)
@@ -39,6 +42,12 @@ def _graph(ros, scenario: str):
     kw = {"context": ros.context, "namespace": ros.ns}
     ros.add(FdiClassifierNode(**kw))
     ros.add(FdiResidualNode(**kw))
+    # start the plant only once every subscription downstream of it has matched (on a loaded
+    # machine discovery lags, and a decision published before the collector matched is lost)
+    probe = col.node
+    assert ros.spin_until(lambda: probe.count_subscribers("fdi/residuals") >= 2
+                          and probe.count_subscribers("fdi/fault") >= 1
+                          and probe.count_publishers("fdi/fault") >= 1, timeout=60)
     sim = ros.add(GtSimNode(**kw, parameter_overrides=[
         Parameter("scenario", value=str(builtin_dir() / scenario)),
         Parameter("speed", value=SPEED), Parameter("wait_for_subscribers", value=1)]))

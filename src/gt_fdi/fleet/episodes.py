@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from gt_fdi import NONE, UNKNOWN
-from gt_fdi.isolate.direction import DirectionModel
-from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.isolate.direction import DirectionModel, most_probable
+from gt_fdi.isolate.episode import EpisodeConfig, advance_streaks
 
 __all__ = ["EpisodeArrays"]
 
@@ -132,11 +132,10 @@ class EpisodeArrays:
         self.named[J[commit]] = best[commit]
         if self.config.streak is not None:
             post = posterior[rows]
-            top = np.argmax(np.nan_to_num(post, nan=-1.0), axis=1)
+            top = most_probable(post)
             sure = accepted[rows] & (post[r, top] >= self.config.commit)
-            self.run[J] = np.where(sure, np.where(top == self.run_class[J], self.run[J] + 1, 1),
-                                   0)
-            self.run_class[J] = np.where(sure, top, -1)
+            self.run[J], self.run_class[J] = advance_streaks(self.run[J], self.run_class[J],
+                                                             sure, top)
             run = unnamed & ~commit & (self.run[J] >= self.config.streak)
             self.named[J[run]] = self.run_class[J[run]]
             commit = commit | run

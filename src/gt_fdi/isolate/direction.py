@@ -54,7 +54,7 @@ from gt_fdi.isolate.symptoms import SymptomConfig
 from gt_fdi.modelfile import ModelFileError, jsonable, library_versions, read_json
 
 __all__ = ["DirectionModel", "Evidence", "direction_features", "fit_direction_model",
-           "isolator_input", "BANK_CHANNELS",
+           "isolator_input", "most_probable", "BANK_CHANNELS",
            "fit_size_gains", "fit_temperature", "load_direction_model", "noise_covariance",
            "save_direction_model", "size_relative_error", "FORMAT"]
 
@@ -113,7 +113,13 @@ class Evidence:
     @property
     def best(self) -> np.ndarray:
         """Index of the most probable class (0 for NaN rows)."""
-        return np.argmax(np.nan_to_num(self.posterior, nan=-1.0), axis=1)
+        return most_probable(self.posterior)
+
+
+def most_probable(posterior: np.ndarray) -> np.ndarray:
+    """Index of the most probable class along the last axis of ``posterior`` (0 where the
+    probabilities are NaN)."""
+    return np.argmax(np.nan_to_num(posterior, nan=-1.0), axis=-1)
 
 
 @dataclass(eq=False)

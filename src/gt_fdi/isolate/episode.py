@@ -41,12 +41,21 @@ import numpy as np
 
 from gt_fdi import FAULT_LABELS, NONE, UNKNOWN
 from gt_fdi.ingest import RESTART_BACK, SampleOrder
-from gt_fdi.isolate.direction import DirectionModel, isolator_input
+from gt_fdi.isolate.direction import DirectionModel, isolator_input, most_probable
 from gt_fdi.isolate.online import Decision, admit, batch_inputs
 from gt_fdi.isolate.symptoms import SymptomConfig, SymptomFilter, compute_symptoms
 
 __all__ = ["EpisodeConfig", "EpisodeState", "DirectionIsolator", "EpisodeRun",
-           "isolate_episodes", "message_input"]
+           "advance_streaks", "isolate_episodes", "message_input"]
+
+
+def advance_streaks(run: np.ndarray, cls: np.ndarray, sure: np.ndarray,
+                    top: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One sample of :class:`EpisodeState`'s streak for many runs at once: a ``sure`` sample
+    (accepted, its most probable class ``top`` at the commit level or more) extends the
+    streak of ``cls`` or starts one of ``top``; any other sample ends it (length 0, class -1).
+    Returns the new ``(run, cls)``."""
+    return np.where(sure, np.where(top == cls, run + 1, 1), 0), np.where(sure, top, -1)
 
 
 @dataclass(frozen=True)
@@ -155,7 +164,7 @@ class EpisodeState:
         n = len(self.evidence)
         score = self._sum / n
         if self.config.streak is not None:
-            top = int(np.argmax(np.nan_to_num(posterior, nan=-1.0)))
+            top = int(most_probable(posterior))
             if accepted and posterior[top] >= self.config.commit:
                 self.run = self.run + 1 if top == self.run_class else 1
                 self.run_class = top

@@ -28,8 +28,8 @@ import numpy as np
 
 from gt_fdi import NONE, UNKNOWN
 from gt_fdi.fleet.episodes import EpisodeArrays
-from gt_fdi.isolate.direction import DirectionModel, Evidence
-from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.isolate.direction import DirectionModel, Evidence, most_probable
+from gt_fdi.isolate.episode import EpisodeConfig, advance_streaks
 from gt_fdi.isolate.online import batch_inputs
 from gt_fdi.isolate.symptoms import SymptomConfig
 
@@ -124,7 +124,7 @@ def _record_arrays(model: DirectionModel, config: EpisodeConfig, warmup: int,
         evidence[a, k], episode[a, k], count[a, k] = rows, st.episodes[a], st.count[a]
         z = a[st.count[a] > 0]
         score[z, k] = st.sum[z] / st.count[z][:, None]
-    top = np.argmax(np.nan_to_num(posterior, nan=-1.0), axis=2)
+    top = most_probable(posterior)
     top_p = np.take_along_axis(posterior, top[:, :, None], axis=2)[:, :, 0]
     return Recorded(list(lengths), _recursion(config), valid.copy(),
                     valid & detected, evidence, episode, count, score, wrong,
@@ -142,9 +142,7 @@ def streak_lengths(sure: np.ndarray, top: np.ndarray) -> np.ndarray:
     out = np.zeros((n, T), np.int64)
     run, cls = np.zeros(n, np.int64), np.full(n, -1, np.int64)
     for k in range(T):
-        s, c = sure[:, k], top[:, k]
-        run = np.where(s, np.where(c == cls, run + 1, 1), 0)
-        cls = np.where(s, c, -1)
+        run, cls = advance_streaks(run, cls, sure[:, k], top[:, k])
         out[:, k] = run
     return out
 

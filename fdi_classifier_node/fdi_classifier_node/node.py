@@ -68,8 +68,9 @@ PARAMS = {
     "commit": Param(0.0, "default isolator: score needed to name a class (0 = the value chosen "
                     "on validation)", 0.0, 1.0),
     "streak": Param(0, "default isolator: detected samples in a row, each accepted for one "
-                    "class at the commit score or more, that name it at once (0 = the value "
-                    "chosen on validation, -1 = never)", -1, 5000),
+                    "class at the commit score or more, that name it at once (0 = the lengths "
+                    "chosen on validation, one per class; N = N for every class; -1 = never)",
+                    -1, 5000),
     "vote_window": Param(15, "paper isolator: majority vote over the last N detected samples",
                          1, 500),
     "release": Param(25, "undetected samples that end an episode (default) or clear the vote "

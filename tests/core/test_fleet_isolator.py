@@ -292,9 +292,10 @@ def test_direction_preset_is_the_directions_alone_with_their_settings():
     assert d.direction.class_weight == 0.0 and not d.direction.hybrid
     assert h.direction.class_weight == ep["class_weight"]
     for im, want in ((d, ep["best_per_class_weight"]["0"]), (h, ep["chosen"])):
+        streak = want["streak"]
         assert (im.episode.window, im.episode.commit, im.episode.min_samples,
                 im.episode.streak) == (want["window"], want["commit"], want["min_samples"],
-                                       want["streak"])
+                                       tuple(streak) if isinstance(streak, list) else streak)
     off = load_isolator_model(None, "default", streak=-1)
     assert off.episode.streak is None and off.episode.window == h.episode.window
     assert load_isolator_model(None, "default", streak=7).episode.streak == 7
@@ -327,7 +328,8 @@ def test_fed_by_the_reference_monitors_steps_it_gives_its_decisions(kind):
     assert named > 0
 
 
-@pytest.mark.parametrize("least, streak", [(None, None), (3, None), (None, 3), (3, 2)])
+@pytest.mark.parametrize("least, streak", [(None, None), (3, None), (None, 3), (3, 2),
+                                           (3, (2, 5, 3, 4))])
 def test_episode_arrays_equal_episode_state_on_random_evidence(direction, least, streak):
     """The vectorised episode recursion against EpisodeState itself: a short window (the
     ring buffers wrap), naming on a full or a part-filled window or by a streak, drop-outs

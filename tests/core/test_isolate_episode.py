@@ -257,6 +257,31 @@ def test_a_streak_counts_consecutive_confident_samples_only(model):
     assert push(np.array([0.95, 0.02, 0.02, 0.01])) == FAULTS[1]  # held for the episode
 
 
-def test_streak_must_be_positive():
-    with pytest.raises(ValueError, match="streak must be >= 1"):
-        EpisodeConfig(streak=0)
+def test_a_per_class_streak_names_each_class_after_its_own_length(model):
+    """With one length per class, f2's run of sure samples names f2 after f2's length, and
+    f1's after f1's: the same run of 4 names f1 but not f2."""
+    from gt_fdi.isolate.episode import EpisodeState
+
+    cfg = EpisodeConfig(window=50, commit=0.9, streak=[4, 6, 10, 10])
+    assert cfg.streak == (4, 6, 10, 10)  # a list (as in a JSON file) is kept as a tuple
+    proj = np.zeros(4)
+    for cls, length in ((0, 4), (1, 6)):
+        st = EpisodeState(cfg, model, warmup=0)
+        sure = np.full(4, 0.02)
+        sure[cls] = 0.94
+        got = [st.step(True, 100, sure, True, proj)[0] for _ in range(8)]
+        assert got == [UNKNOWN] * (length - 1) + [FAULTS[cls]] * (9 - length), cls
+
+
+@pytest.mark.parametrize("streak, message", [
+    (0, "streak must be an integer >= 1"), ((5, 0, 5, 5), "streak must be an integer >= 1"),
+    ((), "streak must be an integer >= 1"), (2.5, "streak must be an integer >= 1"),
+    (True, "streak must be an integer >= 1")])
+def test_streak_must_be_positive_integers(streak, message):
+    with pytest.raises(ValueError, match=message):
+        EpisodeConfig(streak=streak)
+
+
+def test_a_per_class_streak_must_have_one_length_per_class(model):
+    with pytest.raises(ValueError, match="streak has 3 per-class lengths, the model has 4"):
+        DirectionIsolator(model, EpisodeConfig(streak=(5, 5, 5)))

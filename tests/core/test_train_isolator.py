@@ -11,7 +11,7 @@ import pytest
 from gt_fdi.dataset import TestScenarioError
 from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.paths import project_root
-from gt_fdi.training.episode_grid import CLASS_WEIGHTS, MIN_NORM_QUANTILES
+from gt_fdi.training.episode_grid import CLASS_WEIGHTS, MIN_NORM_QUANTILES, rank
 from gt_fdi.training.isolator import train_isolator
 
 SUITES = project_root() / "scenarios" / "isolation"
@@ -35,6 +35,7 @@ def small(tmp_path_factory):
     # axes are the shipped ones
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr("gt_fdi.training.episode_grid.STREAKS", (None, 10))
+        mp.setattr("gt_fdi.training.episode_grid.CLASS_STREAKS", (5, 20))
         rec = train_isolator(d / "out", train_dir=tr, validation_dir=va, unknown_dir=None,
                              per_class=200, mlp_epochs=3)
     return d, rec
@@ -57,13 +58,30 @@ def test_small_training_writes_a_model_chosen_on_validation(small):
     assert c[c["more_accurate"]]["validation_accuracy"] == best
     assert rec["reject"]["min_norm_quantile"] in MIN_NORM_QUANTILES
     assert np.isfinite(model.max_distance) and model.min_norm >= 0
-    grid = rec["episode"]["grid"]
-    chosen = next(g for g in grid if g["window"] == rec["episode"]["chosen"]["window"]
-                  and g["commit"] == rec["episode"]["chosen"]["commit"]
-                  and g["min_samples"] == rec["episode"]["chosen"]["min_samples"]
-                  and g["streak"] == rec["episode"]["chosen"]["streak"]
+    grid, ep = rec["episode"]["grid"], rec["episode"]
+    per = ep["class_streaks"]
+    # with a streak chosen, its one length is refined to one per class
+    assert (per is None) == (ep["chosen"]["streak"] is None)
+    chosen = next(g for g in grid if g["window"] == ep["chosen"]["window"]
+                  and g["commit"] == ep["chosen"]["commit"]
+                  and g["min_samples"] == ep["chosen"]["min_samples"]
+                  and g["streak"] == (None if per is None else per["start"][0])
                   and g["min_norm"] == model.min_norm
                   and g["class_weight"] == model.class_weight)
+    if per is not None:
+        assert per["start"] == [chosen["streak"]] * 4 and ep["chosen"]["streak"] == per["chosen"]
+        assert set(per["chosen"]) <= {5, 20, chosen["streak"]}
+        # a class is given a shorter length only with twice the margin over the longest
+        # streak validation runs built for it as the wrong class, and never a longer one
+        for k, start, longest, allowed in zip(per["chosen"], per["start"],
+                                              per["longest_wrong"], per["allowed"],
+                                              strict=True):
+            assert k in allowed and k <= start and (k == start or 2 * longest < k)
+        tried = {tuple(t["streak"]): t for t in per["tried"]}
+        # the per-class lengths rank no worse than the grid's one length
+        assert rank(tried[tuple(per["chosen"])]) <= rank(tried[tuple(per["start"])])
+        assert rank(tried[tuple(per["start"])]) == rank(chosen)
+        chosen = tried[tuple(per["chosen"])]
     assert chosen["final_wrong"] == 0 and chosen["false_alarm_named"] == 0
     assert {g["class_weight"] for g in grid} == set(CLASS_WEIGHTS)
     assert {g["streak"] for g in grid} == {None, 10}  # the fixture's streaks, each scored
@@ -101,7 +119,8 @@ def test_batched_scoring_equals_the_episode_isolator_run_by_run():
     assert len(runs) == 3 and all(r.detected.any() for r in runs[:2])
     for cfg in (EpisodeConfig(window=25, commit=0.8, min_samples=5),
                 EpisodeConfig(window=100, commit=0.95),
-                EpisodeConfig(window=100, commit=0.9, min_samples=40, streak=5)):
+                EpisodeConfig(window=100, commit=0.9, min_samples=40, streak=5),
+                EpisodeConfig(window=100, commit=0.9, min_samples=40, streak=(3, 20, 8, 40))):
         got = published(model, runs, cfg)
         for r, f in zip(runs, got, strict=True):
             R, ready = r.isolator_input(model.channels)
@@ -113,7 +132,7 @@ def test_batched_scoring_equals_the_episode_isolator_run_by_run():
     rec = record_runs(model, runs, EpisodeConfig(window=50))
     seen = set()
     for m, c, k in ((5, 0.8, None), (20, 0.9, None), (None, 0.95, None), (None, 0.9, 3),
-                    (20, 0.8, 10)):
+                    (20, 0.8, 10), (None, 0.9, (2, 30, 4, 30))):
         cfg = EpisodeConfig(window=50, commit=c, min_samples=m, streak=k)
         got, _, _ = decide(rec, cfg, model.faults)
         for r, f in zip(runs, got, strict=True):
@@ -171,11 +190,13 @@ def test_near_miss_record_is_the_wrong_classes_best_before_a_name():
     runs = prepare(gate_scheme(project_root() / "models"), sc)
     # a streak too long to name, so that every wrong streak before the window's name counts
     cfg = EpisodeConfig(window=50, commit=0.8, min_samples=10, streak=1000)
-    _, top, longest = published_and_top(model, runs, cfg)
-    for r, t, n in zip(runs, top, longest, strict=True):
+    _, top, share = published_and_top(model, runs, cfg)
+    for r, t, n in zip(runs, top, share, strict=True):
         score, streak = _near_miss_by_hand(model, r, cfg)
-        assert t == pytest.approx(score, abs=1e-12) and n == streak, r.run.name
-    assert top.max() > 0 and longest.max() > 0  # wrong classes scored and built streaks
+        # the record is the longest wrong streak as a share of its class's length (1000)
+        assert t == pytest.approx(score, abs=1e-12) and n == pytest.approx(streak / 1000), \
+            r.run.name
+    assert top.max() > 0 and share.max() > 0  # wrong classes scored and built streaks
 
 
 def test_budget_alarms_are_the_detector_at_a_looser_budget():
@@ -196,3 +217,21 @@ def test_budget_alarms_are_the_detector_at_a_looser_budget():
     assert not (det[1.0] & ~det[10.0]).any() and not (det[10.0] & ~det[1000.0]).any()
     assert det[1000.0].sum() > det[1.0].sum()
     assert not (det[1000.0] & ~free.ready).any()
+
+
+def test_longest_wrong_streaks_count_runs_of_a_class_where_it_is_not_the_truth():
+    """Per class, the longest run of sure samples of that class on samples whose truth is
+    another class: a run of the true class does not count, an unsure sample ends a run."""
+    from gt_fdi.training.episode_grid import Recorded, longest_wrong_streaks
+
+    T, C = 9, 4
+    top = np.array([[1, 1, 1, 0, 0, 0, 0, 1, 1]])  # class indices
+    top_p = np.array([[0.95, 0.95, 0.95, 0.95, 0.95, 0.95, 0.95, 0.5, 0.95]])
+    truth = np.zeros((1, T), int)  # every sample's truth is class 0
+    wrong = np.arange(C)[None, None, :] != truth[:, :, None]
+    on = np.ones((1, T), bool)
+    rec = Recorded([T], (50, 25, None), on, on, on, np.ones((1, T), np.int64),
+                   np.ones((1, T), np.int64), np.zeros((1, T, C)), wrong, on, top, top_p)
+    # class 1 (wrong): 3 in a row, then after class 0's run an unsure sample, then 1 more
+    # class 0: 4 in a row, but it is the truth there
+    assert longest_wrong_streaks(rec, 0.9).tolist() == [0, 3, 0, 0]

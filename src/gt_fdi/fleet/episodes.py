@@ -28,6 +28,7 @@ class EpisodeArrays:
         C = len(model.faults)
         self.W = int(config.window)
         self.faults = np.asarray(model.faults, np.int64)
+        self.streaks = config.streaks(C)  #: streak length per class (None: off)
         self.gain = None if model.size_gain is None else np.asarray(model.size_gain, float)
         self.rel_sd = None if model.size_rel_sd is None else np.asarray(model.size_rel_sd,
                                                                         float)
@@ -130,13 +131,14 @@ class EpisodeArrays:
         unnamed = self.named[J] < 0
         commit = unnamed & (n >= self.config.commit_after) & (lead >= self.config.commit)
         self.named[J[commit]] = best[commit]
-        if self.config.streak is not None:
+        if self.streaks is not None:
             post = posterior[rows]
             top = most_probable(post)
             sure = accepted[rows] & (post[r, top] >= self.config.commit)
             self.run[J], self.run_class[J] = advance_streaks(self.run[J], self.run_class[J],
                                                              sure, top)
-            run = unnamed & ~commit & (self.run[J] >= self.config.streak)
+            # a run of 0 has class -1: every length is >= 1, so no class is named then
+            run = unnamed & ~commit & (self.run[J] >= self.streaks[self.run_class[J]])
             self.named[J[run]] = self.run_class[J[run]]
             commit = commit | run
         self.changes[J[commit]] += 1

@@ -16,7 +16,9 @@ once, from UNKNOWN to a fault:
   scores at least ``commit``, that class is named and held until the episode ends;
 * with ``streak`` set, a class is also named as soon as ``streak`` detected samples in a row
   were each accepted with that class the most probable at probability ``commit`` or more
-  (an undetected, rejected or less certain sample starts the count again). Consistent strong
+  (an undetected, rejected or less certain sample starts the count again); ``streak`` is one
+  length for every class or one per class (a class that false alarms and other faults never
+  lean to can be named after a shorter run than one they do lean to). Consistent strong
   evidence names the fault without waiting for the window to forget its early zeros; a
   false alarm's sporadic, flat evidence rarely builds such a run (the streak length is
   chosen on validation runs against that, docs/isolation.md).
@@ -71,7 +73,9 @@ class EpisodeConfig:
         warmup: valid samples after a reset that publish UNKNOWN when detected; ``None`` =
             ``round(tau_signed / sample_time)`` of the symptom filter.
         streak: detected samples in a row, each accepted for the same class at probability
-            ``commit`` or more, that name that class at once (``None``: only the window).
+            ``commit`` or more, that name that class at once: one length for every class, or
+            a tuple (or list, made a tuple) of one length per class in the model's class
+            order (``None``: only the window).
     """
 
     window: int = 50
@@ -79,7 +83,7 @@ class EpisodeConfig:
     release: int = 25
     warmup: int | None = None
     min_samples: int | None = None
-    streak: int | None = None
+    streak: int | tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.window < 1 or self.release < 1:
@@ -91,8 +95,29 @@ class EpisodeConfig:
             raise ValueError(f"commit must be in (0, 1], got {self.commit}")
         if self.warmup is not None and self.warmup < 0:
             raise ValueError("warmup must be >= 0")
-        if self.streak is not None and self.streak < 1:
-            raise ValueError(f"streak must be >= 1 (or None: off), got {self.streak}")
+        if isinstance(self.streak, list):  # per-class lengths as stored in a JSON file
+            object.__setattr__(self, "streak", tuple(self.streak))
+        if self.streak is not None:
+            lengths = self.streak if isinstance(self.streak, tuple) else (self.streak,)
+            if not lengths or any(isinstance(k, bool) or not isinstance(k, (int, np.integer))
+                                  or k < 1 for k in lengths):
+                raise ValueError("streak must be an integer >= 1, a tuple of them (one per "
+                                 f"class) or None (off), got {self.streak!r}")
+
+    def streaks(self, classes: int) -> np.ndarray | None:
+        """The streak length of each of ``classes`` classes (``None``: streak off).
+
+        Raises:
+            ValueError: a per-class ``streak`` of another number of classes.
+        """
+        if self.streak is None:
+            return None
+        if isinstance(self.streak, tuple):
+            if len(self.streak) != classes:
+                raise ValueError(f"streak has {len(self.streak)} per-class lengths, the model "
+                                 f"has {classes} classes")
+            return np.asarray(self.streak, np.int64)
+        return np.full(classes, int(self.streak), np.int64)
 
     @property
     def commit_after(self) -> int:
@@ -113,6 +138,7 @@ class EpisodeState:
         self.model = model
         self.warmup = warmup
         C = len(model.faults)
+        self._streaks = config.streaks(C)
         self._zero = np.zeros(C)
         self.evidence: deque[np.ndarray] = deque()
         self.projection: deque[np.ndarray] = deque()
@@ -163,7 +189,7 @@ class EpisodeState:
             self._proj = self._proj - self.projection.popleft()
         n = len(self.evidence)
         score = self._sum / n
-        if self.config.streak is not None:
+        if self._streaks is not None:
             top = int(most_probable(posterior))
             if accepted and posterior[top] >= self.config.commit:
                 self.run = self.run + 1 if top == self.run_class else 1
@@ -175,7 +201,8 @@ class EpisodeState:
             if n >= self.config.commit_after and score[best] >= self.config.commit:
                 self.named = self.model.faults[best]
                 self.changes += 1
-            elif self.config.streak is not None and self.run >= self.config.streak:
+            # run 0 has run_class -1: every length is >= 1, so no class is named then
+            elif self._streaks is not None and self.run >= self._streaks[self.run_class]:
                 self.named = self.model.faults[self.run_class]
                 self.changes += 1
             else:

@@ -3,8 +3,9 @@
 :func:`choose_episode` scores every share of the class MLP, evidence floor, window,
 ``min_samples``, commit level and streak (:data:`CLASS_WEIGHTS`, :data:`MIN_NORM_QUANTILES`,
 :data:`WINDOWS`, :data:`MIN_SAMPLES`, :data:`COMMITS`, :data:`STREAKS`) on the validation runs
-and ranks them
-(docs/isolation.md, "What training chose"); :func:`score_runs` is the score of one setting.
+and ranks them (:func:`rank`); with a streak chosen, :func:`class_streaks` then sets its length
+class by class (docs/isolation.md, "What training chose"); :func:`score_runs` is the score of
+one setting.
 
 The grid costs one recursion per window, not per setting. The window sums of the episode
 recursion depend on the window, the release and the warm-up, never on ``min_samples``,
@@ -36,9 +37,10 @@ from gt_fdi.isolate.symptoms import SymptomConfig
 if TYPE_CHECKING:
     from gt_fdi.training.isolator import PreparedRun
 
-__all__ = ["CLASS_WEIGHTS", "COMMITS", "MIN_NORM_QUANTILES", "MIN_SAMPLES", "NEAR_MISS_MARGIN",
-           "NEAR_MISS_STREAK", "STREAKS", "WINDOWS", "Recorded", "choose_episode", "decide",
-           "published", "published_and_top", "record_runs", "score_published", "score_runs",
+__all__ = ["CLASS_STREAKS", "CLASS_WEIGHTS", "COMMITS", "MIN_NORM_QUANTILES", "MIN_SAMPLES",
+           "NEAR_MISS_MARGIN", "NEAR_MISS_STREAK", "STREAKS", "WINDOWS", "Recorded",
+           "choose_episode", "class_streaks", "decide", "longest_wrong_streaks", "published",
+           "published_and_top", "rank", "record_runs", "score_published", "score_runs",
            "score_settings", "settings", "share_reason", "streak_lengths"]
 
 #: the isolator's classes, f1-f4
@@ -65,6 +67,10 @@ STREAKS = (None, 5, 10, 15, 20)
 #: a run is also a near miss when, before any class is named, a wrong class's streak reaches
 #: this share of the streak length
 NEAR_MISS_STREAK = 0.5
+#: per-class streak lengths tried once the grid has chosen a streak: false alarms and other
+#: faults lean to some classes and never to others, so one length for all is set by the
+#: class they lean to most (:func:`class_streaks`)
+CLASS_STREAKS = (3, 5, 8, 10, 12, 15, 20)
 #: shares of the class MLP in the class probabilities tried with the episode settings: the
 #: signature directions alone (0), the hybrid's mean of both (0.5), the MLP alone (1)
 CLASS_WEIGHTS = (0.0, 0.5, 1.0)
@@ -152,7 +158,8 @@ def decide(rec: Recorded, config: EpisodeConfig, faults: tuple[int, ...]
     """The published class per sample of every run under ``config`` (whose window, release
     and warm-up made ``rec``), and per run the highest window score of a wrong class while
     no class was named and the window held ``min_samples`` (0 if never) and the longest
-    streak of a wrong class while no class was named (0 if never, or ``streak`` off)."""
+    streak of a wrong class while no class was named, as a share of that class's streak
+    length (0 if never, or ``streak`` off)."""
     if _recursion(config) != rec.recursion:
         raise ValueError("the record is of window, release, warm-up "
                          f"{rec.recursion}; config has {_recursion(config)}")
@@ -164,9 +171,11 @@ def decide(rec: Recorded, config: EpisodeConfig, faults: tuple[int, ...]
     best = rec.score.argmax(axis=2)
     enough = rec.count >= config.commit_after
     by_window = rec.evidence & enough & (lead >= config.commit)
-    if config.streak is not None:
+    lengths = config.streaks(C)
+    if lengths is not None:
         run = rec.runs(config.commit)
-        by_run = run >= config.streak
+        need = lengths[rec.top]  # the length for the class the sample's streak is of
+        by_run = run >= need
     else:
         by_run = np.zeros((n, T), bool)
     cand = np.flatnonzero(by_window | by_run)
@@ -183,11 +192,11 @@ def decide(rec: Recorded, config: EpisodeConfig, faults: tuple[int, ...]
     pending = rec.valid & ~after & enough
     sc = np.where(rec.wrong & pending[:, :, None], rec.score, 0.0).max(axis=2)
     top = np.maximum(sc.max(axis=1), 0.0)
-    wrong_run = np.zeros(n, np.int64)
-    if config.streak is not None:
+    wrong_share = np.zeros(n)
+    if lengths is not None:
         wrong_top = np.take_along_axis(rec.wrong, rec.top[:, :, None], axis=2)[:, :, 0]
-        wrong_run = np.where(rec.valid & ~after & wrong_top, run, 0).max(axis=1)
-    return [out[i, :m] for i, m in enumerate(rec.lengths)], top, wrong_run
+        wrong_share = np.where(rec.valid & ~after & wrong_top, run / need, 0.0).max(axis=1)
+    return [out[i, :m] for i, m in enumerate(rec.lengths)], top, wrong_share
 
 
 def published(model: DirectionModel, runs: Sequence[PreparedRun], config: EpisodeConfig,
@@ -204,7 +213,7 @@ def published_and_top(model: DirectionModel, runs: Sequence[PreparedRun],
                       ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     """:func:`published`, and per run the highest window score a wrong class (any class but
     the sample's truth) reached while no class was named yet (0 if none) and the longest
-    streak of a wrong class then."""
+    streak of a wrong class then, as a share of its class's streak length."""
     return decide(record_runs(model, runs, config, evidence), config, model.faults)
 
 
@@ -241,13 +250,13 @@ def score_runs(model: DirectionModel, runs: Sequence[PreparedRun], config: Episo
 
 
 def score_published(runs: Sequence[PreparedRun], faults: list[np.ndarray], top: np.ndarray,
-                    wrong_run: np.ndarray, config: EpisodeConfig) -> dict[str, Any]:
+                    wrong_share: np.ndarray, config: EpisodeConfig) -> dict[str, Any]:
     """:func:`score_runs` on the published classes and near-miss record (``top``,
-    ``wrong_run``, see :func:`decide`) of ``runs``."""
+    ``wrong_share``, see :func:`decide`) of ``runs``."""
     per_run = []
     fa_named = fa_samples = 0
     acc: dict[str, dict[int, list[int]]] = {}
-    for r, fault, t, w in zip(runs, faults, top, wrong_run, strict=True):
+    for r, fault, t, w in zip(runs, faults, top, wrong_share, strict=True):
         f = r.code
         detected = r.detected & r.ready
         pre = r.truth == NONE
@@ -265,7 +274,8 @@ def score_published(runs: Sequence[PreparedRun], faults: list[np.ndarray], top: 
                         "named_right": int((post & (fault == f)).sum()),
                         "named_wrong": int((post & (fault != f) & (fault != UNKNOWN)).sum()),
                         "present_detected": int(post.sum()),
-                        "wrong_score": round(float(t), 4), "wrong_streak": int(w)})
+                        "wrong_score": round(float(t), 4),
+                        "wrong_streak_share": round(float(w), 4)})
     faulty = [p for p in per_run if p["fault"] != NONE and p["detected"]]
     suite_acc = {s: float(np.mean([v[0] / v[1] for v in a.values()])) for s, a in acc.items()}
     return {"runs": per_run,
@@ -285,10 +295,91 @@ def score_published(runs: Sequence[PreparedRun], faults: list[np.ndarray], top: 
 def _near_miss(run: dict[str, Any], config: EpisodeConfig) -> bool:
     """A wrong class came close to being named: its window score within
     :data:`NEAR_MISS_MARGIN` of the commit level, or its streak at :data:`NEAR_MISS_STREAK` of
-    the streak length."""
+    its streak length."""
     return (run["wrong_score"] >= config.commit - NEAR_MISS_MARGIN
-            or (config.streak is not None
-                and run["wrong_streak"] >= NEAR_MISS_STREAK * config.streak))
+            or (config.streak is not None and run["wrong_streak_share"] >= NEAR_MISS_STREAK))
+
+
+def _row(s: dict[str, Any], fa: dict[str, Any]) -> dict[str, Any]:
+    """The figures of a setting the grid ranks, from its scores on the validation runs
+    (``s``) and the stand-in alarms (``fa``)."""
+    return {**{k: s[k] for k in ("final_right", "final_wrong", "detected_runs", "named_wrong",
+                                 "named_right", "false_alarm_named", "suite_accuracy",
+                                 "worst_suite_accuracy")},
+            "near_misses": s["near_misses"] + fa["near_misses"],
+            "stand_in_alarm_named": fa["false_alarm_named"],
+            "stand_in_alarm_samples": fa["false_alarm_samples"]}
+
+
+def rank(r: dict[str, Any]) -> tuple:
+    """The grid's order of settings (smaller is better; see :func:`choose_episode`)."""
+    return (r["final_wrong"] + r["false_alarm_named"] + r["stand_in_alarm_named"],
+            r["detected_runs"] - r["final_right"], r["near_misses"],
+            -r["worst_suite_accuracy"])
+
+
+def longest_wrong_streaks(rec: Recorded, commit: float) -> np.ndarray:
+    """Per class, the longest streak at ``commit`` that any run of ``rec`` builds for the
+    class on samples whose truth is another class (anywhere in the run, named or not)."""
+    run = rec.runs(commit)
+    wrong_top = np.take_along_axis(rec.wrong, rec.top[:, :, None], axis=2)[:, :, 0]
+    held = np.where(wrong_top & rec.valid, run, 0)
+    C = rec.score.shape[2]
+    return np.array([int(np.where(rec.top == c, held, 0).max(initial=0)) for c in range(C)])
+
+
+def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
+                  stand_in: Sequence[PreparedRun], ev: Sequence[Evidence],
+                  ef: Sequence[Evidence], config: EpisodeConfig,
+                  alarms: Sequence[PreparedRun] = (), ea: Sequence[Evidence] = (),
+                  lengths: Sequence[int] | None = None, passes: int = 4) -> dict[str, Any]:
+    """One streak length per class, from ``config``'s single length, on validation runs.
+
+    A class may take a length of ``lengths`` (default :data:`CLASS_STREAKS`) shorter than
+    the grid's only if that is more than ``1 / NEAR_MISS_STREAK`` times the longest streak
+    any validation run builds for it as the wrong class (:func:`longest_wrong_streaks` over
+    ``validation``, ``stand_in`` and ``alarms``, the detector's false alarms at looser
+    budgets, with evidence ``ev``, ``ef``, ``ea``): a margin for the runs not seen. Among
+    those, class by class with the others held, the length :func:`rank` puts first (the
+    alarms are not ranked, only the margin uses them), over the classes again until a pass
+    changes nothing (at most ``passes``); a tie keeps the current length. Returns the
+    longest wrong streaks, the lengths allowed and chosen per class (in ``model.faults``
+    order) and every setting tried with its figures."""
+    lengths = CLASS_STREAKS if lengths is None else tuple(lengths)
+    C = len(model.faults)
+    start = [int(k) for k in config.streaks(C)]
+    recs = {name: record_runs(model, runs, EpisodeConfig(window=config.window), e)
+            for name, runs, e in (("validation", validation, ev), ("stand_in", stand_in, ef),
+                                  ("alarms", alarms, ea)) if runs}
+    longest = np.max([longest_wrong_streaks(r, config.commit) for r in recs.values()], axis=0)
+    allowed = [sorted({start[c]} | {k for k in lengths if longest[c] < NEAR_MISS_STREAK * k
+                                    and k < start[c]}) for c in range(C)]
+    seen: dict[tuple[int, ...], dict[str, Any]] = {}
+
+    def score(ks: tuple[int, ...]) -> dict[str, Any]:
+        if ks not in seen:
+            cfg = replace(config, streak=ks)
+            seen[ks] = {"streak": list(ks), **_row(
+                score_published(validation, *decide(recs["validation"], cfg, model.faults),
+                                cfg),
+                score_published(stand_in, *decide(recs["stand_in"], cfg, model.faults), cfg))}
+        return seen[ks]
+
+    current = list(start)
+    score(tuple(current))
+    for _ in range(passes):
+        moved = False
+        for c in range(C):
+            here = tuple(current)
+            best = min(allowed[c], key=lambda k: (
+                rank(score(here[:c] + (k,) + here[c + 1:])), k != current[c]))
+            moved |= best != current[c]
+            current[c] = best
+        if not moved:
+            break
+    return {"lengths": list(lengths), "start": start,
+            "longest_wrong": [int(n) for n in longest], "allowed": allowed,
+            "chosen": current, "tried": list(seen.values())}
 
 
 def _floored(model: DirectionModel, evidence: Sequence[Evidence]) -> list[Evidence]:
@@ -318,7 +409,8 @@ def score_settings(model: DirectionModel, validation: Sequence[PreparedRun],
 
 def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
                    free_norm: np.ndarray, stand_in: Sequence[PreparedRun] = (),
-                   class_weights: Sequence[float] = (0.0,)) -> dict[str, Any]:
+                   class_weights: Sequence[float] = (0.0,),
+                   alarms: Sequence[PreparedRun] = ()) -> dict[str, Any]:
     """Share of the class MLP, minimum evidence and episode settings from the grid, on
     validation runs only: the fewest wrong final classes (an unknown fault ending on f1-f4
     is wrong) plus false-alarm samples named (the detector's and the band rule's chance
@@ -328,8 +420,12 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
     accuracy of the worse validation suite (the mean of its per-class accuracies), so that
     the choice holds on each suite, not on their sum. ``free_norm``: evidence lengths of
     fault-free alarm samples; ``class_weights``: shares of the MLP tried (0 = the signature
-    directions alone; a weight above 0 needs ``model.class_model``). Sets the chosen
-    ``min_norm`` and ``class_weight`` on ``model``."""
+    directions alone; a weight above 0 needs ``model.class_model``). With a streak chosen,
+    :func:`class_streaks` then sets one length per class from it, with the margin it keeps
+    from the streaks of ``alarms`` too (the detector's false alarms at looser budgets on the
+    fault-free validation runs); ``chosen["streak"]`` is then the list, in ``model.faults``
+    order, and ``class_streaks`` records what it tried. Sets the chosen ``min_norm`` and
+    ``class_weight`` on ``model``."""
     rows = []
     for a in class_weights:
         model.class_weight = float(a)
@@ -342,27 +438,21 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
                 rows.append({"class_weight": float(a), "min_norm_quantile": q,
                              "min_norm": model.min_norm, "window": cfg.window,
                              "min_samples": cfg.min_samples, "commit": cfg.commit,
-                             "streak": cfg.streak,
-                             **{k: s[k] for k in (
-                                 "final_right", "final_wrong", "detected_runs", "named_wrong",
-                                 "named_right", "false_alarm_named", "suite_accuracy",
-                                 "worst_suite_accuracy")},
-                             "near_misses": s["near_misses"] + fa["near_misses"],
-                             "stand_in_alarm_named": fa["false_alarm_named"],
-                             "stand_in_alarm_samples": fa["false_alarm_samples"]})
-
-    def rank(r: dict[str, Any]) -> tuple:
-        return (r["final_wrong"] + r["false_alarm_named"] + r["stand_in_alarm_named"],
-                r["detected_runs"] - r["final_right"], r["near_misses"],
-                -r["worst_suite_accuracy"])
+                             "streak": cfg.streak, **_row(s, fa)})
 
     best = min(rows, key=rank)
     model.min_norm, model.class_weight = best["min_norm"], best["class_weight"]
+    chosen = {k: best[k] for k in ("window", "commit", "min_samples", "streak")}
+    per_class = None
+    if best["streak"] is not None:
+        ev, ef, ea = (_floored(model, [model.evaluate(r.symptoms) for r in runs])
+                      for runs in (validation, stand_in, alarms))
+        per_class = class_streaks(model, validation, stand_in, ev, ef,
+                                  EpisodeConfig(**chosen), alarms, ea)
+        chosen["streak"] = list(per_class["chosen"])
     per_weight = {f"{a:g}": min((r for r in rows if r["class_weight"] == a), key=rank)
                   for a in class_weights}
-    return {"grid": rows, "chosen": {"window": best["window"], "commit": best["commit"],
-                                     "min_samples": best["min_samples"],
-                                     "streak": best["streak"]},
+    return {"grid": rows, "chosen": chosen, "class_streaks": per_class,
             "min_norm_quantile": best["min_norm_quantile"],
             "class_weight": best["class_weight"],
             "best_per_class_weight": {a: {k: r[k] for k in (

@@ -74,6 +74,11 @@ VALIDATION_DIRS = ("scenarios/isolation/validation", "scenarios/isolation/valida
 #: ff, the channel that sees fuel actuator friction from its first samples (docs/isolation.md)
 ISOLATOR_CHANNELS = BANK_CHANNELS + 1
 
+#: looser budgets of the detector (false alarms per day) whose false alarms on the fault-free
+#: validation runs a per-class streak length must keep its margin from: an operator may raise
+#: the budget, and the class false alarms lean to then builds long streaks
+#: (``episode_grid.class_streaks``)
+MARGIN_BUDGETS = (10.0, 100.0, 1000.0)
 #: the detector whose decision gates patterns and decisions: the nodes' default (the
 #: calibrated sequential detector of models/detector.json), as the classifier node sees it
 GATE_DETECTOR = "sequential"
@@ -343,7 +348,9 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     progress(f"isolator: paper 25-15-2 MLP on the same patterns: validation accuracy "
              f"{mlp['validation_accuracy']:.4f}, temperature {model.class_temperature:.3g}")
     episode = choose_episode(model, list(val) + list(unknown), free_norm,
-                             stand_in_alarms(scheme, free_runs), class_weights)
+                             stand_in_alarms(scheme, free_runs), class_weights,
+                             [a for b in MARGIN_BUDGETS for a in budget_alarms(scheme,
+                                                                               free_runs, b)])
     progress(f"isolator: class weight {model.class_weight:g}, episode {episode['chosen']}")
     reject["min_norm"] = model.min_norm
     reject["min_norm_quantile"] = episode["min_norm_quantile"]

@@ -160,14 +160,14 @@ def choices_block(meta: dict) -> str:
            else f"{ep['min_samples']}")
         + " detected samples"
         + ("" if ep.get("streak") is None else
-           f" or by a streak of {ep['streak']} detected samples in a row accepted for it at "
-           f"{ep['commit']:g} or more")
+           f" or by a streak of {_lengths(ep['streak'])} detected samples in a row accepted "
+           f"for it at {ep['commit']:g} or more")
         + f" (grid {len(x['episode']['grid'])} settings, rule in "
         f"`choose_episode`; on the validation runs: {_chosen_row(x)}). Noise widening of the "
         "class covariances: "
         + ("on (fault-free validation symptoms)" if meta.get("noise_cov") is not None
            else "off") + ".", "",
-        *_streak_rows(x),
+        *_streak_rows(x), *_class_streak_rows(x),
         "| class | size gain | validation relative RMS error | unit |", "|---|---|---|---|"]
     for i, f in enumerate(meta["faults"]):
         e = size["validation_relative_rms"][i]
@@ -181,9 +181,50 @@ def _quantiles(x: dict) -> str:
     return ", ".join(f"{q:g}" for q in qs)
 
 
+def _lengths(streak: int | list[int]) -> str:
+    """A streak setting in words: one length, or one per class."""
+    if not isinstance(streak, list):
+        return f"{streak}"
+    return "(per class) " + ", ".join(f"f{i + 1} {k}" for i, k in enumerate(streak))
+
+
+def _grid_chosen(x: dict) -> dict:
+    """The chosen setting as the grid tried it: with the grid's one streak length, before
+    the per-class lengths (``class_streaks``) refined it."""
+    ch, per = dict(x["episode"]["chosen"]), x["episode"].get("class_streaks")
+    if per:
+        ch["streak"] = per["start"][0]
+    return ch
+
+
+def _class_streak_rows(x: dict) -> list[str]:
+    """Every per-class streak setting tried from the grid's choice, from the record."""
+    per = x["episode"].get("class_streaks")
+    if not per:
+        return []
+    longest = ", ".join(f"f{i + 1} {n}" for i, n in enumerate(per["longest_wrong"]))
+    allowed = "; ".join(f"f{i + 1} {', '.join(map(str, a))}"
+                        for i, a in enumerate(per["allowed"]))
+    return [f"Then the streak length of each class in turn, the others held, from the grid's "
+            f"{per['start'][0]} (rule in `class_streaks`): a class may take a shorter length "
+            f"of {', '.join(map(str, per['lengths']))} only if it is more than twice the "
+            "longest streak the validation runs build for that class as the wrong class "
+            "(fault runs, unknown faults, chance alarms and the detector's false alarms at "
+            f"looser budgets: {longest}), which allows {allowed}; among those the grid's "
+            "order of settings, a tie keeping the current length. Every setting tried, on "
+            "the same validation runs:", "",
+            "| streak f1, f2, f3, f4 | wrong final classes | false-alarm samples named | "
+            "near misses | worse-suite accuracy |", "|---|---|---|---|---|",
+            *[f"| {', '.join(map(str, g['streak']))}"
+              + (" (chosen)" if g["streak"] == per["chosen"] else "")
+              + f" | {g['final_wrong']} | {g['false_alarm_named'] + g['stand_in_alarm_named']} "
+              f"| {g['near_misses']} | {100 * g['worst_suite_accuracy']:.2f} % |"
+              for g in per["tried"]], ""]
+
+
 def _streak_rows(x: dict) -> list[str]:
     """Each streak of the grid with the other chosen settings, from the grid record."""
-    ch, rj = x["episode"]["chosen"], x["reject"]
+    ch, rj = _grid_chosen(x), x["reject"]
     rows = [g for g in x["episode"]["grid"] if g["min_norm"] == rj["min_norm"]
             and g.get("class_weight", 0.0) == x["episode"].get("class_weight", 0.0)
             and all(g.get(k) == ch.get(k) for k in ("window", "commit", "min_samples"))
@@ -200,12 +241,16 @@ def _streak_rows(x: dict) -> list[str]:
 
 
 def _chosen_row(x: dict) -> str:
-    """What the chosen setting did on the validation runs, from the grid record."""
-    ch, rj = x["episode"]["chosen"], x["reject"]
-    g = next(g for g in x["episode"]["grid"] if g["min_norm"] == rj["min_norm"]
-             and g.get("class_weight", 0.0) == x["episode"].get("class_weight", 0.0)
-             and all(g.get(k) == ch.get(k) for k in ("window", "commit", "min_samples",
-                                                     "streak")))
+    """What the chosen setting did on the validation runs, from the grid record (or the
+    per-class streak record)."""
+    ch, rj, per = x["episode"]["chosen"], x["reject"], x["episode"].get("class_streaks")
+    if per:
+        g = next(g for g in per["tried"] if g["streak"] == per["chosen"])
+    else:
+        g = next(g for g in x["episode"]["grid"] if g["min_norm"] == rj["min_norm"]
+                 and g.get("class_weight", 0.0) == x["episode"].get("class_weight", 0.0)
+                 and all(g.get(k) == ch.get(k) for k in ("window", "commit", "min_samples",
+                                                         "streak")))
     acc = ", ".join(f"{s.removeprefix('isolation-')} {100 * a:.1f} %"
                     for s, a in sorted(g["suite_accuracy"].items()))
     return (f"{g['final_right']} of {g['detected_runs']} detected runs end on the right class "
@@ -279,7 +324,8 @@ def bound_block(res: dict) -> str:
         f"{res['validation_runs']} validation runs of both suites (no test run), with the "
         f"shipped bank, detector and isolator (evidence floor {res['floor']} σ"
         + ("" if res.get("streak") is None else
-           f"; streak {res['streak']} at the commit level {res['commit']:g}; a false alarm's "
+           f"; streak {_streaks(res['streak'])} at the commit level {res['commit']:g}; a "
+           "false alarm's "
            "longest streak counts, per class, the samples in a row it holds accepted with the "
            "class most probable at that level or more, at most what the rule would count")
         + ").", "",

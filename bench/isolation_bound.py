@@ -29,7 +29,7 @@ isolator's symptoms:
   of their samples it names, and which fault-free runs end named;
 * for every kind of false alarm, the longest streak per class the episode rule would count
   (samples in a row each accepted with that class most probable at the shipped commit level
-  or more), against the shipped streak length.
+  or more), against the shipped streak length of that class.
 """
 
 from __future__ import annotations
@@ -160,7 +160,10 @@ def main(argv: list[str] | None = None) -> int:
            "validation_runs": len(runs), "fault_free_runs": len(free),
            "fault_free_samples": int(sum(int((r.truth == NONE).sum()) for r in runs)),
            "floor": round(model.min_norm, 3), "commit": episode.commit,
-           "streak": episode.streak, "faults": {}}
+           "streak": None if episode.streak is None else {
+               str(f): int(k) for f, k in zip(model.faults, episode.streaks(len(model.faults)),
+                                              strict=True)},
+           "faults": {}}
     norm, right = reached(model, runs, evidence)
     shipped = score_runs(model, runs, episode, evidence)
     for f, cm in norm.items():

@@ -83,10 +83,13 @@ def test_longest_streaks_count_confident_samples_in_a_row_per_class():
 
 
 def test_published_streaks_are_under_the_shipped_streak_at_the_default_budget():
-    """The shipped streak is longer than any streak of the default detector's false alarms
-    and of the chance alarms on the validation runs (what training's near-miss key keeps)."""
+    """Each class's shipped streak length is longer than any streak of that class in the
+    default detector's false alarms and in the chance alarms on the validation runs (what
+    training's near-miss key keeps)."""
     res = json.loads((ROOT / "bench" / "results" / "isolation_bound.json").read_text())
     if res.get("streak") is None:
         pytest.skip("the shipped isolator names by the window alone")
     for d in (res["detector_false_alarm"], res["stand_in"], res["budgets"]["1"]):
-        assert max(d["longest_streak"].values()) < res["streak"]
+        assert d["longest_streak"].keys() == res["streak"].keys()
+        for f, n in d["longest_streak"].items():
+            assert n < res["streak"][f], f

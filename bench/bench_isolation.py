@@ -325,9 +325,9 @@ def bound_block(res: dict) -> str:
         f"shipped bank, detector and isolator (evidence floor {res['floor']} σ"
         + ("" if res.get("streak") is None else
            f"; streak {_streaks(res['streak'])} at the commit level {res['commit']:g}; a "
-           "false alarm's "
-           "longest streak counts, per class, the samples in a row it holds accepted with the "
-           "class most probable at that level or more, at most what the rule would count")
+           "false alarm's longest streak counts, per class, the samples in a row it holds "
+           "accepted with the class most probable at that level or more, at most what the "
+           "rule would count")
         + ").", "",
         "- " + _alarms(det, f"The detector's own false alarms on the {res['fault_free_samples']}"
                        " fault-free samples of these runs"),

@@ -181,11 +181,14 @@ def _quantiles(x: dict) -> str:
     return ", ".join(f"{q:g}" for q in qs)
 
 
+def _per_class(values: list) -> str:
+    """Values listed in the classes' order (f1 first), in words."""
+    return _streaks({str(i + 1): v for i, v in enumerate(values)})
+
+
 def _lengths(streak: int | list[int]) -> str:
     """A streak setting in words: one length, or one per class."""
-    if not isinstance(streak, list):
-        return f"{streak}"
-    return "(per class) " + ", ".join(f"f{i + 1} {k}" for i, k in enumerate(streak))
+    return f"(per class) {_per_class(streak)}" if isinstance(streak, list) else f"{streak}"
 
 
 def _grid_chosen(x: dict) -> dict:
@@ -202,7 +205,7 @@ def _class_streak_rows(x: dict) -> list[str]:
     per = x["episode"].get("class_streaks")
     if not per:
         return []
-    longest = ", ".join(f"f{i + 1} {n}" for i, n in enumerate(per["longest_wrong"]))
+    longest = _per_class(per["longest_wrong"])
     allowed = "; ".join(f"f{i + 1} {', '.join(map(str, a))}"
                         for i, a in enumerate(per["allowed"]))
     return [f"Then the streak length of each class in turn, the others held, from the grid's "

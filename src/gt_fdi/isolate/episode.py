@@ -138,7 +138,8 @@ class EpisodeState:
         self.model = model
         self.warmup = warmup
         C = len(model.faults)
-        self._streaks = config.streaks(C)
+        lengths = config.streaks(C)  # plain ints: the scalar step compares with them
+        self._streaks = None if lengths is None else lengths.tolist()
         self._zero = np.zeros(C)
         self.evidence: deque[np.ndarray] = deque()
         self.projection: deque[np.ndarray] = deque()

@@ -95,6 +95,10 @@ class Recorded:
     top_p: np.ndarray  #: (n, T) its probability
     _runs: dict[float, np.ndarray] = field(default_factory=dict, repr=False)
 
+    def wrong_top(self) -> np.ndarray:
+        """(n, T) the sample's most probable class is not its truth."""
+        return np.take_along_axis(self.wrong, self.top[:, :, None], axis=2)[:, :, 0]
+
     def runs(self, commit: float) -> np.ndarray:
         """(n, T) streak length at every sample for the commit level ``commit`` (computed
         once per level: every ``min_samples`` and ``streak`` of the grid shares it)."""
@@ -194,8 +198,8 @@ def decide(rec: Recorded, config: EpisodeConfig, faults: tuple[int, ...]
     top = np.maximum(sc.max(axis=1), 0.0)
     wrong_share = np.zeros(n)
     if lengths is not None:
-        wrong_top = np.take_along_axis(rec.wrong, rec.top[:, :, None], axis=2)[:, :, 0]
-        wrong_share = np.where(rec.valid & ~after & wrong_top, run / need, 0.0).max(axis=1)
+        wrong_share = np.where(rec.valid & ~after & rec.wrong_top(), run / need,
+                               0.0).max(axis=1)
     return [out[i, :m] for i, m in enumerate(rec.lengths)], top, wrong_share
 
 
@@ -321,9 +325,7 @@ def rank(r: dict[str, Any]) -> tuple:
 def longest_wrong_streaks(rec: Recorded, commit: float) -> np.ndarray:
     """Per class, the longest streak at ``commit`` that any run of ``rec`` builds for the
     class on samples whose truth is another class (anywhere in the run, named or not)."""
-    run = rec.runs(commit)
-    wrong_top = np.take_along_axis(rec.wrong, rec.top[:, :, None], axis=2)[:, :, 0]
-    held = np.where(wrong_top & rec.valid, run, 0)
+    held = np.where(rec.wrong_top() & rec.valid, rec.runs(commit), 0)
     C = rec.score.shape[2]
     return np.array([int(np.where(rec.top == c, held, 0).max(initial=0)) for c in range(C)])
 

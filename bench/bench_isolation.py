@@ -18,6 +18,7 @@ import re
 from dataclasses import replace
 from pathlib import Path
 
+from gt_fdi import UNKNOWN
 from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.isolation_eval import load_paper, pair_ok, score
@@ -71,6 +72,11 @@ def _unknown_cell(not_named: int, detected: int, ended_named: int, runs: int) ->
     return f"{_pct(not_named, detected)}; {ended_named} of {runs}"
 
 
+def _pair_cell(rows: list[dict]) -> str:
+    return (f"{sum(pair_ok(r) for r in rows)} of {len(rows)}; "
+            f"{sum(r['end'] == UNKNOWN for r in rows)} of {len(rows)}")
+
+
 def table(res: dict) -> str:
     cols = [(res[k], head) for k, head in COLUMNS if k in res]
     d = cols[0][0]
@@ -109,9 +115,11 @@ def table(res: dict) -> str:
     for name in unknown[id(d)]:
         row(f"unknown fault {name}: detected samples not named f1-f4; runs ending on f1-f4",
             lambda v, name=name: _unknown_cell(*unknown[id(v)][name]))
-    row("two faults at once: detected runs ending UNKNOWN or on one of the pair",
-        lambda v: f"{sum(pair_ok(r) for r in v['pairs'] if r['detected'])} of "
-                  f"{sum(r['detected'] for r in v['pairs'])}")
+    for pair in dict.fromkeys(" + ".join(r["faults"]) for r in d["pairs"]):
+        row(f"two faults ({pair}): detected runs ending UNKNOWN or on one of the pair; "
+            "ending UNKNOWN",
+            lambda v, pair=pair: _pair_cell([r for r in v["pairs"] if r["detected"]
+                                             and " + ".join(r["faults"]) == pair]))
     return "\n".join(rows)
 
 

@@ -8,7 +8,9 @@ Faults outside the four presets f1-f4, for isolation that must answer UNKNOWN:
 * suite ``validation-unknown`` (role ``validation``): compressor efficiency loss, a toc sensor
   bias and a stuck pocc sensor;
 * suite ``test-unknown`` (role ``test``): a turbine rotor bypass leak, a compressor discharge
-  (bleed) leak, a pccb sensor drift and a two-fault case (f1, then a qoc torque-meter bias).
+  (bleed) leak, drifts of the pccb, pocc and qoc (torque-meter) sensors, added noise on the
+  toc thermocouple, and three two-fault cases: f1 then a qoc torque-meter bias (staggered),
+  f2 with f3 and f1 with f4 (simultaneous: same inception and ramp).
 
 A pure turbine efficiency loss is not among them: the governor's extra fuel explains most of
 its effect to the bank's predictors (which take the fuel flow as an input), so the shipped
@@ -16,8 +18,9 @@ bank hardly detects it (a 10 % loss was confirmed in 1 of 3 runs).
 
 Each fault runs under a random, a steps and a ramps profile (2000 samples), with inception and
 ramp varied by profile. Seeds: 41000 + 100 suite + 10 fault + profile (none is used
-elsewhere). ``--measure`` scores every run with the shipped residual bank and its default
-detector (``models/``) and writes ``scenarios/unknown/detection.json``, from which the table in
+elsewhere). ``--measure`` scores every run with the shipped residual bank (``models/``) under
+the nodes' default detector (the calibrated sequential one) and the paper's band rule, and
+writes ``scenarios/unknown/detection.json``, from which the table in
 ``scenarios/unknown/README.md`` is generated (a test checks that they agree).
 """
 
@@ -51,6 +54,11 @@ SUITES = {
         ("f1_qoc_bias", [{"type": "f1", "size": 1.0},
                          {"type": "bias", "channel": "qoc", "size": -150.0, "inception": 1000,
                           "ramp": 0}]),
+        ("pocc_drift", [{"type": "drift", "channel": "pocc", "size": 10_000.0}]),
+        ("qoc_drift", [{"type": "drift", "channel": "qoc", "size": 150.0}]),
+        ("toc_noise", [{"type": "noise", "channel": "toc", "size": 2.0}]),
+        ("f2_f3", [{"type": "f2", "size": 1.0}, {"type": "f3", "size": 1.0}]),
+        ("f1_f4", [{"type": "f1", "size": 1.0}, {"type": "f4", "size": 1.0}]),
     ]),
 }
 
@@ -63,7 +71,7 @@ def runs() -> list[tuple[str, dict, dict, list[dict]]]:
             for p_idx, kind in enumerate(PROFILES):
                 seed = 41000 + 100 * (s_idx + 1) + 10 * f_idx + p_idx + 1
                 inception, ramp = TIMING[p_idx]
-                if name == "pccb_drift":
+                if name.endswith("_drift"):
                     ramp = max(ramp, 500)  # a drift needs a ramp: its rate is size / ramp
                 ft = [{"inception": inception, "ramp": ramp, **t} for t in tables]
                 stem = f"{ {'validation': 'val'}.get(role, role)}_{name}_{kind}"
@@ -87,26 +95,33 @@ def write() -> None:
         (OUT / f"{stem}.toml").write_text("\n".join(lines) + "\n")
 
 
+#: detectors measured: the nodes' default first, then the paper's band rule
+DETECTORS = ("sequential", "paper")
+
+
 def measure() -> dict:
-    """Detection of every run by the shipped bank and default detector."""
+    """Detection of every run by the shipped bank under each of :data:`DETECTORS`."""
     from gt_fdi.metrics import detection_metrics
     from gt_fdi.plant import simulate
     from gt_fdi.scenario import load_scenario
     from gt_fdi.scheme import load_scheme, residuals_for_run
 
-    scheme = load_scheme("models")
+    schemes = {d: load_scheme("models", detector=d) for d in DETECTORS}
     rows = []
     for path in sorted(OUT.glob("*.toml")):
         s = load_scenario(path)
         r = simulate(s)
-        res = residuals_for_run(scheme, r)
-        m = detection_metrics(res["detected"], s.first_inception, res["ready"])
-        rows.append({"run": s.name, "suite": s.suite, "faults": "+".join(s.fault_labels),
-                     "spec": describe(s), "seed": s.seed, "duration": s.duration,
-                     "inception": s.first_inception,
-                     "tdr": round(m["tdr"], 4),
-                     "far": round(m["far"], 4), "confirmed_delay": m["confirmed_delay"]})
-    return {"models": "models/ (residual_bank, default mode, beta and rule)",
+        row = {"run": s.name, "suite": s.suite, "faults": "+".join(s.fault_labels),
+               "spec": describe(s), "seed": s.seed, "duration": s.duration,
+               "inception": s.first_inception}
+        for d, scheme in schemes.items():
+            res = residuals_for_run(scheme, r)
+            m = detection_metrics(res["detected"], s.first_inception, res["ready"])
+            row[d] = {"tdr": round(m["tdr"], 4), "far": round(m["far"], 4),
+                      "confirmed_delay": m["confirmed_delay"]}
+        rows.append(row)
+    return {"models": "models/ (residual_bank, default mode; detectors: the calibrated "
+                      "sequential default and the paper's band rule at its default beta)",
             "command": "python scenarios/generate_unknown.py --measure", "runs": rows}
 
 
@@ -121,20 +136,27 @@ def describe(s) -> str:
     return "; ".join(parts)
 
 
+def _cells(m: dict) -> str:
+    delay = "missed" if m["confirmed_delay"] is None else str(m["confirmed_delay"])
+    return f"{100 * m['tdr']:.1f} | {100 * m['far']:.1f} | {delay}"
+
+
 def table(data: dict) -> str:
     out = ["| run | suite | faults (size, inception, ramp) | TDR % | FAR before inception % "
-           "| confirmed delay [samples] |", "|---|---|---|---|---|---|"]
+           "| confirmed delay [samples] | band rule: TDR % | FAR % | delay |",
+           "|---|---|---|---|---|---|---|---|---|"]
     for r in data["runs"]:
-        delay = "missed" if r["confirmed_delay"] is None else str(r["confirmed_delay"])
-        out.append(f"| `{r['run']}` | {r['suite']} | {r['spec']} | {100 * r['tdr']:.1f} | "
-                   f"{100 * r['far']:.1f} | {delay} |")
+        out.append(f"| `{r['run']}` | {r['suite']} | {r['spec']} | "
+                   f"{_cells(r['sequential'])} | {_cells(r['paper'])} |")
     out.append("")
     for suite in SUITES:
         rr = [r for r in data["runs"] if r["suite"] == suite]
-        hit = sum(r["confirmed_delay"] is not None for r in rr)
+        hit = {d: sum(r[d]["confirmed_delay"] is not None for r in rr) for d in DETECTORS}
         seeds = f"seeds {min(r['seed'] for r in rr)}–{max(r['seed'] for r in rr)}"
-        out.append(f"- `{suite}`: confirmed detection (10 alarmed samples in a row) in {hit} "
-                   f"of {len(rr)} runs ({rr[0]['duration']} samples each, {seeds}).")
+        out.append(f"- `{suite}`: confirmed detection (10 alarmed samples in a row) in "
+                   f"{hit['sequential']} of {len(rr)} runs by the default detector, "
+                   f"{hit['paper']} of {len(rr)} by the band rule ({rr[0]['duration']} "
+                   f"samples each, {seeds}).")
     return "\n".join(out)
 
 

@@ -337,10 +337,10 @@ def test_unknown_suites_hold_library_faults_with_the_documented_roles() -> None:
     for s in scs:
         by_suite.setdefault(s.suite, []).append(s)
         assert s.fault.code == 0 and s.faults, s.name
-        assert any(not f.preset for f in s.faults), s.name  # never a preset alone
+        assert len(s.faults) > 1 or not s.faults[0].preset, s.name  # never one preset alone
         assert s.role == {"validation-unknown": "validation", "test-unknown": "test"}[s.suite]
     assert {k: len(v) for k, v in by_suite.items()} == {"validation-unknown": 9,
-                                                        "test-unknown": 12}
+                                                        "test-unknown": 27}
     val = {f.label for s in by_suite["validation-unknown"] for f in s.faults}
     test = {f.label for s in by_suite["test-unknown"] for f in s.faults}
     assert not val & (test - {"compressor_contamination"})  # validation never sees a test fault

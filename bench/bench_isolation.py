@@ -72,6 +72,16 @@ def _unknown_cell(not_named: int, detected: int, ended_named: int, runs: int) ->
     return f"{_pct(not_named, detected)}; {ended_named} of {runs}"
 
 
+def _reliability_cell(v: dict, runs: str, i: int) -> str:
+    """One confidence bin: right of named (known runs) or named samples (unknown-fault
+    runs); a dash for an isolator that publishes no confidence."""
+    rel = v["confidence_reliability"]
+    if not any(b["of"] for k in rel for b in rel[k]):
+        return "—"
+    b = rel[runs][i]
+    return str(b["of"]) if runs == "unknown" else _pct(b["right"], b["of"])
+
+
 def _pair_cell(rows: list[dict]) -> str:
     return (f"{sum(pair_ok(r) for r in rows)} of {len(rows)}; "
             f"{sum(r['end'] == UNKNOWN for r in rows)} of {len(rows)}")
@@ -111,6 +121,12 @@ def table(res: dict) -> str:
             f"{res['budget']:g}) on the fault-free test runs, published with a fault name",
             lambda v, b=b: _pct(v["budget_false_alarm"][b]["named"],
                                 v["budget_false_alarm"][b]["of"]))
+    for runs, what in (("known", "single-fault and fault-free runs, naming the true fault"),
+                       ("unknown", "unknown-fault runs (every name wrong)")):
+        for i, b in enumerate(d["confidence_reliability"][runs]):
+            close = "]" if b["to"] == 1.0 else ")"
+            row(f"samples named at confidence [{b['from']:g}, {b['to']:g}{close}: {what}",
+                lambda v, runs=runs, i=i: _reliability_cell(v, runs, i))
     unknown = {id(v): _unknown_by_fault(v) for v, _ in cols}
     for name in unknown[id(d)]:
         row(f"unknown fault {name}: detected samples not named f1-f4; runs ending on f1-f4",

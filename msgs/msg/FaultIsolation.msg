@@ -18,8 +18,10 @@ float64 distance         # paper: distance from output to the class code; defaul
                          # Mahalanobis distance of the symptom direction to the nearest class [1]
 bool detected            # a fault is detected for this sample
 string isolator          # "default", "direction" (docs/isolation.md) or "paper" (NaN / "" below)
-float64 confidence       # calibrated probability of the published class; for UNKNOWN the
-                         # leading class's score (below the commit level); 0 for NONE [1]
+float64 confidence       # score of the published class: window mean of its calibrated
+                         # per-sample probability (a rejected sample counts 0), not the
+                         # probability that the name is right (docs/isolation.md); for UNKNOWN
+                         # the leading class's score (below the commit level); 0 for NONE [1]
 float64 size             # estimated fault size once a class is named, else NaN [size_unit]
 float64 size_uncertainty # one standard deviation of size (NaN when size is NaN) [size_unit]
 string size_unit         # unit of size, e.g. "K" or "% flow capacity"

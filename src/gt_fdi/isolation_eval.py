@@ -12,7 +12,10 @@ their classes; the figures are counted as in ``docs/isolation.md``:
   confident f1-f4;
 * two faults at once: the last named class of each run (UNKNOWN, one of the pair, or another);
 * size: relative error of the estimate at full severity where the class is right;
-* false alarms: detected samples with no fault present that are published with a fault name.
+* false alarms: detected samples with no fault present that are published with a fault name;
+* confidence: the detected samples published with a fault name, by their ``confidence``
+  (:data:`CONFIDENCE_BINS`), apart for the single-fault and fault-free runs (how many name the
+  sample's true fault) and the unknown-fault runs (where every name is wrong).
 """
 
 from __future__ import annotations
@@ -30,6 +33,8 @@ from gt_fdi.isolate.episode import EpisodeConfig, isolate_episodes
 from gt_fdi.training.isolator import FAULTS, PreparedRun, magnitude
 
 NAMED = (1, 2, 3, 4)
+#: edges of the confidence bins of the reliability figure (the last bin holds 1.0)
+CONFIDENCE_BINS = (0.0, 0.5, 0.8, 0.9, 0.99, 1.0)
 
 
 def pair_ok(row: dict) -> bool:
@@ -47,12 +52,30 @@ def decisions(kind: str, r: PreparedRun, model: DirectionModel | None,
     if kind == "default":
         R, ready = r.isolator_input(model.channels)
         d = isolate_episodes(model, R, r.detected, ready, episode)
-        return {"fault": d.fault, "size": d.size, "detected": d.detected}
+        return {"fault": d.fault, "size": d.size, "detected": d.detected,
+                "confidence": d.confidence}
     clf = paper
     iso = Isolator.from_classifier(clf)
     d = isolate_run(clf, clf.residual_mu, clf.residual_sigma, r.residual, r.detected, r.ready,
                     iso.config)
-    return {"fault": d.fault, "size": np.full(len(d.fault), np.nan), "detected": d.detected}
+    nan = np.full(len(d.fault), np.nan)  # the paper preset publishes no confidence
+    return {"fault": d.fault, "size": nan, "detected": d.detected, "confidence": nan}
+
+
+def _bin_index(conf: np.ndarray) -> np.ndarray:
+    """Bin of each confidence in :data:`CONFIDENCE_BINS` (-1 for NaN)."""
+    i = np.searchsorted(CONFIDENCE_BINS, conf, side="right") - 1
+    return np.where(np.isfinite(conf), np.clip(i, 0, len(CONFIDENCE_BINS) - 2), -1)
+
+
+def _add_reliability(rel: list[list[int]], d: dict[str, np.ndarray], truth: np.ndarray) -> None:
+    """Count the named detected samples of one run into ``rel`` [right, of] per bin."""
+    m = d["detected"] & _named(d["fault"])
+    b = _bin_index(d["confidence"][m])
+    right = d["fault"][m] == truth[m]
+    for i in range(len(rel)):
+        rel[i][0] += int((right & (b == i)).sum())
+        rel[i][1] += int((b == i).sum())
 
 
 def _labels(r: PreparedRun) -> list[str]:
@@ -68,8 +91,10 @@ def score(kind: str, known: Sequence[PreparedRun], unknown: Sequence[PreparedRun
     size_err: dict[int, list[float]] = {f: [] for f in FAULTS}
     fa = [0, 0]
     changes = []
+    rel = {k: [[0, 0] for _ in CONFIDENCE_BINS[:-1]] for k in ("known", "unknown")}
     for r in known:
         d = decisions(kind, r, model, episode, paper)
+        _add_reliability(rel["known"], d, r.truth)
         f = r.run.fault_code
         fa_mask = (r.truth == NONE) & d["detected"]
         fa[0] += int((fa_mask & _named(d["fault"])).sum())
@@ -94,6 +119,7 @@ def score(kind: str, known: Sequence[PreparedRun], unknown: Sequence[PreparedRun
            "per_run": []}
     for r in unknown:
         d = decisions(kind, r, model, episode, paper)
+        _add_reliability(rel["unknown"], d, r.truth)
         post = (r.truth != NONE) & d["detected"]
         if not post.any():
             continue
@@ -129,6 +155,10 @@ def score(kind: str, known: Sequence[PreparedRun], unknown: Sequence[PreparedRun
         "name_changes_max": max(changes) if changes else None,
         "name_changes_runs": sum(c > 0 for c in changes),
         "unknown": unk, "pairs": pair_rows,
+        "confidence_reliability": {k: [
+            {"from": lo, "to": hi, "right": a, "of": n}
+            for (lo, hi), (a, n) in zip(zip(CONFIDENCE_BINS[:-1], CONFIDENCE_BINS[1:]), v)]
+            for k, v in rel.items()},
     }
 
 

@@ -88,7 +88,9 @@ class Decision:
     output: np.ndarray  #: raw classifier output (n_bits,), NaN when not ready
     distance: float  #: distance to the published class's code word (NaN when not ready)
     detected: bool  #: a fault was detected on a valid sample
-    confidence: float = math.nan  #: calibrated probability of the published class (0 = NONE)
+    #: score of the published class (0 = NONE; NaN for the paper preset): the window mean of
+    #: its calibrated per-sample probability, see ``gt_fdi.isolate.episode``
+    confidence: float = math.nan
     size: float = math.nan  #: size estimate in ``size_unit`` (NaN before a class is named)
     size_sd: float = math.nan  #: 1-sigma uncertainty of ``size``
     size_unit: str = ""  #: unit of ``size``

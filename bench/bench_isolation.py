@@ -299,6 +299,7 @@ def goals_block(res: dict) -> str:
 
 
 LEAKS = ROOT / "bench" / "results" / "leaks_vs_f3.json"
+FILTERS = ROOT / "bench" / "results" / "symptom_filters.json"
 
 
 def leaks_block(res: dict) -> str:
@@ -388,11 +389,18 @@ def bound_block(res: dict) -> str:
     return "\n".join(lines)
 
 
+def _filters_block() -> str:
+    from symptom_filters import filters_block  # noqa: PLC0415 - bench/ is on sys.path
+
+    return filters_block(json.loads(FILTERS.read_text()))
+
+
 RENDER = {"isolation-choices": lambda: choices_block(json.loads(
     (ROOT / "models" / ISOLATOR_FILE).read_text())),
           "isolation-goals": lambda: goals_block(json.loads(RESULT.read_text())),
           "isolation-leaks": lambda: leaks_block(json.loads(LEAKS.read_text())),
-          "isolation-bound": lambda: bound_block(json.loads(BOUND.read_text()))}
+          "isolation-bound": lambda: bound_block(json.loads(BOUND.read_text())),
+          "isolation-filters": lambda: _filters_block()}
 
 
 def block(name: str) -> str:

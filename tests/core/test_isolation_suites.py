@@ -17,6 +17,7 @@ sys.path.insert(0, str(ROOT / "scenarios"))
 sys.path.insert(0, str(ROOT / "bench"))
 import bench_isolation  # noqa: E402
 import generate_isolation_suites as gen  # noqa: E402
+import symptom_filters  # noqa: E402
 
 
 def _load(folder: str) -> list:
@@ -71,6 +72,20 @@ def test_files_are_what_the_generator_writes(tmp_path, monkeypatch):
 @pytest.mark.parametrize("name", sorted(bench_isolation.RENDER))
 def test_doc_blocks_match_their_sources(name):
     assert bench_isolation.block(name) == bench_isolation.RENDER[name]()
+
+
+def test_shipped_symptom_filters_are_the_pair_validation_put_first():
+    import json
+
+    from gt_fdi.isolate.direction import load_direction_model
+
+    res = json.loads(symptom_filters.RESULT.read_text())
+    top = symptom_filters.best(res["rows"])
+    shipped = load_direction_model(ROOT / "models" / "isolator.json")[0].symptom_config
+    assert [top["tau_signed"], top["tau_energy"]] == res["shipped"] == [
+        shipped.tau_signed, shipped.tau_energy]
+    assert sorted((r["tau_signed"], r["tau_energy"]) for r in res["rows"]) == sorted(
+        symptom_filters.TIME_CONSTANTS)
 
 
 def test_doc_prose_numbers_are_the_code_constants():

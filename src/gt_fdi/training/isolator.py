@@ -296,6 +296,7 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
                  left: Sequence[PreparedRun] = (), *, per_class: int = 1500, seed: int = 0,
                  mlp_epochs: int = 100, noise: bool = True,
                  class_weights: Sequence[float] = CLASS_WEIGHTS,
+                 symptom_config: SymptomConfig | None = None,
                  progress: Callable[[str], None] = lambda s: None
                  ) -> tuple[DirectionModel, dict[str, Any]]:
     """Every fit and choice of :func:`train_isolator` on prepared runs: training runs
@@ -303,8 +304,10 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     ``unknown`` (reject calibration) and ``left`` (left out of it, reported). ``noise``
     widens the class covariances by the fault-free symptom noise (estimated on ``val``);
     ``class_weights``: the shares of the class MLP in the evidence tried (0 = the signature
-    directions alone, the earlier default; 1 = the MLP's class probabilities alone)."""
-    scfg = SymptomConfig()
+    directions alone, the earlier default; 1 = the MLP's class probabilities alone).
+    ``symptom_config``: the filters the runs' symptoms were computed with (default
+    :class:`SymptomConfig`), stored in the model for the node."""
+    scfg = symptom_config or SymptomConfig()
     pats = select_patterns([r.labelled() for r in train], classes=FAULTS, per_class=per_class,
                            seed=seed)
     Xv, yv = _present_detected([r for r in val if r.code in FAULTS])

@@ -1,0 +1,162 @@
+"""Symptom filter time constants of the default isolator, compared on validation runs.
+
+    python bench/symptom_filters.py [--jobs 2] [--json bench/results/symptom_filters.json]
+
+The isolator's symptoms are first-order low-pass filters of the normalised residuals: the
+signed change (time constant ``tau_signed``) and the dynamic energy (``tau_energy``,
+``gt_fdi.isolate.symptoms``). A faster filter shows a change sooner but noisier, and the
+evidence floor, set on fault-free alarms, rises with the noise; a slower one is quieter but
+lags the fault. For every pair of :data:`TIME_CONSTANTS` this script recomputes the symptoms
+of the same training, validation and validation library-fault runs and refits the whole
+default isolator on them (patterns, calibration, rejection, the episode grid and the
+per-class streaks: ``gt_fdi.training.isolator.fit_isolator``), then reports the figures of
+the setting each fit chose by the episode rule (``gt_fdi.training.episode_grid.rank``:
+wrong final classes plus false-alarm samples named, detected runs not ending right, near
+misses, worse-suite accuracy). The shipped pair (``models/isolator.json``) is one of them, so
+the baseline is in the same run. No test run is read. Each fit takes minutes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+
+from gt_fdi import NONE
+from gt_fdi.isolate.direction import load_direction_model
+from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.isolate.symptoms import SymptomConfig, compute_symptoms
+from gt_fdi.paths import models_dir, project_root
+from gt_fdi.training.episode_grid import rank, score_runs
+from gt_fdi.training.isolator import (
+    ISOLATOR_CHANNELS,
+    ISOLATOR_FILE,
+    SAME_SIGNATURE,
+    VALIDATION_DIRS,
+    check_not_test,
+    fit_isolator,
+    gate_scheme,
+    load_suite,
+    prepare,
+    residual_stats,
+)
+
+ROOT = project_root()
+RESULT = ROOT / "bench" / "results" / "symptom_filters.json"
+#: (tau_signed, tau_energy) pairs in seconds: the shipped (2, 5), faster and slower ones
+TIME_CONSTANTS = ((1.0, 2.5), (1.5, 5.0), (2.0, 5.0), (3.0, 5.0), (2.0, 7.5))
+KEYS = ("final_wrong", "false_alarm_named", "stand_in_alarm_named", "detected_runs",
+        "final_right", "near_misses", "worst_suite_accuracy")
+
+
+def _runs() -> dict[str, list]:
+    """The training and validation runs of ``gt-fdi train --isolator-only``, prepared once."""
+    scheme = gate_scheme(models_dir())
+    lib = load_suite(ROOT / "scenarios" / "unknown", role="validation")
+    sc = {"train": load_suite(ROOT / "scenarios" / "isolation" / "train"),
+          "val": [s for d in VALIDATION_DIRS for s in load_suite(ROOT / d)],
+          "unknown": [s for s in lib if not set(s.fault_labels) & set(SAME_SIGNATURE)],
+          "left": [s for s in lib if set(s.fault_labels) & set(SAME_SIGNATURE)]}
+    check_not_test({"train": sc["train"], "validation": sc["val"] + lib})
+    return {k: prepare(scheme, v) for k, v in sc.items()}
+
+
+def fit_one(tau: tuple[float, float]) -> dict:
+    """Refit the isolator at ``tau`` and score its chosen setting on the validation runs."""
+    t0 = time.perf_counter()
+    scheme = gate_scheme(models_dir())
+    mu, sd = residual_stats(scheme)
+    cfg = SymptomConfig(tau_signed=tau[0], tau_energy=tau[1])
+    runs = {k: [_recomputed(r, mu, sd, cfg) for r in v] for k, v in _runs().items()}
+    model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"],
+                              runs["left"], symptom_config=cfg)
+    ep = rec["episode"]
+    chosen = EpisodeConfig(**ep["chosen"])
+    if ep["class_streaks"] is not None:
+        row = next(r for r in ep["class_streaks"]["tried"]
+                   if r["streak"] == ep["class_streaks"]["chosen"])
+    else:
+        row = min(ep["grid"], key=rank)
+    scored = score_runs(model, runs["val"] + runs["unknown"], chosen)
+    acc = {}
+    for f in model.faults:
+        rr = [p for p in scored["runs"] if p["fault"] == f]
+        acc[str(f)] = round(sum(p["named_right"] for p in rr)
+                            / max(sum(p["present_detected"] for p in rr), 1), 4)
+    return {"tau_signed": tau[0], "tau_energy": tau[1], "episode": ep["chosen"],
+            "class_weight": model.class_weight, "min_norm": round(model.min_norm, 4),
+            "max_distance": round(model.max_distance, 4),
+            "direction_sample_accuracy": rec["comparison"]["nearest_signature_direction"][
+                "validation_accuracy"],
+            **{k: row[k] for k in KEYS}, "accuracy": acc,
+            "fault_free_runs": sum(r.code == NONE for r in runs["val"]),
+            "seconds": round(time.perf_counter() - t0)}
+
+
+def _recomputed(r, mu, sd, cfg: SymptomConfig):
+    """The prepared run with its symptoms computed by the filters ``cfg``."""
+    R, ready = r.isolator_input(ISOLATOR_CHANNELS)
+    return replace(r, symptoms=compute_symptoms(R, mu, sd, cfg, ready))
+
+
+def best(rows: list[dict]) -> dict:
+    """The row the episode rule puts first."""
+    return min(rows, key=rank)
+
+
+def filters_block(res: dict) -> str:
+    """The comparison as a markdown block (from bench/results/symptom_filters.json)."""
+    rows = res["rows"]
+    top = best(rows)
+    out = [f"Measured by `{res['command']}` on the validation runs only (the training, "
+           f"validation and validation library-fault runs of `gt-fdi train --isolator-only`); "
+           "each row is a whole refit of the default isolator with its symptoms recomputed at "
+           "those time constants, at the setting that fit chose:", "",
+           "| tau signed, energy [s] | wrong final classes | false-alarm samples named | "
+           "detected runs not ending right | near misses | worse-suite accuracy | f1 / f2 / "
+           "f3 / f4 accuracy | per-sample accuracy of the directions | chosen episode |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        mark = " (shipped)" if [r["tau_signed"], r["tau_energy"]] == res["shipped"] else ""
+        ep = r["episode"]
+        streak = "off" if ep["streak"] is None else (
+            ", ".join(map(str, ep["streak"])) if isinstance(ep["streak"], list)
+            else str(ep["streak"]))
+        least = ep["min_samples"] if ep["min_samples"] is not None else "the window"
+        out.append(
+            f"| {r['tau_signed']:g}, {r['tau_energy']:g}{mark} | {r['final_wrong']} | "
+            f"{r['false_alarm_named'] + r['stand_in_alarm_named']} | "
+            f"{r['detected_runs'] - r['final_right']} of {r['detected_runs']} | "
+            f"{r['near_misses']} | {100 * r['worst_suite_accuracy']:.2f} % | "
+            + " / ".join(f"{100 * a:.2f}" for a in r["accuracy"].values()) + " % | "
+            f"{100 * r['direction_sample_accuracy']:.2f} % | window {ep['window']}, commit "
+            f"{ep['commit']:g}, min samples {least}, streak {streak} |")
+    out += ["", f"First by the episode rule: {top['tau_signed']:g} s, {top['tau_energy']:g} s"
+            + (" (the shipped pair)." if [top["tau_signed"], top["tau_energy"]]
+               == res["shipped"] else " (not the shipped pair).")]
+    return "\n".join(out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", default=str(RESULT))
+    ap.add_argument("--jobs", type=int, default=1, help="fits run in parallel")
+    args = ap.parse_args(argv)
+    sc = load_direction_model(models_dir() / ISOLATOR_FILE)[0].symptom_config
+    with ProcessPoolExecutor(max_workers=max(args.jobs, 1)) as pool:
+        rows = list(pool.map(fit_one, TIME_CONSTANTS))
+    res = {"command": "python bench/symptom_filters.py", "rows": rows,
+           "shipped": [sc.tau_signed, sc.tau_energy] if sc else None}
+    for r in rows:
+        print(f"tau {r['tau_signed']:g}, {r['tau_energy']:g}: rank "
+              f"{rank(r)}, accuracy {r['accuracy']}, episode {r['episode']}, {r['seconds']} s")
+    print(filters_block(res))
+    Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -88,6 +88,28 @@ def test_shipped_symptom_filters_are_the_pair_validation_put_first():
         symptom_filters.TIME_CONSTANTS)
 
 
+def test_doc_prose_on_the_confidence_holds_for_the_bench_figures():
+    import json
+
+    rel = json.loads(bench_isolation.RESULT.read_text())["default"]["confidence_reliability"]
+    # "in the single-fault runs every name is right at every confidence"
+    assert all(b["right"] == b["of"] for b in rel["known"]) and rel["known"][0]["of"] > 0
+    # the unknown faults' names "come at every confidence, most of them at the top"
+    named = [b["of"] for b in rel["unknown"]]
+    assert min(named) > 0 and named[-1] > sum(named) / 2
+
+
+def test_doc_prose_on_the_unknown_faults_holds_for_the_bench_figures():
+    import json
+
+    per = bench_isolation._unknown_by_fault(json.loads(bench_isolation.RESULT.read_text())[
+        "default"])
+    meets = {name for name, (unknown, detected, _, _) in per.items() if unknown >= 0.9 * detected}
+    # "the three sensor drifts meet the goal ... the two leaks and the toc noise do not"
+    assert meets == {"pccb_drift", "pocc_drift", "qoc_drift"}
+    assert set(per) - meets == {"bleed_leak", "turbine_leak", "toc_noise"}
+
+
 def test_doc_prose_numbers_are_the_code_constants():
     from gt_fdi import SAMPLE_TIME
     from gt_fdi.isolate.episode import EpisodeConfig

@@ -22,26 +22,20 @@ import argparse
 import json
 import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import replace
 from pathlib import Path
 
 from gt_fdi import NONE
 from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.isolate.episode import EpisodeConfig
-from gt_fdi.isolate.symptoms import SymptomConfig, compute_symptoms
+from gt_fdi.isolate.symptoms import SymptomConfig
 from gt_fdi.paths import models_dir, project_root
 from gt_fdi.training.episode_grid import rank, score_runs
 from gt_fdi.training.isolator import (
-    ISOLATOR_CHANNELS,
     ISOLATOR_FILE,
-    SAME_SIGNATURE,
-    VALIDATION_DIRS,
-    check_not_test,
     fit_isolator,
     gate_scheme,
-    load_suite,
     prepare,
-    residual_stats,
+    training_scenarios,
 )
 
 ROOT = project_root()
@@ -52,25 +46,13 @@ KEYS = ("final_wrong", "false_alarm_named", "stand_in_alarm_named", "detected_ru
         "final_right", "near_misses", "worst_suite_accuracy")
 
 
-def _runs() -> dict[str, list]:
-    """The training and validation runs of ``gt-fdi train --isolator-only``, prepared once."""
-    scheme = gate_scheme(models_dir())
-    lib = load_suite(ROOT / "scenarios" / "unknown", role="validation")
-    sc = {"train": load_suite(ROOT / "scenarios" / "isolation" / "train"),
-          "val": [s for d in VALIDATION_DIRS for s in load_suite(ROOT / d)],
-          "unknown": [s for s in lib if not set(s.fault_labels) & set(SAME_SIGNATURE)],
-          "left": [s for s in lib if set(s.fault_labels) & set(SAME_SIGNATURE)]}
-    check_not_test({"train": sc["train"], "validation": sc["val"] + lib})
-    return {k: prepare(scheme, v) for k, v in sc.items()}
-
-
 def fit_one(tau: tuple[float, float]) -> dict:
     """Refit the isolator at ``tau`` and score its chosen setting on the validation runs."""
     t0 = time.perf_counter()
     scheme = gate_scheme(models_dir())
-    mu, sd = residual_stats(scheme)
     cfg = SymptomConfig(tau_signed=tau[0], tau_energy=tau[1])
-    runs = {k: [_recomputed(r, mu, sd, cfg) for r in v] for k, v in _runs().items()}
+    # the scenarios of gt-fdi train --isolator-only, their symptoms filtered by cfg
+    runs = {k: prepare(scheme, v, cfg) for k, v in training_scenarios().items()}
     model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"],
                               runs["left"], symptom_config=cfg)
     ep = rec["episode"]
@@ -94,12 +76,6 @@ def fit_one(tau: tuple[float, float]) -> dict:
             **{k: row[k] for k in KEYS}, "accuracy": acc,
             "fault_free_runs": sum(r.code == NONE for r in runs["val"]),
             "seconds": round(time.perf_counter() - t0)}
-
-
-def _recomputed(r, mu, sd, cfg: SymptomConfig):
-    """The prepared run with its symptoms computed by the filters ``cfg``."""
-    R, ready = r.isolator_input(ISOLATOR_CHANNELS)
-    return replace(r, symptoms=compute_symptoms(R, mu, sd, cfg, ready))
 
 
 def best(rows: list[dict]) -> dict:

@@ -261,6 +261,22 @@ def compare_paper_mlp(X: np.ndarray, y: np.ndarray, Xv: np.ndarray, yv: np.ndarr
             "classifier": clf}
 
 
+def training_scenarios(train_dir: str | Path = "scenarios/isolation/train",
+                       validation_dir: str | Path | Sequence[str | Path] = VALIDATION_DIRS,
+                       unknown_dir: str | Path | None = "scenarios/unknown"
+                       ) -> dict[str, list[Scenario]]:
+    """The scenarios the isolator is fitted on: ``train``, ``val`` (f1-f4 and fault-free),
+    the validation library faults ``unknown`` (reject calibration) and ``left`` (those of
+    :data:`SAME_SIGNATURE`, left out of it). Refuses test-role scenarios."""
+    dirs = [validation_dir] if isinstance(validation_dir, (str, Path)) else validation_dir
+    lib = load_suite(unknown_dir, role="validation") if unknown_dir else []
+    sc = {"train": load_suite(train_dir), "val": [s for d in dirs for s in load_suite(d)],
+          "unknown": [s for s in lib if not set(s.fault_labels) & set(SAME_SIGNATURE)],
+          "left": [s for s in lib if set(s.fault_labels) & set(SAME_SIGNATURE)]}
+    check_not_test({"train": sc["train"], "validation": sc["val"] + lib})
+    return sc
+
+
 def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
                    train_dir: str | Path = "scenarios/isolation/train",
                    validation_dir: str | Path | Sequence[str | Path] = VALIDATION_DIRS,
@@ -270,22 +286,16 @@ def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
                    progress: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
     """Fit, calibrate, compare and save the default isolator; returns its record."""
     scheme = gate_scheme(model_dir)
-    dirs = [validation_dir] if isinstance(validation_dir, (str, Path)) else validation_dir
-    tr_sc, va_sc = load_suite(train_dir), [s for d in dirs for s in load_suite(d)]
-    lib = load_suite(unknown_dir, role="validation") if unknown_dir else []
-    un_sc = [s for s in lib if not set(s.fault_labels) & set(SAME_SIGNATURE)]
-    left_sc = [s for s in lib if set(s.fault_labels) & set(SAME_SIGNATURE)]
-    check_not_test({"train": tr_sc, "validation": va_sc + lib})
+    sc = training_scenarios(train_dir, validation_dir, unknown_dir)
     scfg = SymptomConfig()
-    progress(f"isolator: simulating {len(tr_sc)} training, {len(va_sc)} validation and "
-             f"{len(lib)} unknown-fault runs")
-    train, val = prepare(scheme, tr_sc, scfg), prepare(scheme, va_sc, scfg)
-    unknown = prepare(scheme, un_sc, scfg) if un_sc else []
-    left = prepare(scheme, left_sc, scfg) if left_sc else []
-    model, rec = fit_isolator(scheme, train, val, unknown, left, per_class=per_class,
-                              seed=seed, mlp_epochs=mlp_epochs, progress=progress)
-    rec.update({"train_scenarios": [s.name for s in tr_sc],
-                "validation_scenarios": [s.name for s in va_sc]})
+    progress(f"isolator: simulating {len(sc['train'])} training, {len(sc['val'])} validation "
+             f"and {len(sc['unknown']) + len(sc['left'])} unknown-fault runs")
+    runs = {k: prepare(scheme, v, scfg) if v else [] for k, v in sc.items()}
+    model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"], runs["left"],
+                              per_class=per_class, seed=seed, mlp_epochs=mlp_epochs,
+                              progress=progress)
+    rec.update({"train_scenarios": [s.name for s in sc["train"]],
+                "validation_scenarios": [s.name for s in sc["val"]]})
     path = save_direction_model(Path(out_dir) / ISOLATOR_FILE, model, metadata=rec)
     rec["file"] = path.name
     return rec

@@ -24,8 +24,30 @@ QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
 #: workers (the other worker busy on the other core) failed one of these runs (its output
 #: was not kept); 5x doubles the margin.
 SPEED = 5.0
+#: queue depth of every data endpoint of the graph under test: the whole run (2000 samples)
+#: fits, so a backlog on a loaded machine delays samples instead of dropping them, and the
+#: tests can ask for every one. At the default 200, a run on a 2-core machine with other jobs
+#: on both cores lost samples (1881 of 2000 with eight busy loops beside the test; 1495 and
+#: 1895 in two suite runs beside isolator refits). The nodes' default depth is for real time.
+DEPTH = 5000
+#: the data endpoints of each node (topics relative to the test's namespace)
+ENDPOINTS = {"gt_sim_node": (("gt/measurements", "publisher"), ("gt/fault_truth", "publisher")),
+             "fdi_residual_node": (("gt/measurements", "subscription"),
+                                   ("fdi/residuals", "publisher")),
+             "fdi_classifier_node": (("fdi/residuals", "subscription"),
+                                     ("fdi/fault", "publisher"))}
 SCENARIOS = {0: "fault_free.toml", 1: "f1_nominal.toml", 2: "f2_nominal.toml",
              3: "f3_nominal.toml", 4: "f4_nominal.toml"}
+
+
+def deep_queues(ns: str, node: str) -> dict[str, int]:
+    """The QoS override parameters that give ``node``'s data endpoints :data:`DEPTH`."""
+    return {f"qos_overrides.{ns}/{topic}.{role}.depth": DEPTH
+            for topic, role in ENDPOINTS[node]}
+
+
+def overrides(ns: str, node: str) -> list[Parameter]:
+    return [Parameter(k, value=v) for k, v in deep_queues(ns, node).items()]
 
 
 class Collector:
@@ -40,17 +62,18 @@ class Collector:
 def _graph(ros, scenario: str):
     col = Collector(ros.node("collector"))
     kw = {"context": ros.context, "namespace": ros.ns}
-    ros.add(FdiClassifierNode(**kw))
-    ros.add(FdiResidualNode(**kw))
+    ros.add(FdiClassifierNode(**kw, parameter_overrides=overrides(ros.ns, "fdi_classifier_node")))
+    ros.add(FdiResidualNode(**kw, parameter_overrides=overrides(ros.ns, "fdi_residual_node")))
     # start the plant only once every subscription downstream of it has matched (on a loaded
     # machine discovery lags, and a decision published before the collector matched is lost)
     probe = col.node
     assert ros.spin_until(lambda: probe.count_subscribers("fdi/residuals") >= 2
                           and probe.count_subscribers("fdi/fault") >= 1
                           and probe.count_publishers("fdi/fault") >= 1, timeout=60)
-    sim = ros.add(GtSimNode(**kw, parameter_overrides=[
+    sim = ros.add(GtSimNode(**kw, parameter_overrides=overrides(ros.ns, "gt_sim_node") + [
         Parameter("scenario", value=str(builtin_dir() / scenario)),
         Parameter("speed", value=SPEED), Parameter("wait_for_subscribers", value=1)]))
+    assert sim.pub_meas.qos_profile.depth == DEPTH  # the overrides took effect
     n = sim.scenario.duration
     assert ros.spin_until(lambda: len(col.iso) >= n, timeout=240), (
         f"{len(col.res)} residuals, {len(col.iso)} decisions of {n}")
@@ -95,7 +118,11 @@ def test_installed_executables_as_processes(ros, procs):
     node = ros.node("collector")
     col = Collector(node)
     ns = ["--ros-args", "-r", f"__ns:={ros.ns}"]
-    fdi = [procs.start([ament.resolve_executable(pkg, pkg), *ns])
+
+    def deep(pkg: str) -> list[str]:
+        return [a for k, v in deep_queues(ros.ns, pkg).items() for a in ("-p", f"{k}:={v}")]
+
+    fdi = [procs.start([ament.resolve_executable(pkg, pkg), *ns, *deep(pkg)])
            for pkg in ("fdi_classifier_node", "fdi_residual_node")]
     # start the plant only once both FDI nodes are up and matched (they import torch: slow)
     assert ros.spin_until(lambda: node.count_publishers("fdi/fault") >= 1
@@ -103,14 +130,15 @@ def test_installed_executables_as_processes(ros, procs):
                           and node.count_subscribers("fdi/residuals") >= 2, timeout=60), \
         [p.stderr.read() for p in fdi if p.poll() is not None]
     ros.spin_for(0.5)
-    sim = procs.start([ament.resolve_executable("gt_sim_node", "gt_sim_node"), *ns, "-p",
+    sim = procs.start([ament.resolve_executable("gt_sim_node", "gt_sim_node"), *ns,
+                       *deep("gt_sim_node"), "-p",
                        f"scenario:={builtin_dir() / SCENARIOS[2]}", "-p", "speed:=8.0",
                        "-p", "wait_for_subscribers:=1", "-p", "exit_on_end:=true"])
     ros.spin_until(lambda: len(col.iso) >= 2000 or sim.poll() is not None, timeout=240)
     assert sim.wait(timeout=30) == 0, sim.stderr.read()
-    ros.spin_for(2.0)  # the last decisions are still on their way
-    # across processes on a busy 2-core machine a few messages may be lost; nearly all arrive
-    assert len(col.iso) > 1900, f"{len(col.iso)} of 2000 decisions arrived"
+    ros.spin_until(lambda: len(col.iso) >= 2000, timeout=60)  # the last ones on their way
+    assert [m.sample for m in col.iso] == list(range(2000)), (
+        f"{len(col.iso)} of 2000 decisions arrived")
     iso = np.array([m.fault for m in col.iso])
     det = np.array([m.detected for m in col.iso])
     decided = det & (iso != UNKNOWN)

@@ -6,14 +6,17 @@ The isolator's symptoms are first-order low-pass filters of the normalised resid
 signed change (time constant ``tau_signed``) and the dynamic energy (``tau_energy``,
 ``gt_fdi.isolate.symptoms``). A faster filter shows a change sooner but noisier, and the
 evidence floor, set on fault-free alarms, rises with the noise; a slower one is quieter but
-lags the fault. For every pair of :data:`TIME_CONSTANTS` this script recomputes the symptoms
+lags the fault. The dynamic energy is measured about the fault-free value (an offset raises it
+too) or about the signed change (only a change the signed change does not follow: of
+variance, not of mean; ``SymptomConfig.energy_about``). For every setting of
+:data:`CANDIDATES` this script recomputes the symptoms
 of the same training, validation and validation library-fault runs and refits the whole
 default isolator on them (patterns, calibration, rejection, the episode grid and the
 per-class streaks: ``gt_fdi.training.isolator.fit_isolator``), then reports the figures of
 the setting each fit chose by the episode rule (``gt_fdi.training.episode_grid.rank``:
 wrong final classes plus false-alarm samples named, detected runs not ending right, near
-misses, worse-suite accuracy). The shipped pair (``models/isolator.json``) is one of them, so
-the baseline is in the same run. No test run is read. Each fit takes minutes.
+misses, worse-suite accuracy). The shipped setting (``models/isolator.json``) is one of them,
+so the baseline is in the same run. No test run is read. Each fit takes minutes.
 """
 
 from __future__ import annotations
@@ -42,15 +45,24 @@ ROOT = project_root()
 RESULT = ROOT / "bench" / "results" / "symptom_filters.json"
 #: (tau_signed, tau_energy) pairs in seconds: the shipped (2, 5), faster and slower ones
 TIME_CONSTANTS = ((1.0, 2.5), (1.5, 5.0), (2.0, 5.0), (3.0, 5.0), (2.0, 7.5))
+#: (tau_signed, tau_energy, energy_about): every pair with the energy about normal, and the
+#: shipped pair with the energy about the signed change
+CANDIDATES = tuple((*t, "normal") for t in TIME_CONSTANTS) + ((2.0, 5.0, "signed"),)
 KEYS = ("final_wrong", "false_alarm_named", "stand_in_alarm_named", "detected_runs",
         "final_right", "near_misses", "worst_suite_accuracy")
 
 
-def fit_one(tau: tuple[float, float]) -> dict:
-    """Refit the isolator at ``tau`` and score its chosen setting on the validation runs."""
+def setting(cfg: SymptomConfig | dict) -> list:
+    """``[tau_signed, tau_energy, energy_about]`` of a symptom config or a result row."""
+    d = cfg if isinstance(cfg, dict) else cfg.to_dict()
+    return [d["tau_signed"], d["tau_energy"], d.get("energy_about", "normal")]
+
+
+def fit_one(cand: tuple[float, float, str]) -> dict:
+    """Refit the isolator at ``cand`` and score its chosen setting on the validation runs."""
     t0 = time.perf_counter()
     scheme = gate_scheme(models_dir())
-    cfg = SymptomConfig(tau_signed=tau[0], tau_energy=tau[1])
+    cfg = SymptomConfig(tau_signed=cand[0], tau_energy=cand[1], energy_about=cand[2])
     # the scenarios of gt-fdi train --isolator-only, their symptoms filtered by cfg
     runs = {k: prepare(scheme, v, cfg) for k, v in training_scenarios().items()}
     model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"],
@@ -68,7 +80,8 @@ def fit_one(tau: tuple[float, float]) -> dict:
         rr = [p for p in scored["runs"] if p["fault"] == f]
         acc[str(f)] = round(sum(p["named_right"] for p in rr)
                             / max(sum(p["present_detected"] for p in rr), 1), 4)
-    return {"tau_signed": tau[0], "tau_energy": tau[1], "episode": ep["chosen"],
+    return {"tau_signed": cand[0], "tau_energy": cand[1], "energy_about": cand[2],
+            "episode": ep["chosen"],
             "class_weight": model.class_weight, "min_norm": round(model.min_norm, 4),
             "max_distance": round(model.max_distance, 4),
             "direction_sample_accuracy": rec["comparison"]["nearest_signature_direction"][
@@ -90,29 +103,33 @@ def filters_block(res: dict) -> str:
     out = [f"Measured by `{res['command']}` on the validation runs only (the training, "
            f"validation and validation library-fault runs of `gt-fdi train --isolator-only`); "
            "each row is a whole refit of the default isolator with its symptoms recomputed at "
-           "those time constants, at the setting that fit chose:", "",
-           "| tau signed, energy [s] | wrong final classes | false-alarm samples named | "
-           "detected runs not ending right | near misses | worse-suite accuracy | f1 / f2 / "
-           "f3 / f4 accuracy | per-sample accuracy of the directions | chosen episode |",
-           "|---|---|---|---|---|---|---|---|---|"]
+           "those settings, at the setting that fit chose:", "",
+           "| tau signed, energy [s] | energy about | wrong final classes | "
+           "false-alarm samples named | detected runs not ending right | near misses | "
+           "worse-suite accuracy | f1 / f2 / f3 / f4 accuracy | "
+           "per-sample accuracy of the directions | chosen episode |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    about = {"normal": "the fault-free value", "signed": "the signed change"}
     for r in rows:
-        mark = " (shipped)" if [r["tau_signed"], r["tau_energy"]] == res["shipped"] else ""
+        mark = " (shipped)" if setting(r) == res["shipped"] else ""
         ep = r["episode"]
         streak = "off" if ep["streak"] is None else (
             ", ".join(map(str, ep["streak"])) if isinstance(ep["streak"], list)
             else str(ep["streak"]))
         least = ep["min_samples"] if ep["min_samples"] is not None else "the window"
         out.append(
-            f"| {r['tau_signed']:g}, {r['tau_energy']:g}{mark} | {r['final_wrong']} | "
+            f"| {r['tau_signed']:g}, {r['tau_energy']:g}{mark} | {about[setting(r)[2]]} | "
+            f"{r['final_wrong']} | "
             f"{r['false_alarm_named'] + r['stand_in_alarm_named']} | "
             f"{r['detected_runs'] - r['final_right']} of {r['detected_runs']} | "
             f"{r['near_misses']} | {100 * r['worst_suite_accuracy']:.2f} % | "
             + " / ".join(f"{100 * a:.2f}" for a in r["accuracy"].values()) + " % | "
             f"{100 * r['direction_sample_accuracy']:.2f} % | window {ep['window']}, commit "
             f"{ep['commit']:g}, min samples {least}, streak {streak} |")
-    out += ["", f"First by the episode rule: {top['tau_signed']:g} s, {top['tau_energy']:g} s"
-            + (" (the shipped pair)." if [top["tau_signed"], top["tau_energy"]]
-               == res["shipped"] else " (not the shipped pair).")]
+    out += ["", f"First by the episode rule: {top['tau_signed']:g} s, {top['tau_energy']:g} s, "
+            f"the energy about {about[setting(top)[2]]}"
+            + (" (the shipped setting)." if setting(top) == res["shipped"]
+               else " (not the shipped setting).")]
     return "\n".join(out)
 
 
@@ -123,11 +140,11 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     sc = load_direction_model(models_dir() / ISOLATOR_FILE)[0].symptom_config
     with ProcessPoolExecutor(max_workers=max(args.jobs, 1)) as pool:
-        rows = list(pool.map(fit_one, TIME_CONSTANTS))
+        rows = list(pool.map(fit_one, CANDIDATES))
     res = {"command": "python bench/symptom_filters.py", "rows": rows,
-           "shipped": [sc.tau_signed, sc.tau_energy] if sc else None}
+           "shipped": setting(sc) if sc else None}
     for r in rows:
-        print(f"tau {r['tau_signed']:g}, {r['tau_energy']:g}: rank "
+        print(f"tau {r['tau_signed']:g}, {r['tau_energy']:g}, about {setting(r)[2]}: rank "
               f"{rank(r)}, accuracy {r['accuracy']}, episode {r['episode']}, {r['seconds']} s")
     print(filters_block(res))
     Path(args.json).write_text(json.dumps(res, indent=1) + "\n")

@@ -76,6 +76,29 @@ def test_fault_free_symptoms_are_near_zero_and_f4_raises_only_energy():
     assert np.all(np.abs(s) < 1.0)  # no mean shift
 
 
+def test_energy_about_the_signed_change_holds_a_change_of_variance_not_of_mean():
+    cfg = SymptomConfig(energy_about="signed")
+    rng = np.random.default_rng(5)
+    z = rng.standard_normal((4000, 4))
+    z[:, 0] += 4.0  # an offset of 4 sigma
+    z[:, 1] *= 3.0  # the variance nine times its fault-free value, no offset
+    mu, sigma = np.zeros(4), np.ones(4)
+    about_s = compute_symptoms(z, mu, sigma, cfg)[2000:, 4:].mean(axis=0)
+    about_0 = compute_symptoms(z, mu, sigma)[2000:, 4:].mean(axis=0)
+    assert about_0[0] > 2.5 and abs(about_s[0]) < 0.1  # the offset: only about normal
+    assert about_0[1] > 1.5 and about_s[1] > 1.5  # the variance: about either
+    assert abs(about_s[2]) < 0.1 and abs(about_s[3]) < 0.1
+    # streaming and batch agree, and the setting round-trips (old files: about normal)
+    f = SymptomFilter(mu, sigma, cfg)
+    np.testing.assert_allclose(np.array([f.push(r) for r in z[:300]]),
+                               compute_symptoms(z[:300], mu, sigma, cfg), rtol=1e-12, atol=1e-12)
+    assert SymptomConfig.from_dict(cfg.to_dict()) == cfg
+    old = {k: v for k, v in cfg.to_dict().items() if k != "energy_about"}
+    assert SymptomConfig.from_dict(old).energy_about == "normal"
+    with pytest.raises(ValueError, match="energy_about must be one of"):
+        SymptomConfig(energy_about="mean")
+
+
 def test_bad_inputs_are_rejected():
     with pytest.raises(ValueError, match="sigma"):
         compute_symptoms(np.zeros((3, 4)), np.zeros(4), np.array([1, 0, 1, 1.0]))

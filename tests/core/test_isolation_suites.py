@@ -82,10 +82,15 @@ def test_shipped_symptom_filters_are_the_pair_validation_put_first():
     res = json.loads(symptom_filters.RESULT.read_text())
     top = symptom_filters.best(res["rows"])
     shipped = load_direction_model(ROOT / "models" / "isolator.json")[0].symptom_config
-    assert [top["tau_signed"], top["tau_energy"]] == res["shipped"] == [
-        shipped.tau_signed, shipped.tau_energy]
-    assert sorted((r["tau_signed"], r["tau_energy"]) for r in res["rows"]) == sorted(
-        symptom_filters.TIME_CONSTANTS)
+    assert symptom_filters.setting(top) == res["shipped"] == symptom_filters.setting(shipped)
+    assert sorted(tuple(symptom_filters.setting(r)) for r in res["rows"]) == sorted(
+        symptom_filters.CANDIDATES)
+    # the prose: the energy about the signed change ranks below, its worse-suite accuracy lower
+    top_rank = symptom_filters.rank(top)
+    for r in res["rows"]:
+        if symptom_filters.setting(r)[2] == "signed":
+            assert symptom_filters.rank(r) > top_rank
+            assert r["worst_suite_accuracy"] < top["worst_suite_accuracy"]
 
 
 def test_doc_prose_on_the_confidence_holds_for_the_bench_figures():

@@ -28,6 +28,12 @@ and two features per residual are formed, both by first-order low-pass post-filt
   ``tau_e = 5.0 s`` (62.5 samples, ``a = 0.0159``): longer, because friction shows in bursts
   at operating-point changes and the evidence must be held between them.
 
+With ``energy_about="signed"`` the energy is measured about the signed change instead,
+``e_i(k) = sqrt(LPF_tau_e[(z_i - s_i)**2](k)) - 1``: an offset the signed change follows no
+longer raises it, so it holds a change of variance and not of mean (a noisy sensor against a
+drifting one). Its fault-free value is a little below 0 (``s`` follows part of the noise).
+The shipped models use the default, about normal; ``bench/symptom_filters.py`` compares both.
+
 The symptom vector is ``[s_qoc, s_toc, s_pocc, s_pccb, e_qoc, e_toc, e_pocc, e_pccb]``
 (:data:`SYMPTOM_NAMES`); ``energy=False`` keeps only the four signed changes.
 
@@ -60,6 +66,8 @@ __all__ = [
 ]
 
 SYMPTOM_NAMES = tuple(f"s_{o}" for o in OUTPUTS) + tuple(f"e_{o}" for o in OUTPUTS)
+#: references of the dynamic energy (``SymptomConfig.energy_about``)
+ENERGY_ABOUT = ("normal", "signed")
 
 
 @dataclass(frozen=True)
@@ -71,18 +79,26 @@ class SymptomConfig:
         tau_energy: time constant of the mean-square low-pass filter, s.
         sample_time: residual sample time, s (0.08 s at 12.5 Hz).
         energy: include the dynamic-energy features (8 symptoms instead of 4).
+        energy_about: what the dynamic energy is measured about: ``"normal"`` (the
+            fault-free value 0, the paper's, so an offset raises it too) or ``"signed"`` (the
+            signed change ``s``, so it holds only the part of the change that ``s`` does
+            not follow: a change of variance, not of mean; see :data:`ENERGY_ABOUT`).
     """
 
     tau_signed: float = 2.0
     tau_energy: float = 5.0
     sample_time: float = SAMPLE_TIME
     energy: bool = True
+    energy_about: str = "normal"
 
     def __post_init__(self) -> None:
         for name in ("tau_signed", "tau_energy", "sample_time"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ValueError(f"SymptomConfig.{name} must be a positive number, got {v!r}")
+        if self.energy_about not in ENERGY_ABOUT:
+            raise ValueError(f"SymptomConfig.energy_about must be one of {ENERGY_ABOUT}, "
+                             f"got {self.energy_about!r}")
 
     @property
     def alpha_signed(self) -> float:
@@ -102,7 +118,9 @@ class SymptomConfig:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> SymptomConfig:
-        return cls(**{k: d[k] for k in ("tau_signed", "tau_energy", "sample_time", "energy")})
+        # files written before energy_about existed measured the energy about normal
+        return cls(**{k: d[k] for k in ("tau_signed", "tau_energy", "sample_time", "energy")},
+                   energy_about=d.get("energy_about", "normal"))
 
 
 def symptom_names(config: SymptomConfig, outputs: tuple[str, ...] = OUTPUTS) -> tuple[str, ...]:
@@ -166,9 +184,11 @@ def compute_symptoms(
     edges = np.diff(np.concatenate([[0], ok.astype(np.int8), [0]]))
     for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
         z = (R[a:b] - mu) / sigma
-        out[a:b, :n] = _lowpass(z, cfg.alpha_signed, 0.0)
+        s = _lowpass(z, cfg.alpha_signed, 0.0)
+        out[a:b, :n] = s
         if cfg.energy:
-            ms = _lowpass(z * z, cfg.alpha_energy, 1.0)
+            d = z - s if cfg.energy_about == "signed" else z
+            ms = _lowpass(d * d, cfg.alpha_energy, 1.0)
             out[a:b, n:] = np.sqrt(np.maximum(ms, 0.0)) - 1.0
     return out
 
@@ -217,5 +237,6 @@ class SymptomFilter:
         self.n_samples += 1
         if not self.config.energy:
             return self._s.copy()
-        self._ms = self._ms + self._a_e * (z * z - self._ms)
+        d = z - self._s if self.config.energy_about == "signed" else z
+        self._ms = self._ms + self._a_e * (d * d - self._ms)
         return np.concatenate([self._s, np.sqrt(np.maximum(self._ms, 0.0)) - 1.0])

@@ -19,10 +19,10 @@ from gt_sim_node.node import GtSimNode
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
 #: the simulator's rate factor: 62.5 samples/s, well inside what the three nodes and the
 #: collector handle in one executor thread on a shared core. At 25x (312/s) the graph ran
-#: near that limit, a backlog beyond the nodes' queue depth (200) dropped samples, and a run
-#: could end short of its 2000 decisions. At 10x, one of five runs of the whole suite on two
-#: workers (the other worker busy on the other core) failed one of these runs (its output
-#: was not kept); 5x doubles the margin.
+#: near that limit, a backlog beyond the nodes' default queue depth (200) dropped samples, and
+#: a run could end short of its 2000 decisions; at 10x, one of five runs of the whole suite on
+#: two workers failed one of these runs. The deep queues below (DEPTH) now hold such a
+#: backlog; 5x keeps the runs short of the timeouts on a loaded machine.
 SPEED = 5.0
 #: queue depth of every data endpoint of the graph under test: the whole run (2000 samples)
 #: fits, so a backlog on a loaded machine delays samples instead of dropping them, and the

@@ -87,6 +87,9 @@ def fit_one(cand: tuple[float, float, str]) -> dict:
             "direction_sample_accuracy": rec["comparison"]["nearest_signature_direction"][
                 "validation_accuracy"],
             **{k: row[k] for k in KEYS}, "accuracy": acc,
+            "longest_wrong_streak": None if ep["class_streaks"] is None else {
+                k: dict(zip(map(str, model.faults), v, strict=True))
+                for k, v in ep["class_streaks"]["longest_wrong_by"].items()},
             "fault_free_runs": sum(r.code == NONE for r in runs["val"]),
             "seconds": round(time.perf_counter() - t0)}
 
@@ -126,6 +129,20 @@ def filters_block(res: dict) -> str:
             + " / ".join(f"{100 * a:.2f}" for a in r["accuracy"].values()) + " % | "
             f"{100 * r['direction_sample_accuracy']:.2f} % | window {ep['window']}, commit "
             f"{ep['commit']:g}, min samples {least}, streak {streak} |")
+    kinds = {"validation": "the validation runs (fault, library-fault and fault-free)",
+             "stand_in": "the band rule's chance alarms",
+             "alarms": "the detector's false alarms at looser budgets"}
+    streaks = [r for r in rows if r.get("longest_wrong_streak")
+               and (r is top or setting(r)[2] != setting(top)[2])]
+    if streaks:
+        out += ["", "The longest streak each kind of validation run builds for a class while it "
+                "is the wrong one (f1, f2, f3, f4; the margin of the per-class streak lengths "
+                "rests on the longest):", ""]
+        for r in streaks:
+            out.append(f"- {r['tau_signed']:g} s, {r['tau_energy']:g} s, the energy about "
+                       f"{about[setting(r)[2]]}: " + "; ".join(
+                           f"{kinds.get(k, k)} {', '.join(map(str, v.values()))}"
+                           for k, v in r["longest_wrong_streak"].items()))
     out += ["", f"First by the episode rule: {top['tau_signed']:g} s, {top['tau_energy']:g} s, "
             f"the energy about {about[setting(top)[2]]}"
             + (" (the shipped setting)." if setting(top) == res["shipped"]

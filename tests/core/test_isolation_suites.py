@@ -91,6 +91,13 @@ def test_shipped_symptom_filters_are_the_pair_validation_put_first():
         if symptom_filters.setting(r)[2] == "signed":
             assert symptom_filters.rank(r) > top_rank
             assert r["worst_suite_accuracy"] < top["worst_suite_accuracy"]
+            # "about as well per sample; names later": longer wrong f2 streaks of the
+            # looser budgets' alarms, a higher commit level, longer f2 and f3 streaks
+            assert abs(r["direction_sample_accuracy"] - top["direction_sample_accuracy"]) < 0.002
+            assert (r["longest_wrong_streak"]["alarms"]["2"]
+                    > 2 * top["longest_wrong_streak"]["alarms"]["2"])
+            assert r["episode"]["commit"] > top["episode"]["commit"]
+            assert all(r["episode"]["streak"][c] > top["episode"]["streak"][c] for c in (1, 2))
 
 
 def test_doc_prose_on_the_confidence_holds_for_the_bench_figures():

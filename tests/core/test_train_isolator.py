@@ -77,6 +77,10 @@ def test_small_training_writes_a_model_chosen_on_validation(small):
                                               per["longest_wrong"], per["allowed"],
                                               strict=True):
             assert k in allowed and k <= start and (k == start or 2 * longest < k)
+        # the longest over all is the longest of the kinds of run it is recorded for
+        by = per["longest_wrong_by"]
+        assert set(by) <= {"validation", "stand_in", "alarms"} and "validation" in by
+        assert per["longest_wrong"] == np.max(list(by.values()), axis=0).tolist()
         tried = {tuple(t["streak"]): t for t in per["tried"]}
         # the per-class lengths rank no worse than the grid's one length
         assert rank(tried[tuple(per["chosen"])]) <= rank(tried[tuple(per["start"])])

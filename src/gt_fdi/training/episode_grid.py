@@ -345,15 +345,16 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
     those, class by class with the others held, the length :func:`rank` puts first (the
     alarms are not ranked, only the margin uses them), over the classes again until a pass
     changes nothing (at most ``passes``); a tie keeps the current length. Returns the
-    longest wrong streaks, the lengths allowed and chosen per class (in ``model.faults``
-    order) and every setting tried with its figures."""
+    longest wrong streaks (over all and by kind of run), the lengths allowed and chosen per
+    class (in ``model.faults`` order) and every setting tried with its figures."""
     lengths = CLASS_STREAKS if lengths is None else tuple(lengths)
     C = len(model.faults)
     start = [int(k) for k in config.streaks(C)]
     recs = {name: record_runs(model, runs, EpisodeConfig(window=config.window), e)
             for name, runs, e in (("validation", validation, ev), ("stand_in", stand_in, ef),
                                   ("alarms", alarms, ea)) if runs}
-    longest = np.max([longest_wrong_streaks(r, config.commit) for r in recs.values()], axis=0)
+    by = {name: longest_wrong_streaks(r, config.commit) for name, r in recs.items()}
+    longest = np.max(list(by.values()), axis=0)
     allowed = [sorted({start[c]} | {k for k in lengths if longest[c] < NEAR_MISS_STREAK * k
                                     and k < start[c]}) for c in range(C)]
     seen: dict[tuple[int, ...], dict[str, Any]] = {}
@@ -380,7 +381,9 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
         if not moved:
             break
     return {"lengths": list(lengths), "start": start,
-            "longest_wrong": [int(n) for n in longest], "allowed": allowed,
+            "longest_wrong": [int(n) for n in longest],
+            "longest_wrong_by": {k: [int(n) for n in v] for k, v in by.items()},
+            "allowed": allowed,
             "chosen": current, "tried": list(seen.values())}
 
 

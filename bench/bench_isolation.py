@@ -400,7 +400,7 @@ RENDER = {"isolation-choices": lambda: choices_block(json.loads(
           "isolation-goals": lambda: goals_block(json.loads(RESULT.read_text())),
           "isolation-leaks": lambda: leaks_block(json.loads(LEAKS.read_text())),
           "isolation-bound": lambda: bound_block(json.loads(BOUND.read_text())),
-          "isolation-filters": lambda: _filters_block()}
+          "isolation-filters": _filters_block}
 
 
 def block(name: str) -> str:

@@ -208,6 +208,7 @@ class SymptomFilter:
         self.mu, self.sigma = _check_stats(mu, sigma)
         self._a_s = self.config.alpha_signed
         self._a_e = self.config.alpha_energy
+        self._about_signed = self.config.energy_about == "signed"  # decided once, not per push
         self.n_samples = 0  #: valid samples since the last reset
         self.reset()
 
@@ -237,6 +238,6 @@ class SymptomFilter:
         self.n_samples += 1
         if not self.config.energy:
             return self._s.copy()
-        d = z - self._s if self.config.energy_about == "signed" else z
+        d = z - self._s if self._about_signed else z
         self._ms = self._ms + self._a_e * (d * d - self._ms)
         return np.concatenate([self._s, np.sqrt(np.maximum(self._ms, 0.0)) - 1.0])

@@ -395,12 +395,20 @@ def _filters_block() -> str:
     return filters_block(json.loads(FILTERS.read_text()))
 
 
+def _noise_block() -> str:
+    from noise_faults import RESULT as NOISE  # noqa: PLC0415 - bench/ is on sys.path
+    from noise_faults import noise_block  # noqa: PLC0415
+
+    return noise_block(json.loads(NOISE.read_text()))
+
+
 RENDER = {"isolation-choices": lambda: choices_block(json.loads(
     (ROOT / "models" / ISOLATOR_FILE).read_text())),
           "isolation-goals": lambda: goals_block(json.loads(RESULT.read_text())),
           "isolation-leaks": lambda: leaks_block(json.loads(LEAKS.read_text())),
           "isolation-bound": lambda: bound_block(json.loads(BOUND.read_text())),
-          "isolation-filters": _filters_block}
+          "isolation-filters": _filters_block,
+          "isolation-noise": _noise_block}
 
 
 def block(name: str) -> str:

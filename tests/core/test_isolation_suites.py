@@ -17,6 +17,7 @@ sys.path.insert(0, str(ROOT / "scenarios"))
 sys.path.insert(0, str(ROOT / "bench"))
 import bench_isolation  # noqa: E402
 import generate_isolation_suites as gen  # noqa: E402
+import noise_faults  # noqa: E402
 import symptom_filters  # noqa: E402
 
 
@@ -146,3 +147,54 @@ def test_isolation_doc_states_the_near_miss_margin():
 
     text = (ROOT / "docs" / "isolation.md").read_text()
     assert f"`NEAR_MISS_MARGIN` ({NEAR_MISS_MARGIN:g}, `gt_fdi.training.episode_grid`)" in text
+
+
+def test_noise_fault_runs_are_validation_only_and_unused_elsewhere():
+    import re
+
+    from gt_fdi.plant.parameters import PlantParameters, derive
+
+    runs = noise_faults.noise_runs()
+    assert {s.role for s in runs} == {"validation"} and len(runs) == 3 * len(
+        noise_faults.CHANNELS)
+    assert "toc" not in noise_faults.CHANNELS  # the test suite's held-out noise
+    used = {int(m) for p in (ROOT / "scenarios").rglob("*.toml")
+            for m in re.findall(r"^seed = (\d+)", p.read_text(), re.M)}
+    assert not used & {s.seed for s in runs}
+    sig = derive(PlantParameters())[0]
+    for s in runs:
+        (f,) = s.faults
+        assert f.kind == "noise" and f.size == pytest.approx(3.0 * sig[f"sig_{f.channel}"])
+
+
+def test_doc_prose_on_added_noise_holds_for_the_bench_figures():
+    import hashlib
+    import json
+
+    import numpy as np
+
+    from gt_fdi.isolate.direction import load_direction_model
+
+    res = json.loads(noise_faults.RESULT.read_text())
+    path = ROOT / "models" / "isolator.json"
+    # the figures are the shipped isolator's (re-run the bench after a retrain)
+    assert res["isolator_sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
+    ch = res["channels"]
+    # "rejected on every detected sample" (qoc, pocc, pccb); "av ... not detected in any run"
+    for c in ("qoc", "pocc", "pccb"):
+        assert ch[c]["unknown_samples"] == ch[c]["detected_samples"] > 0
+        assert ch[c]["runs_ending_named"] == []
+    assert ch["av"]["runs_detected"] == 0
+    # "named f4 ... every run ends on f4"; "median distance is just under the largest accepted"
+    ff = ch["ff"]
+    assert ff["named"] == [4] and len(ff["runs_ending_named"]) == ff["runs"]
+    assert ff["unknown_share"] < 0.1
+    assert 0.9 * res["max_distance"] < ff["median_distance"] < res["max_distance"]
+    # "the area is well under 0.5" / "does not separate them"
+    a = ff["against"]["4"]
+    assert a["energy_about_signed_change"] < 0.3
+    assert 0.4 < a["first_difference_energy"] < 0.6
+    # "the f4 direction's ff energy component is near 1, its signed ff component near 0"
+    model = load_direction_model(path)[0]
+    f4 = np.asarray(model.mean)[model.index(4)]
+    assert abs(f4[4]) < 0.05 and f4[9] > 0.9

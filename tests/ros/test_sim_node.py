@@ -28,6 +28,17 @@ def _sim(ros, **params):
                              parameter_overrides=overrides))
 
 
+def _long_free(tmp_path) -> str:
+    """The built-in fault-free scenario, 40x longer: at 50x a stalled executor's catch-up
+    burst can finish the 2000 samples before a test has set its parameters, and then no
+    sample follows them."""
+    text = (builtin_dir() / "fault_free.toml").read_text()
+    assert "\nduration = 2000\n" in text
+    path = tmp_path / "long_free.toml"
+    path.write_text(text.replace("\nduration = 2000\n", "\nduration = 80000\n"))
+    return str(path)
+
+
 def _listen(ros, node, qos=QOS):
     meas, truth, clock = [], [], []
     node.create_subscription(GasTurbineMeasurement, "gt/measurements", meas.append, qos)
@@ -61,10 +72,10 @@ def test_fast_run_with_clock_matches_the_core_simulator(ros):
                if t.sample > 250)
 
 
-def test_live_fault_injection_and_clearing_show_in_truth(ros):
+def test_live_fault_injection_and_clearing_show_in_truth(ros, tmp_path):
     listener = ros.node("listener")
     _, truth, _ = _listen(ros, listener)
-    sim = _sim(ros, scenario=str(builtin_dir() / "fault_free.toml"), speed=50.0)
+    sim = _sim(ros, scenario=_long_free(tmp_path), speed=50.0)
     assert ros.spin_until(lambda: len(truth) >= 50, timeout=30)
     assert all(t.fault == 0 for t in truth)
     res = sim.set_parameters([Parameter("fault", value="f3"), Parameter("ramp", value=20)])
@@ -104,10 +115,10 @@ def test_library_and_multi_fault_scenario_truth(ros, tmp_path):
     np.testing.assert_array_equal(got, ref)
 
 
-def test_invalid_parameters_are_rejected_and_the_node_keeps_running(ros):
+def test_invalid_parameters_are_rejected_and_the_node_keeps_running(ros, tmp_path):
     listener = ros.node("listener")
     meas, _, _ = _listen(ros, listener)
-    sim = _sim(ros, speed=50.0)
+    sim = _sim(ros, scenario=_long_free(tmp_path), speed=50.0)
     bad = {"fault": "f9", "size": 50.0, "ramp": -5}
     for name, value in bad.items():
         r = sim.set_parameters([Parameter(name, value=value)])[0]

@@ -37,6 +37,10 @@ def listened(publisher: Any) -> bool:
     return publisher.get_subscription_count() > 0
 
 
+#: longest wait for subscribers to acknowledge a node's last status before it exits
+FINAL_ACK_TIMEOUT_S = 2.0
+
+
 class Diagnostics:
     """Publish one ``DiagnosticStatus`` on ``/diagnostics`` about once per ``period`` seconds.
 
@@ -164,6 +168,15 @@ class Diagnostics:
             values=[KeyValue(key=str(k), value=str(v)) for k, v in values.items()],
         )
         self._send(DiagnosticArray(status=[st, *statuses]))
+
+    def publish_final(self, timeout: float = FINAL_ACK_TIMEOUT_S) -> bool:
+        """Publish the status and wait (at most ``timeout`` s) until every matched subscriber
+        has acknowledged it: a node about to exit on an error calls this, so that its last
+        ERROR status is not lost with the process. Returns whether all acknowledged."""
+        from rclpy.duration import Duration
+
+        self.publish()
+        return bool(self._pub.wait_for_all_acked(Duration(nanoseconds=int(timeout * 1e9))))
 
     def _send(self, arr: DiagnosticArray) -> None:
         arr.header.stamp = self._node.get_clock().now().to_msg()

@@ -12,7 +12,8 @@ recorded is reported once (again only if another type appears on it). QoS choice
 :mod:`gt_fdi.bag.replay_plan`.
 A timer flushes the pending chunk every ``flush_interval`` s: a killed recorder leaves a file
 that reads up to its last flush. A write error (disk full, I/O error) is logged, reported on
-``/diagnostics`` as ERROR, and the node exits non-zero, keeping what was already written.
+``/diagnostics`` as ERROR (waiting up to 2 s for its subscribers to acknowledge that last
+status), and the node exits non-zero, keeping what was already written.
 """
 
 from __future__ import annotations
@@ -132,7 +133,7 @@ class RecorderNode(Node):
     def _fail(self, exc: Exception) -> None:
         self.error, self.exit_code = f"recording stopped: {exc}", 1
         self.get_logger().error(self.error)
-        self.diag.publish()
+        self.diag.publish_final()  # the ERROR status reaches /diagnostics before the exit
         self.context.try_shutdown()
 
     def _status(self) -> tuple[int, str, dict[str, Any]]:

@@ -393,14 +393,14 @@ def test_record_reports_disk_full_and_keeps_what_it_wrote(ros, procs, tmp_path):
                      "-p", "discovery_interval:=0.1"], env=env, preexec_fn=small_disk)
     node = ros.node("talker")
     pub = node.create_publisher(GasTurbineMeasurement, "gt/measurements", DATA_QOS)
-    errors: list = []
-    node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: errors.extend(
-        s for s in m.status if s.level == DiagnosticStatus.ERROR and "record" in s.name), 50)
-    # the recorder's /diagnostics must have matched ours before it fails: on a loaded machine
-    # the second topic's discovery can lag the first's, and a status published unmatched is lost
+    statuses: list = []
+    node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: statuses.extend(
+        s for s in m.status if s.name.startswith(f"{ros.ns}/") and "record" in s.name), 50)
+    # the recorder's /diagnostics must reach ours before it fails: on a loaded machine the
+    # second topic's discovery can lag the first's, and a status sent unmatched is lost; one
+    # received status (it publishes about once a second) shows the path is matched both ways
     assert ros.spin_until(lambda: p.poll() is not None or (
-        pub.get_subscription_count() >= 1 and any(
-            i.node_namespace == ros.ns for i in node.get_publishers_info_by_topic("/diagnostics"))),
+        pub.get_subscription_count() >= 1 and bool(statuses)),
         timeout=30.0) and p.poll() is None, p.stderr.read()
     k = 0
     deadline = time.monotonic() + 40.0
@@ -412,7 +412,9 @@ def test_record_reports_disk_full_and_keeps_what_it_wrote(ros, procs, tmp_path):
     rc, err = run_to_end(ros, p, timeout=10.0)
     assert rc == 1, err
     assert "recording stopped" in err and "write failed" in err, err
-    assert errors, "no ERROR status on /diagnostics"
+    errors = [st for st in statuses if st.level == DiagnosticStatus.ERROR]
+    assert errors and "recording stopped" in errors[-1].message, \
+        "no ERROR status on /diagnostics"
     assert bag.stat().st_size <= limit
     with BagReader(bag, allow_partial=True) as r:
         got = [deserialize_message(m.data, GasTurbineMeasurement).sample for m in r.messages()]

@@ -14,10 +14,12 @@ Per channel it reports, on the samples where the fault is present and detected b
 default detector, what the shipped isolator publishes (its episode decision): the share
 UNKNOWN, the runs that end on a fault name, and the median rejection distance against the
 model's largest accepted distance. Where a channel's noise is named, it compares that channel's
-samples with the validation runs of the named class (``scenarios/isolation/validation``) on two
+samples with the validation runs of the named class (``scenarios/isolation/validation``) on three
 statistics of the noisy channel that the model does not use, by the area under the ROC curve:
-the energy about the signed change ``sqrt(LPF[(z - s)^2]) - 1`` and the first-difference
-energy ``sqrt(LPF[(z_t - z_(t-1))^2] / 2) - 1`` (both 0 on white fault-free residuals).
+the energy about the signed change ``sqrt(LPF[(z - s)^2]) - 1``, the first-difference
+energy ``sqrt(LPF[(z_t - z_(t-1))^2] / 2) - 1`` (both 0 on white fault-free residuals) and the
+lag-1 autocorrelation about the signed change ``LPF[d_t d_(t-1)] / LPF[d_t^2]`` with
+``d = z - s`` (0 on white residuals, near 1 on a slow wander).
 """
 
 from __future__ import annotations
@@ -103,10 +105,26 @@ def difference_energy(z: np.ndarray, alpha: float) -> np.ndarray:
     return np.sqrt(out / 2.0) - 1.0
 
 
+def autocorrelation(z: np.ndarray, cfg: SymptomConfig) -> np.ndarray:
+    """``LPF[d_t d_(t-1)] / LPF[d_t^2]`` of one column about its signed change ``s``
+    (``d = z - s``), from the fault-free state (white: 0)."""
+    s = cc = 0.0
+    ee, prev = 1.0, 0.0
+    out = np.empty_like(z)
+    for k, zk in enumerate(z):
+        s += cfg.alpha_signed * (zk - s)
+        d = zk - s
+        ee += cfg.alpha_energy * (d * d - ee)
+        cc += cfg.alpha_energy * (d * prev - cc)
+        prev = d
+        out[k] = cc / ee
+    return out
+
+
 def statistics(runs: list, column: int, mu: np.ndarray, sd: np.ndarray,
                cfg: SymptomConfig) -> dict[str, np.ndarray]:
-    """The two statistics of one residual column on present-and-detected samples."""
-    about, diff = [], []
+    """The three statistics of one residual column on present-and-detected samples."""
+    about, diff, corr = [], [], []
     for r in runs:
         R, ready = r.isolator_input(ISOLATOR_CHANNELS)
         m = (r.truth != NONE) & r.detected & ready
@@ -114,8 +132,10 @@ def statistics(runs: list, column: int, mu: np.ndarray, sd: np.ndarray,
                                       ready)[m, R.shape[1] + column])
         z = np.where(ready[:, None], (R - mu) / sd, 0.0)
         diff.append(difference_energy(z, cfg.alpha_energy)[m, column])
+        corr.append(autocorrelation(z[:, column], cfg)[m])
     return {"energy_about_signed_change": np.concatenate(about),
-            "first_difference_energy": np.concatenate(diff)}
+            "first_difference_energy": np.concatenate(diff),
+            "lag1_autocorrelation": np.concatenate(corr)}
 
 
 def score(model, cfg: EpisodeConfig, runs: list) -> dict:
@@ -166,7 +186,10 @@ def main(argv: list[str] | None = None) -> int:
             a = statistics(mine, col, mu, sd, model.symptom_config)
             b = statistics(ref, col, mu, sd, model.symptom_config)
             row["against"][str(f)] = {"runs": len(ref), "samples": int(len(b[next(iter(b))])),
-                                      **{k: round(auc(a[k], b[k]), 3) for k in a}}
+                                      **{k: round(auc(a[k], b[k]), 3) for k in a},
+                                      "medians": {k: [round(float(np.median(a[k])), 3),
+                                                      round(float(np.median(b[k])), 3)]
+                                                  for k in a}}
         res["channels"][ch] = row
         print(f"{ch} noise {row['size']:g}: detected in {row['runs_detected']} of "
               f"{row['runs']} runs, {row['detected_samples']} samples, UNKNOWN "
@@ -176,7 +199,8 @@ def main(argv: list[str] | None = None) -> int:
         for f, v in row["against"].items():
             print(f"  against f{f} ({v['runs']} validation runs, {v['samples']} samples): AUC "
                   f"energy about the signed change {v['energy_about_signed_change']}, "
-                  f"first-difference energy {v['first_difference_energy']}")
+                  f"first-difference energy {v['first_difference_energy']}, lag-1 "
+                  f"autocorrelation {v['lag1_autocorrelation']}")
     Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
     return 0
 
@@ -203,7 +227,11 @@ def noise_block(res: dict) -> str:
                       f"{a['runs']} f{f} validation runs, on the {ch} residual channel (area "
                       "under the ROC curve; 0.5 is no separation, 0 or 1 full separation): "
                       f"energy about the signed change {a['energy_about_signed_change']:.3f}, "
-                      f"first-difference energy {a['first_difference_energy']:.3f}."]
+                      f"first-difference energy {a['first_difference_energy']:.3f}, lag-1 "
+                      f"autocorrelation about the signed change "
+                      f"{a['lag1_autocorrelation']:.3f} (its median "
+                      f"{a['medians']['lag1_autocorrelation'][0]:g} on the noise, "
+                      f"{a['medians']['lag1_autocorrelation'][1]:g} on f{f})."]
     return "\n".join(lines)
 
 

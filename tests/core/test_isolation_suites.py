@@ -190,10 +190,14 @@ def test_doc_prose_on_added_noise_holds_for_the_bench_figures():
     assert ff["named"] == [4] and len(ff["runs_ending_named"]) == ff["runs"]
     assert ff["unknown_share"] < 0.1
     assert 0.9 * res["max_distance"] < ff["median_distance"] < res["max_distance"]
-    # "the area is well under 0.5" / "does not separate them"
+    # "the area is well under 0.5" / "does not separate them" / "does, fully on these runs:
+    # friction's deviation wanders slowly, the meter's noise is white"
     a = ff["against"]["4"]
     assert a["energy_about_signed_change"] < 0.3
     assert 0.4 < a["first_difference_energy"] < 0.6
+    assert a["lag1_autocorrelation"] in (0.0, 1.0)
+    noise, friction = a["medians"]["lag1_autocorrelation"]
+    assert abs(noise) < 0.2 and friction > 0.5
     # "the f4 direction's ff energy component is near 1, its signed ff component near 0"
     model = load_direction_model(path)[0]
     f4 = np.asarray(model.mean)[model.index(4)]

@@ -52,6 +52,9 @@ from gt_fdi.training.isolator import (
     residual_stats,
 )
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from leaks_vs_f3 import auc  # noqa: E402 - bench/ is not a package
+
 ROOT = project_root()
 RESULT = ROOT / "bench" / "results" / "noise_faults.json"
 #: the channels whose noise is scored here (toc's is the test suite's held-out fault)
@@ -86,13 +89,6 @@ def noise_runs() -> list[Scenario]:
                 "faults": [{"type": "noise", "channel": ch, "size": noise_size(ch),
                             "inception": k0, "ramp": ramp}]}))
     return out
-
-
-def auc(a: np.ndarray, b: np.ndarray) -> float:
-    """P(a > b) + P(a = b) / 2 (Mann-Whitney)."""
-    x = np.concatenate([a, b])
-    r = np.argsort(np.argsort(x, kind="stable"), kind="stable").astype(float) + 1
-    return float((r[: len(a)].sum() - len(a) * (len(a) + 1) / 2) / (len(a) * len(b)))
 
 
 def difference_energy(z: np.ndarray, alpha: float) -> np.ndarray:

@@ -181,9 +181,10 @@ def test_doc_prose_on_added_noise_holds_for_the_bench_figures():
     assert res["isolator_sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
     ch = res["channels"]
     # "rejected on every detected sample" (qoc, pocc, pccb); "av ... not detected in any run"
-    for c in ("qoc", "pocc", "pccb"):
+    for c in ("qoc", "pocc", "pccb"):  # "... far beyond the largest accepted distance"
         assert ch[c]["unknown_samples"] == ch[c]["detected_samples"] > 0
         assert ch[c]["runs_ending_named"] == []
+        assert ch[c]["median_distance"] > 2 * res["max_distance"]
     assert ch["av"]["runs_detected"] == 0
     # "named f4 ... every run ends on f4"; "median distance is just under the largest accepted"
     ff = ch["ff"]

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gt_fdi import NONE, UNKNOWN
+from gt_fdi import NONE, OUTPUTS, UNKNOWN
 from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.isolate.symptoms import SymptomConfig, compute_symptoms
@@ -59,8 +59,9 @@ ROOT = project_root()
 RESULT = ROOT / "bench" / "results" / "noise_faults.json"
 #: the channels whose noise is scored here (toc's is the test suite's held-out fault)
 CHANNELS = ("av", "ff", "qoc", "pocc", "pccb")
-#: the isolator's residual channel that each sensor's noise reaches first, if it has one
-RESIDUAL_OF = {"qoc": 0, "toc": 1, "pocc": 2, "pccb": 3, "ff": 4}
+#: the isolator's residual column of each sensor: the bank's outputs, then the fuel-path
+#: residual of ff (av, an input only, has none)
+RESIDUAL_OF = {c: i for i, c in enumerate((*OUTPUTS, "ff")[:ISOLATOR_CHANNELS])}
 TIMES_SIGMA = 3.0
 PROFILES = ("random", "steps", "ramps")
 TIMING = ((250, 1000), (600, 300), (400, 0))  # (inception, ramp) per profile, as the library's
@@ -167,8 +168,7 @@ def main(argv: list[str] | None = None) -> int:
     scheme = gate_scheme(models_dir())
     mu, sd = residual_stats(scheme)
     runs = prepare(scheme, noise_runs(), model.symptom_config)
-    val = prepare(scheme, load_suite(ROOT / "scenarios" / "isolation" / "validation"),
-                  model.symptom_config)
+    val = load_suite(ROOT / "scenarios" / "isolation" / "validation")
     res = {"command": "python bench/noise_faults.py",
            "isolator_sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
            "max_distance": round(model.max_distance, 2), "times_sigma": TIMES_SIGMA,
@@ -177,9 +177,11 @@ def main(argv: list[str] | None = None) -> int:
         mine = [r for r in runs if r.run.name.startswith(f"val_{ch}_noise")]
         row = {"size": round(noise_size(ch), 6), **score(model, cfg, mine), "against": {}}
         col = RESIDUAL_OF.get(ch)
-        for f in row["named"] if col is not None else ():
-            ref = [r for r in val if r.code == f]
+        named = row["named"] if col is not None else []
+        if named:
             a = statistics(mine, col, mu, sd, model.symptom_config)
+        for f in named:  # only the named class's validation runs are simulated
+            ref = prepare(scheme, [s for s in val if s.fault.code == f], model.symptom_config)
             b = statistics(ref, col, mu, sd, model.symptom_config)
             row["against"][str(f)] = {"runs": len(ref), "samples": int(len(b[next(iter(b))])),
                                       **{k: round(auc(a[k], b[k]), 3) for k in a},

@@ -290,7 +290,7 @@ def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
     scfg = SymptomConfig()
     progress(f"isolator: simulating {len(sc['train'])} training, {len(sc['val'])} validation "
              f"and {len(sc['unknown']) + len(sc['left'])} unknown-fault runs")
-    runs = {k: prepare(scheme, v, scfg) if v else [] for k, v in sc.items()}
+    runs = {k: prepare(scheme, v, scfg) for k, v in sc.items()}  # [] stays []
     model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"], runs["left"],
                               per_class=per_class, seed=seed, mlp_epochs=mlp_epochs,
                               progress=progress)

@@ -18,6 +18,7 @@ from gt_fdi.isolate import (
     compute_symptoms,
     signature_table,
 )
+from gt_fdi.isolate.symptoms import variance_share, white_share
 from gt_fdi.isolate.synthetic import MU, SIGMA, SIGNATURES, labelled_runs, synthetic_residual_run
 
 
@@ -97,6 +98,43 @@ def test_energy_about_the_signed_change_holds_a_change_of_variance_not_of_mean()
     assert SymptomConfig.from_dict(old).energy_about == "normal"
     with pytest.raises(ValueError, match="energy_about must be one of"):
         SymptomConfig(energy_about="mean")
+
+
+def test_variance_share_tells_a_noisier_residual_from_an_offset():
+    cfg = SymptomConfig(variance_share=True)
+    rng = np.random.default_rng(6)
+    mu, sigma = np.zeros(4), np.ones(4)
+    offset, noisier = rng.standard_normal((2, 4000, 4))
+    offset[:, 0] += 4.0  # an offset of 4 sigma on the first channel
+    noisier[:, 1] *= 3.0  # the variance nine times its fault-free value on the second
+    S_off, S_noise = (compute_symptoms(z, mu, sigma, cfg) for z in (offset, noisier))
+    assert S_off.shape == (4000, 12) and cfg.n_symptoms(4) == 12 and cfg.n_features(4) == 8
+    # the first 8 columns are the plain symptoms, the last 4 the energies about the signed
+    # change
+    np.testing.assert_array_equal(S_off[:, :8], compute_symptoms(offset, mu, sigma))
+    np.testing.assert_allclose(S_off[:, 8:], compute_symptoms(
+        offset, mu, sigma, SymptomConfig(energy_about="signed"))[:, 4:], atol=1e-12)
+    assert white_share(cfg) == pytest.approx(0.9416, abs=1e-4)  # 2 (1 - a)^2 / (2 - a)
+    share_off = variance_share(S_off, cfg, 4)[2000:]
+    share_noise = variance_share(S_noise, cfg, 4)[2000:]
+    assert np.all(np.abs(share_off) < 0.1)  # a change of mean: the signed change follows it
+    assert abs(np.median(share_noise) - 1.0) < 0.05  # a change of variance: 1 at any size
+    weak = rng.standard_normal((4000, 4))
+    weak[:, 1] *= 1.5  # a variance 2.25 times its fault-free value: still about 1
+    assert abs(np.median(variance_share(compute_symptoms(weak, mu, sigma, cfg), cfg, 4)[2000:])
+               - 1.0) < 0.1
+    # streaming equals batch; the setting round-trips (old files: no variance share)
+    f = SymptomFilter(mu, sigma, cfg)
+    np.testing.assert_allclose(np.array([f.push(r) for r in noisier[:300]]), S_noise[:300],
+                               rtol=1e-12, atol=1e-12)
+    assert SymptomConfig.from_dict(cfg.to_dict()) == cfg
+    old = {k: v for k, v in cfg.to_dict().items() if k != "variance_share"}
+    assert SymptomConfig.from_dict(old).variance_share is False
+    with pytest.raises(ValueError, match="variance_share needs the energies about normal"):
+        SymptomConfig(variance_share=True, energy_about="signed")
+    with pytest.raises(ValueError, match="variance share needs 12 symptom columns, got 8"):
+        variance_share(S_off[:, :8], cfg, 4)
+    assert np.isnan(variance_share(np.full((1, 12), np.nan), cfg, 4)).all()
 
 
 def test_bad_inputs_are_rejected():

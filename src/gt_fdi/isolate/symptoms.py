@@ -34,8 +34,16 @@ longer raises it, so it holds a change of variance and not of mean (a noisy sens
 drifting one). Its fault-free value is a little below 0 (``s`` follows part of the noise).
 The shipped models use the default, about normal; ``bench/symptom_filters.py`` compares both.
 
+With ``variance_share=True`` (the default isolator's), ``n`` more columns follow the energies:
+the energy about the signed change ``w_i(k) = sqrt(LPF_tau_e[(z_i - s_i)**2](k)) - 1``, from
+the same filters. They are not symptoms of the signature: :func:`variance_share` forms from
+them and the energies the share of a channel's excess mean square that is a change of
+variance rather than of mean (about 1 for added sensor noise, about 0 for an offset), which
+the direction isolator checks against each class's (``docs/isolation.md``).
+
 The symptom vector is ``[s_qoc, s_toc, s_pocc, s_pccb, e_qoc, e_toc, e_pocc, e_pccb]``
-(:data:`SYMPTOM_NAMES`); ``energy=False`` keeps only the four signed changes.
+(:data:`SYMPTOM_NAMES`); ``energy=False`` keeps only the four signed changes, and
+``variance_share=True`` appends ``[w_qoc, ..., w_pccb]``.
 
 Filter state and gaps
 ---------------------
@@ -62,6 +70,8 @@ __all__ = [
     "SymptomFilter",
     "compute_symptoms",
     "symptom_names",
+    "variance_share",
+    "white_share",
     "SYMPTOM_NAMES",
 ]
 
@@ -83,6 +93,8 @@ class SymptomConfig:
             fault-free value 0, the paper's, so an offset raises it too) or ``"signed"`` (the
             signed change ``s``, so it holds only the part of the change that ``s`` does
             not follow: a change of variance, not of mean; see :data:`ENERGY_ABOUT`).
+        variance_share: append the energies about the signed change (``n`` more columns,
+            needs the energies about normal) for :func:`variance_share`.
     """
 
     tau_signed: float = 2.0
@@ -90,6 +102,7 @@ class SymptomConfig:
     sample_time: float = SAMPLE_TIME
     energy: bool = True
     energy_about: str = "normal"
+    variance_share: bool = False
 
     def __post_init__(self) -> None:
         for name in ("tau_signed", "tau_energy", "sample_time"):
@@ -99,6 +112,9 @@ class SymptomConfig:
         if self.energy_about not in ENERGY_ABOUT:
             raise ValueError(f"SymptomConfig.energy_about must be one of {ENERGY_ABOUT}, "
                              f"got {self.energy_about!r}")
+        if self.variance_share and not (self.energy and self.energy_about == "normal"):
+            raise ValueError("SymptomConfig.variance_share needs the energies about normal "
+                             "(energy=True, energy_about='normal')")
 
     @property
     def alpha_signed(self) -> float:
@@ -110,23 +126,69 @@ class SymptomConfig:
         """Filter gain ``a = 1 - exp(-Ts/tau_energy)`` of the mean square."""
         return 1.0 - math.exp(-self.sample_time / self.tau_energy)
 
-    def n_symptoms(self, n_residuals: int = len(OUTPUTS)) -> int:
+    def n_features(self, n_residuals: int = len(OUTPUTS)) -> int:
+        """Columns of the signature: signed changes, and energies with ``energy``."""
         return 2 * n_residuals if self.energy else n_residuals
+
+    def n_symptoms(self, n_residuals: int = len(OUTPUTS)) -> int:
+        """All columns: the signature's, and the energies about the signed change with
+        ``variance_share``."""
+        return self.n_features(n_residuals) + (n_residuals if self.variance_share else 0)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> SymptomConfig:
-        # files written before energy_about existed measured the energy about normal
+        # files written before energy_about (variance_share) existed measured the energy
+        # about normal (had no variance share)
         return cls(**{k: d[k] for k in ("tau_signed", "tau_energy", "sample_time", "energy")},
-                   energy_about=d.get("energy_about", "normal"))
+                   energy_about=d.get("energy_about", "normal"),
+                   variance_share=bool(d.get("variance_share", False)))
 
 
 def symptom_names(config: SymptomConfig, outputs: tuple[str, ...] = OUTPUTS) -> tuple[str, ...]:
     """Names of the symptom columns for ``config``."""
     names = tuple(f"s_{o}" for o in outputs)
-    return names + tuple(f"e_{o}" for o in outputs) if config.energy else names
+    if config.energy:
+        names += tuple(f"e_{o}" for o in outputs)
+    return names + tuple(f"w_{o}" for o in outputs) if config.variance_share else names
+
+
+def white_share(config: SymptomConfig) -> float:
+    """The fault-free mean square about the signed change of a white unit residual,
+    ``Var(z - s) = 2 (1 - a)^2 / (2 - a)`` of the signed-change filter gain ``a`` (0.942 at
+    the default 2 s): the signed change follows part of the noise."""
+    a = config.alpha_signed
+    return 2.0 * (1.0 - a) ** 2 / (2.0 - a)
+
+
+def variance_share(symptoms: np.ndarray, config: SymptomConfig, n_residuals: int) -> np.ndarray:
+    """Per sample, the variance share of the channel with the largest excess mean square.
+
+    From symptoms ``(N, 3n)`` of a ``variance_share`` config: with ``m = (e + 1)**2`` the
+    post-filtered mean square about normal (fault-free 1) and ``m_d = (w + 1)**2`` the one
+    about the signed change (fault-free ``w0``, :func:`white_share`), the share of channel
+    ``i`` is ``(m_d,i - w0) / (w0 (m_i - 1))``, for the channel of largest ``m_i - 1``. A
+    residual whose variance alone grows by ``x`` gives ``w0 x / (w0 x) = 1`` at any size; an
+    offset or a drift, which the signed change follows, gives about 0. The first seconds of
+    an abrupt offset read near 1 too, until the signed change has caught up. NaN for rows
+    with a non-finite symptom.
+    """
+    S = np.atleast_2d(np.asarray(symptoms, dtype=np.float64))
+    n = int(n_residuals)
+    if S.shape[1] != 3 * n:
+        raise ValueError(f"variance share needs {3 * n} symptom columns, got {S.shape[1]}")
+    w0 = white_share(config)
+    out = np.full(S.shape[0], np.nan)
+    ok = np.all(np.isfinite(S), axis=1)
+    if ok.any():
+        excess = (S[ok, n:2 * n] + 1.0) ** 2 - 1.0
+        about = (S[ok, 2 * n:] + 1.0) ** 2 - w0
+        j = np.argmax(excess, axis=1)
+        i = np.arange(j.size)
+        out[ok] = about[i, j] / (w0 * np.maximum(excess[i, j], 1e-12))
+    return out
 
 
 def _check_stats(mu: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -165,7 +227,8 @@ def compute_symptoms(
             and give NaN symptoms.
 
     Returns:
-        ``(N, 2n)`` symptoms ``[signed changes, dynamic energies]`` (``(N, n)`` without energy).
+        ``(N, 2n)`` symptoms ``[signed changes, dynamic energies]`` (``(N, n)`` without energy,
+        ``(N, 3n)`` with the energies about the signed change of ``variance_share``).
     """
     cfg = config or SymptomConfig()
     mu, sigma = _check_stats(mu, sigma)
@@ -189,7 +252,10 @@ def compute_symptoms(
         if cfg.energy:
             d = z - s if cfg.energy_about == "signed" else z
             ms = _lowpass(d * d, cfg.alpha_energy, 1.0)
-            out[a:b, n:] = np.sqrt(np.maximum(ms, 0.0)) - 1.0
+            out[a:b, n:2 * n] = np.sqrt(np.maximum(ms, 0.0)) - 1.0
+        if cfg.variance_share:
+            ms = _lowpass((z - s) ** 2, cfg.alpha_energy, 1.0)
+            out[a:b, 2 * n:] = np.sqrt(np.maximum(ms, 0.0)) - 1.0
     return out
 
 
@@ -209,6 +275,7 @@ class SymptomFilter:
         self._a_s = self.config.alpha_signed
         self._a_e = self.config.alpha_energy
         self._about_signed = self.config.energy_about == "signed"  # decided once, not per push
+        self._share = self.config.variance_share
         self.n_samples = 0  #: valid samples since the last reset
         self.reset()
 
@@ -220,6 +287,7 @@ class SymptomFilter:
         """Back to the fault-free state (start of a run, after a gap)."""
         self._s = np.zeros(self.mu.size)
         self._ms = np.ones(self.mu.size)
+        self._msd = np.ones(self.mu.size)
         self.n_samples = 0
 
     def push(self, residual: np.ndarray) -> np.ndarray:
@@ -240,4 +308,9 @@ class SymptomFilter:
             return self._s.copy()
         d = z - self._s if self._about_signed else z
         self._ms = self._ms + self._a_e * (d * d - self._ms)
-        return np.concatenate([self._s, np.sqrt(np.maximum(self._ms, 0.0)) - 1.0])
+        if not self._share:
+            return np.concatenate([self._s, np.sqrt(np.maximum(self._ms, 0.0)) - 1.0])
+        d = z - self._s
+        self._msd = self._msd + self._a_e * (d * d - self._msd)
+        return np.concatenate([self._s, np.sqrt(np.maximum(self._ms, 0.0)) - 1.0,
+                               np.sqrt(np.maximum(self._msd, 0.0)) - 1.0])

@@ -152,7 +152,7 @@ def test_hybrid_weights_equal_single_per_turbine(streams, direction, weight):
     batch = run_batched(BatchedIsolator(hyb, 9, cfg), x)
     pub = assert_equal_to_single(batch, x, lambda: DirectionIsolator(hyb, cfg))
     assert len(set(pub) & {1, 2, 3, 4}) >= 3, pub
-    v = np.linspace(-2.0, 1.0, model.n_in)[None]
+    v = np.linspace(-2.0, 1.0, model.n_columns)[None]
     want = model.with_class_weight(0.0).evaluate(v)
     got = hyb.evaluate(v)
     assert not np.array_equal(got.posterior, want.posterior)  # the MLP really takes part

@@ -4,6 +4,7 @@ size estimates, streaming equal to batch, and its model file."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -21,6 +22,7 @@ from gt_fdi.isolate.direction import (
     size_relative_error,
 )
 from gt_fdi.isolate.episode import DirectionIsolator, EpisodeConfig, isolate_episodes
+from gt_fdi.isolate.symptoms import variance_share
 from gt_fdi.isolate.synthetic import (
     MU,
     SIGMA,
@@ -146,6 +148,45 @@ def test_model_file_round_trip_and_errors(model, tmp_path):
         load_direction_model(path)
     with pytest.raises(ModelFileError, match="not found"):
         load_direction_model(tmp_path / "missing.json")
+
+
+def test_share_limit_rejects_a_noisier_residual_only_for_a_limited_class(model, tmp_path):
+    # a toc thermocouple whose noise grows threefold and nothing else: its direction leans to
+    # f2 (toc) and passes the distance test, but its variance share is high
+    cfg = SymptomConfig(variance_share=True)
+    r = synthetic_residual_run(NONE, 7950)
+    R = r.residuals.copy()
+    R[300:, 1] = MU[1] + 3.0 * (R[300:, 1] - MU[1])
+    S = compute_symptoms(R, MU, SIGMA, cfg, r.ready)
+    plain = model.evaluate(S[:, :8])
+    share = variance_share(S, cfg, 4)
+    free = np.arange(len(S)) < 300
+    f2 = np.isfinite(share) & (plain.best == 1) & plain.accepted & ~free
+    assert f2.sum() > 50 and np.median(share[f2]) > 0.8
+    limited = replace(model, symptom_config=cfg, share_limit=np.array([0.5, 0.5, 0.5, np.inf]))
+    unlimited = replace(limited, share_limit=np.array([np.inf] * 4))
+    ev = limited.evaluate(S)
+    np.testing.assert_array_equal(ev.posterior, plain.posterior)  # only acceptance changes
+    np.testing.assert_array_equal(ev.share, share)
+    np.testing.assert_array_equal(ev.accepted, plain.accepted & ~(share > 0.5))
+    assert not ev.accepted[f2 & (share > 0.5)].any()
+    np.testing.assert_array_equal(unlimited.evaluate(S).accepted, plain.accepted)
+    with pytest.raises(ValueError, match="symptoms must have 12 columns"):
+        limited.evaluate(S[:, :8])
+    # the file keeps the limits, no limit (inf) included, and streaming equals batch
+    back, _ = load_direction_model(save_direction_model(tmp_path / "isolator.json", limited))
+    np.testing.assert_array_equal(back.share_limit, limited.share_limit)
+    assert back.symptom_config.variance_share
+    b = isolate_episodes(back, R, np.arange(len(R)) >= 320, r.ready, CFG)
+    iso = DirectionIsolator(limited, CFG)
+    out = [iso.push(R[k], k >= 320, bool(r.ready[k]), sample=k) for k in range(len(R))]
+    np.testing.assert_array_equal([x.fault for x in out], b.fault)
+    np.testing.assert_array_equal(b.accepted, ev.accepted)
+    d = json.loads((tmp_path / "isolator.json").read_text())
+    d["share_limit"] = [0.5, 0.5]
+    (tmp_path / "isolator.json").write_text(json.dumps(d))
+    with pytest.raises(ModelFileError, match="share_limit has 2 entries for 4 classes"):
+        load_direction_model(tmp_path / "isolator.json")
 
 
 @pytest.fixture(scope="module")

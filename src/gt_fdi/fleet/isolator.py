@@ -173,6 +173,7 @@ class BatchedIsolator:
         k = len(self.mu)
         self._s = np.zeros((self.n, k))
         self._ms = np.ones((self.n, k))
+        self._msd = np.ones((self.n, k))  # about the signed change (variance share)
         self.n_valid = np.zeros(self.n, np.int64)  #: valid samples since the last reset
         if self.paper:
             self._voting = np.zeros(self.n, bool)  # a non-empty vote
@@ -186,6 +187,7 @@ class BatchedIsolator:
         idx = np.arange(self.n) if which is None else np.flatnonzero(which)
         self._s[idx] = 0.0
         self._ms[idx] = 1.0
+        self._msd[idx] = 1.0
         self.n_valid[idx] = 0
         if self.paper:
             for i in idx[self._voting[idx]]:
@@ -262,27 +264,35 @@ class BatchedIsolator:
             out.confidence[admitted] = 0.0
         return out
 
+    def _lowpass(self, name: str, g: np.ndarray, every: bool, u: np.ndarray,
+                 alpha: float) -> np.ndarray:
+        """One step ``x + alpha (u - x)`` of the filter state ``name`` of turbines ``g``."""
+        x = getattr(self, name)
+        if every:
+            x = x + alpha * (u - x)
+            setattr(self, name, x)
+            return x
+        x[g] = x[g] + alpha * (u - x[g])
+        return x[g]
+
     def _filter(self, g: np.ndarray, R: np.ndarray) -> np.ndarray:
         """The symptom filters of turbines ``g`` (as ``SymptomFilter.push``)."""
         every = g.size == self.n  # the usual case: no gather/scatter
         z = (R - self.mu) / self.sigma
-        s = self._s if every else self._s[g]
-        s = s + self._a_s * (z - s)
+        s = self._lowpass("_s", g, every, z, self._a_s)
         if every:
-            self._s = s
             self.n_valid += 1
         else:
-            self._s[g] = s
             self.n_valid[g] += 1
         if not self.symptom_config.energy:
             return s.copy()
-        ms = self._ms if every else self._ms[g]
-        ms = ms + self._a_e * (z * z - ms)
-        if every:
-            self._ms = ms
-        else:
-            self._ms[g] = ms
-        return np.concatenate([s, np.sqrt(np.maximum(ms, 0.0)) - 1.0], axis=1)
+        ms = self._lowpass("_ms", g, every, z * z, self._a_e)
+        e = np.sqrt(np.maximum(ms, 0.0)) - 1.0
+        if not self.symptom_config.variance_share:
+            return np.concatenate([s, e], axis=1)
+        d = z - s
+        msd = self._lowpass("_msd", g, every, d * d, self._a_e)
+        return np.concatenate([s, e, np.sqrt(np.maximum(msd, 0.0)) - 1.0], axis=1)
 
     def _direction(self, out: BatchDecision, g: np.ndarray, S: np.ndarray,
                    det: np.ndarray) -> None:
@@ -333,7 +343,7 @@ def _projection(model: DirectionModel, S: np.ndarray) -> np.ndarray:
     ok = np.all(np.isfinite(S), axis=1)
     out = np.full((S.shape[0], len(model.faults)), np.nan)
     if ok.any():
-        u, nv = direction_features(S[ok])
+        u, nv = direction_features(S[ok, :model.n_in])
         out[ok] = np.matmul((u * nv[:, None])[:, None, :], model._dirs.T)[:, 0]
     return out
 

@@ -21,7 +21,15 @@ Per class ``c`` the unit vectors of the training patterns are modelled as a Gaus
   ``N`` is estimated on fault-free validation samples (``None``: no widening);
 * ``accepted`` -- ``|v| >= min_norm`` (enough evidence for a direction) and
   ``distance <= max_distance`` (the direction resembles a known fault). A rejected sample
-  supports no class: it is evidence for UNKNOWN.
+  supports no class: it is evidence for UNKNOWN;
+* variance share (``share_limit``, with symptoms of a ``variance_share`` config): the share
+  of the leading channel's excess mean square that is a change of variance rather than of
+  mean (:func:`.symptoms.variance_share`). A sample whose share exceeds the limit of its
+  most probable class (of the posterior, the hybrid's included) is rejected as well: an
+  offset or drift class (f1-f3) does not explain a residual that has only grown noisier,
+  however its direction looks. The limits are set on validation samples
+  (:func:`gt_fdi.training.isolator.share_limits`); a class whose own evidence is a change
+  of variance (friction's slips) has none.
 
 The hybrid (``class_model``, ``class_weight`` ``a > 0``): the posterior is
 ``(1 - a) * p_directions + a * p_MLP`` with the calibrated class probabilities of a coded MLP
@@ -50,7 +58,7 @@ from scipy.special import logsumexp
 from gt_fdi import OUTPUTS
 from gt_fdi.isolate.classifier import FaultClassifier
 from gt_fdi.isolate.hybrid import code_posterior, mlp_from_dict, mlp_logits, mlp_to_dict
-from gt_fdi.isolate.symptoms import SymptomConfig
+from gt_fdi.isolate.symptoms import SymptomConfig, variance_share
 from gt_fdi.modelfile import ModelFileError, jsonable, library_versions, read_json
 
 __all__ = ["DirectionModel", "Evidence", "direction_features", "fit_direction_model",
@@ -109,6 +117,8 @@ class Evidence:
     norm: np.ndarray  #: (N,) evidence length |v| in sigmas
     accepted: np.ndarray  #: (N,) bool: strong enough and near a known class
     projection: np.ndarray  #: (N, C) |v| along each class's mean direction, sigmas
+    #: (N,) variance share of the leading channel (None: the symptoms carry none)
+    share: np.ndarray | None = None
 
     @property
     def best(self) -> np.ndarray:
@@ -143,6 +153,8 @@ class DirectionModel:
     symptom_config: SymptomConfig | None = None
     residual_mu: np.ndarray | None = None
     residual_sigma: np.ndarray | None = None
+    #: (C,) largest variance share each class accepts (inf: no limit; None: no check)
+    share_limit: np.ndarray | None = None
     training: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -163,7 +175,8 @@ class DirectionModel:
         if self.noise_cov is not None:
             self._set_noise(np.asarray(self.noise_cov, dtype=np.float64))
         self._dirs = self.mean / np.maximum(np.linalg.norm(self.mean, axis=1), EPS)[:, None]
-        for name in ("size_gain", "size_rel_sd", "residual_mu", "residual_sigma"):
+        for name in ("size_gain", "size_rel_sd", "residual_mu", "residual_sigma",
+                     "share_limit"):
             v = getattr(self, name)
             if v is not None:
                 setattr(self, name, np.asarray(v, dtype=np.float64).reshape(-1))
@@ -214,6 +227,13 @@ class DirectionModel:
         return int(self.mean.shape[1])
 
     @property
+    def n_columns(self) -> int:
+        """Symptom columns :meth:`evaluate` takes: the signature's ``n_in``, and the energies
+        about the signed change when the symptom settings carry the variance share."""
+        scfg = self.symptom_config
+        return self.n_in + (self.channels if scfg is not None and scfg.variance_share else 0)
+
+    @property
     def channels(self) -> int:
         """Residual channels the symptoms come from: 4 (the bank) or 5 (with the fuel
         path); see :func:`isolator_input`."""
@@ -240,10 +260,14 @@ class DirectionModel:
     def evaluate(self, symptoms: np.ndarray, temperature: float | None = None) -> Evidence:
         """Posterior, distance, evidence length, acceptance and projections per sample."""
         S = np.atleast_2d(np.asarray(symptoms, dtype=np.float64))
-        if S.shape[1] != self.n_in:
-            raise ValueError(f"symptoms must have {self.n_in} columns, got {S.shape}")
+        if S.shape[1] != self.n_columns:
+            raise ValueError(f"symptoms must have {self.n_columns} columns, got {S.shape}")
         N, C = S.shape[0], len(self.faults)
         ok = np.all(np.isfinite(S), axis=1)
+        share = (variance_share(S, self.symptom_config, self.channels)
+                 if S.shape[1] > self.n_in else None)
+        S = S[:, :self.n_in]
+        limited = np.zeros(N, bool)
         post = np.full((N, C), np.nan)
         dist = np.full(N, np.nan)
         norm = np.full(N, np.nan)
@@ -259,10 +283,13 @@ class DirectionModel:
                 pm = code_posterior(mlp_logits(self.class_model, S[ok]),
                                     self.class_model.codes, self.class_temperature)
                 post[ok] = pm if a == 1.0 else (1.0 - a) * post[ok] + a * pm
+            if share is not None and self.share_limit is not None:
+                # the limit of the class the sample supports most (the published posterior's)
+                limited[ok] = share[ok] > self.share_limit[most_probable(post[ok])]
             dist[ok] = dc.min(axis=1)
             norm[ok] = nv
             proj[ok] = (u * nv[:, None]) @ self._dirs.T
-        return Evidence(post, dist, norm, ok & self.accepts(norm, dist), proj)
+        return Evidence(post, dist, norm, ok & self.accepts(norm, dist) & ~limited, proj, share)
 
     def accepts(self, norm: np.ndarray, distance: np.ndarray) -> np.ndarray:
         """Acceptance at the current reject levels of samples with evidence length ``norm``
@@ -376,6 +403,8 @@ def save_direction_model(path: str | Path, model: DirectionModel, *,
         else jsonable(model.size_rel_sd.tolist()),
         "size_units": list(model.size_units),
         "noise_cov": None if model.noise_cov is None else model.noise_cov.tolist(),
+        "share_limit": None if model.share_limit is None
+        else jsonable(model.share_limit.tolist()),
         "class_model": None if model.class_model is None else {
             **mlp_to_dict(model.class_model), "temperature": model.class_temperature,
             "weight": model.class_weight},
@@ -392,6 +421,11 @@ def save_direction_model(path: str | Path, model: DirectionModel, *,
 def _floats(v: list | None) -> np.ndarray | None:
     """A JSON list with None for non-finite entries back to floats."""
     return None if v is None else np.array([math.nan if x is None else x for x in v], float)
+
+
+def _limits(v: list | None) -> np.ndarray | None:
+    """Share limits from JSON: None entries are no limit (inf), as :func:`jsonable` wrote."""
+    return None if v is None else np.array([math.inf if x is None else x for x in v], float)
 
 
 def load_direction_model(path: str | Path) -> tuple[DirectionModel, dict[str, Any]]:
@@ -424,12 +458,16 @@ def load_direction_model(path: str | Path) -> tuple[DirectionModel, dict[str, An
             else SymptomConfig.from_dict(d["symptoms"]),
             residual_mu=None if st is None else st["mu"],
             residual_sigma=None if st is None else st["sigma"],
+            share_limit=_limits(d.get("share_limit")),
             training=dict(d.get("training") or {}))
     except (KeyError, TypeError, ValueError, AttributeError, np.linalg.LinAlgError) as e:
         raise ModelFileError(p, f"bad isolator content: {e}") from e
     if (model.symptom_config is not None
-            and model.symptom_config.n_symptoms(model.channels) != model.n_in):
+            and model.symptom_config.n_features(model.channels) != model.n_in):
         raise ModelFileError(p, f"symptom settings give "
-                                f"{model.symptom_config.n_symptoms(model.channels)} "
+                                f"{model.symptom_config.n_features(model.channels)} "
                                 f"symptoms but the class means have {model.n_in}")
+    if model.share_limit is not None and model.share_limit.shape != (len(model.faults),):
+        raise ModelFileError(p, f"share_limit has {model.share_limit.size} entries for "
+                                f"{len(model.faults)} classes")
     return model, d

@@ -287,7 +287,7 @@ class EpisodeRun:
     raw_fault: np.ndarray  #: (N,) per-sample most probable class, UNKNOWN when rejected
     posterior: np.ndarray  #: (N, C)
     accepted: np.ndarray  #: (N,)
-    symptoms: np.ndarray  #: (N, 2 * channels)
+    symptoms: np.ndarray  #: (N, model.n_columns)
 
 
 def isolate_episodes(model: DirectionModel, residuals: np.ndarray, detected: np.ndarray,

@@ -58,7 +58,7 @@ def main() -> int:
     va = [s for d in VALIDATION_DIRS for s in load_suite(ROOT / d)][: args.max_runs]
     lib = [s for s in load_suite(ROOT / "scenarios" / "unknown", role="validation")
            if not set(s.fault_labels) & set(SAME_SIGNATURE)]
-    val = prepare(scheme, va) + prepare(scheme, lib)
+    val = prepare(scheme, va + lib, model.symptom_config)
     stand_in = stand_in_alarms(scheme, val)
     ev = [model.evaluate(r.symptoms) for r in val]
     ef = [model.evaluate(r.symptoms) for r in stand_in]

@@ -143,6 +143,16 @@ DOC = ROOT / "docs" / "isolation.md"
 RESULT = ROOT / "bench" / "results" / "isolation.json"
 
 
+
+def _share_text(sh: dict | None, faults: list[int]) -> str:
+    """The variance-share limits of the model record, as a clause of the calibration line."""
+    if sh is None:
+        return ""
+    per = [f"f{f} {'none' if lim is None else f'{lim:.3f}'} (its quantile {q:.3f})"
+           for f, lim, q in zip(faults, sh["limit"], sh["quantile_own"], strict=True)]
+    return (f"; variance-share limits {', '.join(per)}, from {sh['samples']} validation "
+            f"samples ({sh['rule']})")
+
 def choices_block(meta: dict) -> str:
     """What training chose on validation runs, from models/isolator.json."""
     x = meta["extra"]
@@ -177,7 +187,8 @@ def choices_block(meta: dict) -> str:
            f"{rj['min_norm_rule'].removeprefix('quantile of |v| on ')}, no floor)")
         + "; maximum distance "
         f"{rj['max_distance']:.3g} ({rj['max_distance_rule']}"
-        + (f": {', '.join(rj['unknown_runs'])}" if rj.get("unknown_runs") else "") + ").", "",
+        + (f": {', '.join(rj['unknown_runs'])}" if rj.get("unknown_runs") else "") + ")"
+        + _share_text(rj.get("variance_share"), meta["faults"]) + ".", "",
         f"Episode: window {ep['window']} detected samples, commit {ep['commit']:g}, a class "
         "named after at least "
         + (f"{ep['window']} (the full window)" if ep.get("min_samples") is None
@@ -446,7 +457,8 @@ def main(argv: list[str] | None = None) -> int:
     lib = [s for s in _optional(ROOT / "scenarios" / "unknown") if s.role == "test"]
     unknown = [s for s in lib if len(s.fault_labels) == 1]
     pairs = [s for s in lib if len(s.fault_labels) > 1]
-    known_r, unk_r, pair_r = (prepare(scheme, s) for s in (test, unknown, pairs))
+    known_r, unk_r, pair_r = (prepare(scheme, s, model.symptom_config)
+                              for s in (test, unknown, pairs))
     # the default isolator with its streak off, as the baseline of the streak in the same run
     episodes = {"default": ep, "streak_off": replace(ep, streak=None), "paper": ep}
     kinds = {"default": "default", "streak_off": "default", "paper": "paper"}

@@ -87,16 +87,16 @@ def main(argv: list[str] | None = None) -> int:
     model, _ = load_direction_model(models_dir() / ISOLATOR_FILE)
     f3 = [s for s in load_suite(ROOT / "scenarios" / "isolation" / "validation")
           if s.fault.code == 3]
-    P3, PL = prepare(scheme, f3), prepare(scheme, leak_runs())
+    P3, PL = (prepare(scheme, s, model.symptom_config) for s in (f3, leak_runs()))
     S3 = detected(P3)
     channels = OUTPUTS + (("ff",) if model.channels > len(OUTPUTS) else ())
     names = [f"u_{n}" for n in symptom_names(SymptomConfig(), channels)] + ["evidence_length"]
     res = {"f3_runs": len(P3), "f3_samples": int(len(S3)), "leaks": {}}
-    u3, n3 = direction_features(S3)
+    u3, n3 = direction_features(S3[:, :model.n_in])
     F3 = np.c_[u3, n3]
     for kind in LEAKS:
         SL = detected([r for r in PL if r.run.name.startswith(f"val_{kind}")])
-        uL, nL = direction_features(SL)
+        uL, nL = direction_features(SL[:, :model.n_in])
         FL = np.c_[uL, nL]
         ev = model.evaluate(SL)
         f3i = model.index(3)

@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import math
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -125,8 +126,8 @@ def statistics(runs: list, column: int, mu: np.ndarray, sd: np.ndarray,
     for r in runs:
         R, ready = r.isolator_input(ISOLATOR_CHANNELS)
         m = (r.truth != NONE) & r.detected & ready
-        about.append(compute_symptoms(R, mu, sd, replace(cfg, energy_about="signed"),
-                                      ready)[m, R.shape[1] + column])
+        about_cfg = replace(cfg, energy_about="signed", variance_share=False)
+        about.append(compute_symptoms(R, mu, sd, about_cfg, ready)[m, R.shape[1] + column])
         z = np.where(ready[:, None], (R - mu) / sd, 0.0)
         diff.append(difference_energy(z, cfg.alpha_energy)[m, column])
         corr.append(autocorrelation(z[:, column], cfg)[m])
@@ -158,6 +159,30 @@ def score(model, cfg: EpisodeConfig, runs: list) -> dict:
             "median_distance": round(float(np.nanmedian(d)), 2) if d.size else None}
 
 
+def share_check(model, runs: list) -> dict:
+    """The variance-share check on one channel's present-and-detected samples, the distance
+    test aside: the median share, and of the samples the model would accept without the
+    check (evidence strong enough, any distance) how many the check rejects, by the class they
+    support most."""
+    plain = replace(model, max_distance=math.inf, share_limit=None)
+    share, kept, rejected, best = [], 0, 0, []
+    for r in runs:
+        m = (r.truth != NONE) & r.detected & r.ready
+        e = plain.evaluate(r.symptoms[m])
+        lim = model.share_limit[e.best]
+        out = e.accepted & (e.share > lim)
+        share.append(e.share)
+        kept += int(e.accepted.sum())
+        rejected += int(out.sum())
+        best.append(np.asarray(model.faults)[e.best[e.accepted]])
+    b = np.concatenate(best) if best else np.array([], int)
+    sh = np.concatenate(share) if share else np.array([])
+    return {"median_share": round(float(np.nanmedian(sh)), 3) if sh.size else None,
+            "accepted_without_distance": kept, "rejected_by_share": rejected,
+            "most_probable": {str(f): int((b == f).sum()) for f in model.faults
+                              if (b == f).any()}}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default=str(RESULT))
@@ -172,10 +197,14 @@ def main(argv: list[str] | None = None) -> int:
     res = {"command": "python bench/noise_faults.py",
            "isolator_sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
            "max_distance": round(model.max_distance, 2), "times_sigma": TIMES_SIGMA,
+           "share_limit": [None if math.isinf(x) else round(float(x), 3)
+                           for x in model.share_limit],
            "channels": {}}
     for ch in CHANNELS:
         mine = [r for r in runs if r.run.name.startswith(f"val_{ch}_noise")]
         row = {"size": round(noise_size(ch), 6), **score(model, cfg, mine), "against": {}}
+        if row["detected_samples"]:
+            row["share_check"] = share_check(model, mine)
         col = RESIDUAL_OF.get(ch)
         named = row["named"] if col is not None else []
         if named:
@@ -194,6 +223,11 @@ def main(argv: list[str] | None = None) -> int:
               f"{row['unknown_samples']} ({row['unknown_share']}), runs ending named "
               f"{row['runs_ending_named']}, median distance {row['median_distance']} "
               f"(largest accepted {res['max_distance']})")
+        if "share_check" in row:
+            sc = row["share_check"]
+            print(f"  variance share: median {sc['median_share']}; the distance test aside, "
+                  f"{sc['rejected_by_share']} of {sc['accepted_without_distance']} accepted "
+                  f"samples rejected by the share check (most probable {sc['most_probable']})")
         for f, v in row["against"].items():
             print(f"  against f{f} ({v['runs']} validation runs, {v['samples']} samples): AUC "
                   f"energy about the signed change {v['energy_about_signed_change']}, "
@@ -219,6 +253,21 @@ def noise_block(res: dict) -> str:
         med = "-" if v["median_distance"] is None else f"{v['median_distance']:g}"
         lines.append(f"| {ch} | {v['size']:.4g} {UNITS[ch]} | {v['runs_detected']} of "
                      f"{v['runs']} | {v['detected_samples']} | {share} | {ends} | {med} |")
+    lim = ", ".join(f"f{i + 1} {'none' if x is None else f'{x:g}'}"
+                    for i, x in enumerate(res["share_limit"]))
+    lines += ["", "The variance-share check (limits " + lim + ") on the same samples, the "
+              "distance test aside: of the samples the model would accept without the check "
+              "(evidence strong enough, at any distance), those whose share exceeds the limit "
+              "of the class they support most:", "",
+              "| sensor | median variance share | accepted without the distance test | "
+              "rejected by the share check | most probable class of those accepted |",
+              "|---|---|---|---|---|"]
+    for ch, v in res["channels"].items():
+        if "share_check" in v:
+            sc = v["share_check"]
+            top = ", ".join(f"f{f} {n}" for f, n in sc["most_probable"].items()) or "-"
+            lines.append(f"| {ch} | {sc['median_share']:g} | {sc['accepted_without_distance']} "
+                         f"| {sc['rejected_by_share']} | {top} |")
     for ch, v in res["channels"].items():
         for f, a in v["against"].items():
             lines += ["", f"The {ch} noise samples against the {a['samples']} samples of the "

@@ -8,7 +8,9 @@ signed change (time constant ``tau_signed``) and the dynamic energy (``tau_energ
 evidence floor, set on fault-free alarms, rises with the noise; a slower one is quieter but
 lags the fault. The dynamic energy is measured about the fault-free value (an offset raises it
 too) or about the signed change (only a change the signed change does not follow: of
-variance, not of mean; ``SymptomConfig.energy_about``). For every setting of
+variance, not of mean; ``SymptomConfig.energy_about``); settings about the fault-free value
+carry the variance-share check of the shipped isolator, which needs that energy, and settings
+about the signed change go without it. For every setting of
 :data:`CANDIDATES` this script recomputes the symptoms
 of the same training, validation and validation library-fault runs and refits the whole
 default isolator on them (patterns, calibration, rejection, the episode grid and the
@@ -62,7 +64,9 @@ def fit_one(cand: tuple[float, float, str]) -> dict:
     """Refit the isolator at ``cand`` and score its chosen setting on the validation runs."""
     t0 = time.perf_counter()
     scheme = gate_scheme(models_dir())
-    cfg = SymptomConfig(tau_signed=cand[0], tau_energy=cand[1], energy_about=cand[2])
+    # the variance share needs the energies about normal: the signed variant goes without it
+    cfg = SymptomConfig(tau_signed=cand[0], tau_energy=cand[1], energy_about=cand[2],
+                        variance_share=cand[2] == "normal")
     # the scenarios of gt-fdi train --isolator-only, their symptoms filtered by cfg
     runs = {k: prepare(scheme, v, cfg) for k, v in training_scenarios().items()}
     model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"],

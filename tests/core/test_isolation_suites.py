@@ -8,6 +8,7 @@ import sys
 
 import pytest
 
+from gt_fdi import UNKNOWN
 from gt_fdi.paths import project_root
 from gt_fdi.scenario import load_scenario
 
@@ -123,6 +124,27 @@ def test_doc_prose_on_the_unknown_faults_holds_for_the_bench_figures():
     assert set(per) - meets == {"bleed_leak", "turbine_leak", "toc_noise"}
 
 
+def test_doc_prose_on_the_toc_noise_holds_for_the_bench_figures():
+    import json
+
+    res = json.loads(bench_isolation.RESULT.read_text())
+    runs = {k: {r["run"]: r for r in res[k]["unknown"]["per_run"] if "toc_noise" in r["run"]}
+            for k in ("default", "streak_off")}
+    ramp = {n: load_scenario(ROOT / "scenarios" / "unknown" / f"{n}.toml").faults[0].ramp
+            for n in runs["default"]}
+    # "with the streak off every detected sample of the three runs is UNKNOWN"
+    assert len(runs["streak_off"]) == 3
+    assert all(r["unknown"] == r["detected"] and r["end"] == UNKNOWN
+               for r in runs["streak_off"].values())
+    # "the run whose noise comes in at once stays UNKNOWN, but in the runs where it ramps in
+    # over 1000 and over 300 samples an f2 streak forms after 16 and 26 detected samples"
+    by_ramp = {ramp[n]: r for n, r in runs["default"].items()}
+    assert set(by_ramp) == {0, 1000, 300}
+    assert by_ramp[0]["unknown"] == by_ramp[0]["detected"] and by_ramp[0]["end"] == UNKNOWN
+    assert [(by_ramp[k]["unknown"], by_ramp[k]["end"]) for k in (1000, 300)] == [(16, 2),
+                                                                                  (26, 2)]
+
+
 def test_doc_prose_numbers_are_the_code_constants():
     from gt_fdi import SAMPLE_TIME
     from gt_fdi.isolate.episode import EpisodeConfig
@@ -140,6 +162,25 @@ def test_doc_prose_numbers_are_the_code_constants():
     from gt_fdi.training.isolator import GATE_DETECTOR, MIN_FALSE_ALARM_SAMPLES
     assert GATE_DETECTOR == "sequential" and "calibrated sequential detector" in text
     assert f"fewer than {MIN_FALSE_ALARM_SAMPLES} detected fault-free samples" in text
+
+
+def test_doc_prose_on_the_variance_share_is_the_code_and_the_model():
+    import json
+
+    from gt_fdi.isolate.symptoms import SymptomConfig, white_share
+    from gt_fdi.training.isolator import ISOLATOR_SYMPTOMS, SHARE_QUANTILE
+
+    text = " ".join((ROOT / "docs" / "isolation.md").read_text().split())
+    assert ISOLATOR_SYMPTOMS == SymptomConfig(variance_share=True)
+    assert f"`w0 = 2(1 − a)²/(2 − a)` = {white_share(ISOLATOR_SYMPTOMS):.3f}" in text
+    assert f"between the {SHARE_QUANTILE:g} quantile of the shares of its own" in text
+    sh = json.loads((ROOT / "models" / "isolator.json").read_text())["extra"]["reject"][
+        "variance_share"]
+    # "a class whose quantile reaches 1 has none (f4, ... and f3, at least a tenth of a percent
+    # of whose own samples read above 1)"; f1 and f2 have a limit
+    q, lim = sh["quantile_own"], sh["limit"]
+    assert q[2] >= 1 and q[3] >= 1 and lim[2] is None and lim[3] is None
+    assert q[0] < 1 and q[1] < 1 and 1 - SHARE_QUANTILE == pytest.approx(0.001)
 
 
 def test_isolation_doc_states_the_near_miss_margin():
@@ -199,6 +240,17 @@ def test_doc_prose_on_added_noise_holds_for_the_bench_figures():
     assert a["lag1_autocorrelation"] in (0.0, 1.0)
     noise, friction = a["medians"]["lag1_autocorrelation"]
     assert abs(noise) < 0.2 and friction > 0.5
+    # "the variance share of each detected noise reads about 1"; "rejects nearly every qoc
+    # noise sample ..., most of them leaning to f2"; "the pocc and pccb noise lean to f3 and
+    # the ff noise to f4, classes without a limit"
+    assert res["share_limit"][2] is None and res["share_limit"][3] is None
+    for c in ("ff", "qoc", "pocc", "pccb"):
+        sc = ch[c]["share_check"]
+        assert abs(sc["median_share"] - 1.0) < 0.05
+        lean = max(sc["most_probable"], key=sc["most_probable"].get)
+        assert lean == {"ff": "4", "qoc": "2", "pocc": "3", "pccb": "3"}[c]
+    q = ch["qoc"]["share_check"]
+    assert q["rejected_by_share"] > 0.99 * q["accepted_without_distance"] > 0
     # "the f4 direction's ff energy component is near 1, its signed ff component near 0"
     model = load_direction_model(path)[0]
     f4 = np.asarray(model.mean)[model.index(4)]

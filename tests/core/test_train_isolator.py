@@ -10,9 +10,10 @@ import pytest
 
 from gt_fdi.dataset import TestScenarioError
 from gt_fdi.isolate.direction import load_direction_model
+from gt_fdi.isolate.symptoms import SymptomConfig, white_share
 from gt_fdi.paths import project_root
 from gt_fdi.training.episode_grid import CLASS_WEIGHTS, MIN_NORM_QUANTILES, rank
-from gt_fdi.training.isolator import train_isolator
+from gt_fdi.training.isolator import SHARE_QUANTILE, share_limits, train_isolator
 
 SUITES = project_root() / "scenarios" / "isolation"
 
@@ -98,6 +99,39 @@ def test_small_training_writes_a_model_chosen_on_validation(small):
     assert model.noise_cov is not None and np.all(np.diag(model.noise_cov) > 0)
     assert len(model.size_gain) == 4 and np.all(model.size_gain > 0)
     assert model.size_units[1] == "K"
+    # the variance-share limits: each halfway from its class's 0.999 share quantile to 1 (a
+    # pure change of variance), or none (inf) where the class reaches 1
+    sh = rec["reject"]["variance_share"]
+    assert model.symptom_config.variance_share and sh["samples"] > 0
+    for q, lim, got in zip(sh["quantile_own"], sh["limit"], model.share_limit, strict=True):
+        want = np.inf if q >= 1.0 else 0.5 * (q + 1.0)
+        assert got == pytest.approx(want) and (lim is None or lim == pytest.approx(want))
+
+
+def test_share_limits_lie_halfway_to_a_pure_change_of_variance_or_are_none():
+    cfg = SymptomConfig(variance_share=True)
+    w0 = white_share(cfg)
+
+    def rows(shares):
+        # one leading channel: excess mean square 4 about normal, a share f of it about the
+        # signed change (e = sqrt(1 + x) - 1, w = sqrt(w0 (1 + f x)) - 1); the rest at rest
+        S = np.zeros((len(shares), 15))
+        S[:, 10:] = np.sqrt(w0) - 1.0
+        S[:, 5 + 1] = np.sqrt(1 + 4.0) - 1
+        S[:, 10 + 1] = np.sqrt(w0 * (1 + 4.0 * np.asarray(shares))) - 1
+        return S
+
+    shares = {1: np.linspace(-0.2, 0.1, 50), 2: np.linspace(0.0, 0.6, 50),
+              3: np.linspace(0.0, 0.2, 50), 4: np.linspace(0.98, 1.03, 50)}
+    S = np.concatenate([rows(v) for v in shares.values()])
+    y = np.repeat(list(shares), 50)
+    got = share_limits(S, y, cfg, 5)
+    want_q = [float(np.quantile(v, SHARE_QUANTILE)) for v in shares.values()]
+    assert got["quantile_own"] == pytest.approx(want_q)
+    assert got["limit"][:3] == pytest.approx([0.5 * (q + 1.0) for q in want_q[:3]])
+    assert got["limit"][3] == np.inf and got["samples"] == 200
+    with pytest.raises(ValueError, match="no validation sample of fault 4"):
+        share_limits(S[:150], y[:150], cfg, 5)
 
 
 def test_training_refuses_a_test_role_run(small, tmp_path):

@@ -42,7 +42,7 @@ from gt_fdi.isolate.direction import (
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.isolate.hybrid import fit_code_temperature
 from gt_fdi.isolate.patterns import LabelledRun, select_patterns
-from gt_fdi.isolate.symptoms import SymptomConfig, compute_symptoms
+from gt_fdi.isolate.symptoms import SymptomConfig, compute_symptoms, variance_share
 from gt_fdi.paths import project_root
 from gt_fdi.scenario import Scenario, load_scenario
 from gt_fdi.scheme import ResidualScheme, load_scheme, residuals_for_run, sequential_detection
@@ -70,6 +70,12 @@ DISTANCE_NORM_QUANTILE = 0.9
 VALIDATION_DIRS = ("scenarios/isolation/validation", "scenarios/isolation/validation2")
 
 
+#: symptom filters of the default isolator: the defaults, and the energies about the signed
+#: change for the variance-share check (docs/isolation.md)
+ISOLATOR_SYMPTOMS = SymptomConfig(variance_share=True)
+#: the quantile of a class's own variance shares its limit starts from (share_limits): a class
+#: gives up at most this share's complement of its own samples with evidence to the check
+SHARE_QUANTILE = 0.999
 #: residual channels of the default isolator: the bank's four and the fuel-path residual of
 #: ff, the channel that sees fuel actuator friction from its first samples (docs/isolation.md)
 ISOLATOR_CHANNELS = BANK_CHANNELS + 1
@@ -161,8 +167,9 @@ def residual_stats(scheme: ResidualScheme) -> tuple[np.ndarray, np.ndarray]:
 def prepare(scheme: ResidualScheme, scenarios: Sequence[Scenario],
             symptom_config: SymptomConfig | None = None) -> list[PreparedRun]:
     """Simulate the scenarios and compute residuals, detection and symptoms (of the
-    :data:`ISOLATOR_CHANNELS` residual channels)."""
-    scfg = symptom_config or SymptomConfig()
+    :data:`ISOLATOR_CHANNELS` residual channels; filters ``symptom_config``, by default the
+    default isolator's, :data:`ISOLATOR_SYMPTOMS`)."""
+    scfg = symptom_config or ISOLATOR_SYMPTOMS
     mu, sd = residual_stats(scheme)
     out = []
     for run in _simulate(list(scenarios)):
@@ -248,6 +255,28 @@ def budget_alarms(scheme: ResidualScheme, runs: Sequence[PreparedRun],
             for r in runs if r.code == NONE]
 
 
+def share_limits(S: np.ndarray, y: np.ndarray, config: SymptomConfig,
+                 channels: int) -> dict[str, Any]:
+    """Per class, the largest variance share it accepts: halfway between the
+    :data:`SHARE_QUANTILE` of its own shares (symptoms ``S`` of present-and-detected validation
+    samples with evidence, truth ``y``) and 1, the share of a pure change of variance; none
+    (inf) when that quantile reaches 1. Returns the limits in class order with what they
+    rest on."""
+    share = variance_share(S, config, channels)
+    own_q, limit = [], []
+    for f in FAULTS:
+        own = share[(y == f) & np.isfinite(share)]
+        if own.size == 0:
+            raise ValueError(f"no validation sample of fault {f} for its variance-share limit")
+        q = float(np.quantile(own, SHARE_QUANTILE))
+        own_q.append(q)
+        limit.append(float("inf") if q >= 1.0 else 0.5 * (q + 1.0))
+    return {"rule": f"halfway between the {SHARE_QUANTILE} quantile of the class's shares on "
+                    "its present-and-detected validation samples with evidence and 1 (a pure "
+                    "change of variance); none when that quantile reaches 1",
+            "quantile_own": own_q, "limit": limit, "samples": int(np.isfinite(share).sum())}
+
+
 def compare_paper_mlp(X: np.ndarray, y: np.ndarray, Xv: np.ndarray, yv: np.ndarray,
                       seed: int, epochs: int) -> dict[str, Any]:
     """The paper's 25-15-2 coded MLP trained on the same patterns, scored on validation
@@ -287,13 +316,13 @@ def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
     """Fit, calibrate, compare and save the default isolator; returns its record."""
     scheme = gate_scheme(model_dir)
     sc = training_scenarios(train_dir, validation_dir, unknown_dir)
-    scfg = SymptomConfig()
+    scfg = ISOLATOR_SYMPTOMS
     progress(f"isolator: simulating {len(sc['train'])} training, {len(sc['val'])} validation "
              f"and {len(sc['unknown']) + len(sc['left'])} unknown-fault runs")
     runs = {k: prepare(scheme, v, scfg) for k, v in sc.items()}  # [] stays []
     model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"], runs["left"],
                               per_class=per_class, seed=seed, mlp_epochs=mlp_epochs,
-                              progress=progress)
+                              symptom_config=scfg, progress=progress)
     rec.update({"train_scenarios": [s.name for s in sc["train"]],
                 "validation_scenarios": [s.name for s in sc["val"]]})
     path = save_direction_model(Path(out_dir) / ISOLATOR_FILE, model, metadata=rec)
@@ -316,26 +345,34 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     ``class_weights``: the shares of the class MLP in the evidence tried (0 = the signature
     directions alone, the earlier default; 1 = the MLP's class probabilities alone).
     ``symptom_config``: the filters the runs' symptoms were computed with (default
-    :class:`SymptomConfig`), stored in the model for the node."""
+    :class:`SymptomConfig`), stored in the model for the node; with ``variance_share`` the
+    model gets the share limits of :func:`share_limits`."""
     scfg = symptom_config or SymptomConfig()
+    mu, sd = residual_stats(scheme)
+    nf = scfg.n_features(mu.size)  # the signature's columns; the rest are the share's
     pats = select_patterns([r.labelled() for r in train], classes=FAULTS, per_class=per_class,
                            seed=seed)
-    Xv, yv = _present_detected([r for r in val if r.code in FAULTS])
+    Sv, yv = _present_detected([r for r in val if r.code in FAULTS])
+    X, Xv = pats.X[:, :nf], Sv[:, :nf]
     free_runs = [r for r in val if r.code == NONE]
     noise_cov = noise_covariance(np.concatenate(
-        [r.symptoms[r.ready] for r in free_runs])) if noise else None
-    mu, sd = residual_stats(scheme)
-    model = fit_direction_model(pats.X, pats.y, FAULTS, symptom_config=scfg,
+        [r.symptoms[r.ready, :nf] for r in free_runs])) if noise else None
+    model = fit_direction_model(X, pats.y, FAULTS, symptom_config=scfg,
                                 residual_mu=mu, residual_sigma=sd, noise_cov=noise_cov)
     model.temperature = fit_temperature(model, Xv, yv)
-    ev = model.evaluate(Xv)
+    ev = model.evaluate(Sv)
     direction_acc = float(np.mean(np.asarray(FAULTS)[ev.best] == yv))
     progress(f"isolator: {len(pats)} patterns; direction validation accuracy "
              f"{direction_acc:.4f}, temperature {model.temperature:.3g}")
     # reject levels: evidence strength from fault-free false alarms, distance from unknowns
     Xf, which = _chance_alarm_symptoms(scheme, free_runs)
     free_norm = model.evaluate(Xf).norm
-    known_d = ev.distance[ev.norm >= np.quantile(free_norm, DISTANCE_NORM_QUANTILE)]
+    evidence = ev.norm >= np.quantile(free_norm, DISTANCE_NORM_QUANTILE)
+    known_d = ev.distance[evidence]
+    # variance-share limits from the same samples (the distance's, with evidence)
+    share = (share_limits(Sv[evidence], yv[evidence], scfg, mu.size) if scfg.variance_share
+             else None)
+    model.share_limit = None if share is None else np.array(share["limit"])
     reject: dict[str, Any] = {"min_norm_rule": f"quantile of |v| on {len(Xf)} {which} "
                                                "fault-free validation samples, chosen with "
                                                "the episode settings"}
@@ -355,7 +392,7 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
         model.max_distance = float(np.quantile(known_d, 0.99))
         reject["max_distance_rule"] = "0.99 quantile of known-fault validation distances"
     reject["max_distance"] = model.max_distance
-    mlp = compare_paper_mlp(pats.X, pats.y, Xv, yv, seed, mlp_epochs)
+    mlp = compare_paper_mlp(X, pats.y, Xv, yv, seed, mlp_epochs)
     model.class_model = mlp.pop("classifier")
     model.class_temperature = fit_code_temperature(model.class_model, Xv, yv)
     progress(f"isolator: paper 25-15-2 MLP on the same patterns: validation accuracy "
@@ -388,6 +425,8 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     model.training = {"patterns": len(pats), "per_class": per_class, "seed": seed,
                       "ridge": model.training.get("ridge"),
                       "noise": "fault-free validation symptoms" if noise else None}
+    if share is not None:
+        reject["variance_share"] = share
     rec = {"comparison": comparison, "reject": reject, "sizes": sizes, "episode": episode,
            "labels": {str(f): FAULT_LABELS[f] for f in FAULTS},
            "regenerate": "gt-fdi train --isolator-only (also run by the full gt-fdi train)"}

@@ -345,9 +345,9 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     ``class_weights``: the shares of the class MLP in the evidence tried (0 = the signature
     directions alone, the earlier default; 1 = the MLP's class probabilities alone).
     ``symptom_config``: the filters the runs' symptoms were computed with (default
-    :class:`SymptomConfig`), stored in the model for the node; with ``variance_share`` the
-    model gets the share limits of :func:`share_limits`."""
-    scfg = symptom_config or SymptomConfig()
+    :data:`ISOLATOR_SYMPTOMS`, as :func:`prepare`'s), stored in the model for the node; with
+    ``variance_share`` the model gets the share limits of :func:`share_limits`."""
+    scfg = symptom_config or ISOLATOR_SYMPTOMS
     mu, sd = residual_stats(scheme)
     nf = scfg.n_features(mu.size)  # the signature's columns; the rest are the share's
     pats = select_patterns([r.labelled() for r in train], classes=FAULTS, per_class=per_class,

@@ -143,7 +143,6 @@ DOC = ROOT / "docs" / "isolation.md"
 RESULT = ROOT / "bench" / "results" / "isolation.json"
 
 
-
 def _share_text(sh: dict | None, faults: list[int]) -> str:
     """The variance-share limits of the model record, as a clause of the calibration line."""
     if sh is None:
@@ -152,6 +151,7 @@ def _share_text(sh: dict | None, faults: list[int]) -> str:
            for f, lim, q in zip(faults, sh["limit"], sh["quantile_own"], strict=True)]
     return (f"; variance-share limits {', '.join(per)}, from {sh['samples']} validation "
             f"samples ({sh['rule']})")
+
 
 def choices_block(meta: dict) -> str:
     """What training chose on validation runs, from models/isolator.json."""

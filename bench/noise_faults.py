@@ -13,9 +13,13 @@ or calibration step reads them.
 Per channel it reports, on the samples where the fault is present and detected by the nodes'
 default detector, what the shipped isolator publishes (its episode decision): the share
 UNKNOWN, the runs that end on a fault name, and the median rejection distance against the
-model's largest accepted distance. Where a channel's noise is named, it compares that channel's
-samples with the validation runs of the named class (``scenarios/isolation/validation``) on three
-statistics of the noisy channel that the model does not use, by the area under the ROC curve:
+model's largest accepted distance; and, with the distance test set aside, what the
+variance-share check alone rejects (the samples' median share, and how many of those the
+model would otherwise accept exceed the limit of the class they support most). Where a
+channel's noise is named, it compares that channel's samples with the validation runs of the
+named class (``scenarios/isolation/validation``) on three statistics of the noisy channel that
+the symptom direction does not use (the first is what the variance share is built from), by
+the area under the ROC curve:
 the energy about the signed change ``sqrt(LPF[(z - s)^2]) - 1``, the first-difference
 energy ``sqrt(LPF[(z_t - z_(t-1))^2] / 2) - 1`` (both 0 on white fault-free residuals) and the
 lag-1 autocorrelation about the signed change ``LPF[d_t d_(t-1)] / LPF[d_t^2]`` with

@@ -172,8 +172,10 @@ def variance_share(symptoms: np.ndarray, config: SymptomConfig, n_residuals: int
     ``i`` is ``(m_d,i - w0) / (w0 (m_i - 1))``, for the channel of largest ``m_i - 1``. A
     residual whose variance alone grows by ``x`` gives ``w0 x / (w0 x) = 1`` at any size; an
     offset or a drift, which the signed change follows, gives about 0. The first seconds of
-    an abrupt offset read near 1 too, until the signed change has caught up. NaN for rows
-    with a non-finite symptom.
+    an abrupt offset read near 1 too, until the signed change has caught up. The filter of
+    ``m_d`` starts, as the energies' do, at 1, a little above ``w0``, so for some seconds
+    after a reset the share of weak evidence reads high. NaN for rows with a non-finite
+    symptom.
     """
     S = np.atleast_2d(np.asarray(symptoms, dtype=np.float64))
     n = int(n_residuals)

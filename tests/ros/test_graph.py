@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
 from gt_fdi_msgs.msg import FaultIsolation, FaultTruth, Residuals
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -122,13 +123,20 @@ def test_installed_executables_as_processes(ros, procs):
     def deep(pkg: str) -> list[str]:
         return [a for k, v in deep_queues(ros.ns, pkg).items() for a in ("-p", f"{k}:={v}")]
 
-    fdi = [procs.start([ament.resolve_executable(pkg, pkg), *ns, *deep(pkg)])
-           for pkg in ("fdi_classifier_node", "fdi_residual_node")]
-    # start the plant only once both FDI nodes are up and matched (they import torch: slow)
+    statuses: set[str] = set()
+    node.create_subscription(DiagnosticArray, "/diagnostics",
+                             lambda m: statuses.update(st.name for st in m.status), 50)
+    pkgs = ("fdi_classifier_node", "fdi_residual_node")
+    fdi = [procs.start([ament.resolve_executable(pkg, pkg), *ns, *deep(pkg)]) for pkg in pkgs]
+    # start the plant only once both FDI nodes are up and matched (they import torch: slow).
+    # That this node sees their endpoints does not mean they see this node's: a status of
+    # each received here shows that their process has discovered this one (without it, on a
+    # cold machine the first decisions went out before the classifier matched the collector)
     assert ros.spin_until(lambda: node.count_publishers("fdi/fault") >= 1
                           and node.count_publishers("fdi/residuals") >= 1
-                          and node.count_subscribers("fdi/residuals") >= 2, timeout=60), \
-        [p.stderr.read() for p in fdi if p.poll() is not None]
+                          and node.count_subscribers("fdi/residuals") >= 2
+                          and {f"{ros.ns}/{p}" for p in pkgs} <= statuses, timeout=60), \
+        ([p.stderr.read() for p in fdi if p.poll() is not None], sorted(statuses))
     ros.spin_for(0.5)
     sim = procs.start([ament.resolve_executable("gt_sim_node", "gt_sim_node"), *ns,
                        *deep("gt_sim_node"), "-p",

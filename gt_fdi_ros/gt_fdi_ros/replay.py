@@ -129,6 +129,8 @@ class ReplayNode(Node):
             self.state, self.exit_code = "failed", 1
             self.error = f"replay failed after {self.published} messages: {exc}"
             self.get_logger().error(self.error)
+            # the ERROR status now, acknowledged, before the executable shuts down
+            self.diag.publish_final()
         finally:
             self.done.set()
             if self.exit_when_done and not self._stop.is_set():

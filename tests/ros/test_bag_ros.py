@@ -267,6 +267,57 @@ def test_replay_lossless_selection_and_remap(ros, procs, tmp_path):
     assert clocks == []
 
 
+def test_replay_failing_mid_bag_reports_the_error_before_it_exits(ros, monkeypatch):
+    """A read error after playback has started: the replay (as the executable, which shuts its
+    context down at the end) publishes its ERROR status and waits for it to be acknowledged
+    before it exits, so the status is not lost with the process."""
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from gt_fdi_msgs.msg import GasTurbineMeasurement
+    from rclpy.parameter import Parameter
+
+    from gt_fdi.bag import BagReader
+    from gt_fdi.paths import project_root
+    from gt_fdi_ros.replay import ReplayNode
+
+    bag = project_root() / "bags" / "fault_free.mcap"
+    with BagReader(bag) as r:
+        (meas,) = [t.name for t in r.topics if t.name.endswith("/gt/measurements")]
+    real = BagReader.messages
+
+    def failing(self, *args, **kwargs):
+        for i, m in enumerate(real(self, *args, **kwargs)):
+            if i == 20:
+                raise OSError("simulated read error")
+            yield m
+
+    monkeypatch.setattr(BagReader, "messages", failing)
+    listener = ros.node("listener")
+    statuses, got = [], []
+    listener.create_subscription(DiagnosticArray, "/diagnostics",
+                                 lambda m: statuses.extend(m.status), 50)
+    # playback starts once the one replayed topic has this subscriber: the two are matched
+    listener.create_subscription(GasTurbineMeasurement, "replayed", got.append, 50)
+    ctx = rclpy.Context()  # its own context: the replay shuts it down when it ends
+    rclpy.init(context=ctx, args=[])
+    node = ReplayNode(context=ctx, namespace=ros.ns, exit_when_done=True, parameter_overrides=[
+        Parameter("bag", value=str(bag)), Parameter("topics", value=[meas]),
+        Parameter("remap", value=[f"{meas}:=replayed"]), Parameter("clock", value=False),
+        Parameter("rate", value=4.0), Parameter("wait_for_subscribers", value=1)])
+    try:
+        assert node.done.wait(30) and node.state == "failed" and node.exit_code == 1
+        want = "replay failed after 20 messages: simulated read error"
+        assert ros.spin_until(lambda: any(st.name == f"{ros.ns}/replay"
+                                          and st.level == DiagnosticStatus.ERROR
+                                          and st.message == want for st in statuses),
+                              timeout=10), [(st.name, st.level, st.message) for st in statuses]
+        assert not ctx.ok()  # and then it shut its context down
+    finally:
+        node.stop()
+        node.reader.close()
+        rclpy.try_shutdown(context=ctx)
+
+
 def test_gt_fdi_replay_builds_the_node_command(tmp_path):
     from gt_fdi.cli import main
 

@@ -41,7 +41,7 @@ import numpy as np
 from gt_fdi import NONE, OUTPUTS, UNKNOWN
 from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.isolate.episode import EpisodeConfig
-from gt_fdi.isolate.symptoms import SymptomConfig, compute_symptoms
+from gt_fdi.isolate.symptoms import SymptomConfig
 from gt_fdi.paths import models_dir, project_root
 from gt_fdi.plant.library import NOISE_FRACTION, SENSOR_LIMITS
 from gt_fdi.plant.parameters import PlantParameters, derive
@@ -125,13 +125,13 @@ def autocorrelation(z: np.ndarray, cfg: SymptomConfig) -> np.ndarray:
 
 def statistics(runs: list, column: int, mu: np.ndarray, sd: np.ndarray,
                cfg: SymptomConfig) -> dict[str, np.ndarray]:
-    """The three statistics of one residual column on present-and-detected samples."""
+    """The three statistics of one residual column on present-and-detected samples (the
+    energy about the signed change is the runs' own variance-share column)."""
     about, diff, corr = [], [], []
     for r in runs:
         R, ready = r.isolator_input(ISOLATOR_CHANNELS)
         m = (r.truth != NONE) & r.detected & ready
-        about_cfg = replace(cfg, energy_about="signed", variance_share=False)
-        about.append(compute_symptoms(R, mu, sd, about_cfg, ready)[m, R.shape[1] + column])
+        about.append(r.symptoms[m, cfg.n_features(R.shape[1]) + column])
         z = np.where(ready[:, None], (R - mu) / sd, 0.0)
         diff.append(difference_energy(z, cfg.alpha_energy)[m, column])
         corr.append(autocorrelation(z[:, column], cfg)[m])
@@ -168,16 +168,15 @@ def share_check(model, runs: list) -> dict:
     test aside: the median share, and of the samples the model would accept without the
     check (evidence strong enough, any distance) how many the check rejects, by the class they
     support most."""
-    plain = replace(model, max_distance=math.inf, share_limit=None)
+    checked = replace(model, max_distance=math.inf)
+    plain = replace(checked, share_limit=None)
     share, kept, rejected, best = [], 0, 0, []
     for r in runs:
         m = (r.truth != NONE) & r.detected & r.ready
         e = plain.evaluate(r.symptoms[m])
-        lim = model.share_limit[e.best]
-        out = e.accepted & (e.share > lim)
         share.append(e.share)
         kept += int(e.accepted.sum())
-        rejected += int(out.sum())
+        rejected += int((e.accepted & ~checked.evaluate(r.symptoms[m]).accepted).sum())
         best.append(np.asarray(model.faults)[e.best[e.accepted]])
     b = np.concatenate(best) if best else np.array([], int)
     sh = np.concatenate(share) if share else np.array([])

@@ -12,8 +12,9 @@ recorded is reported once (again only if another type appears on it). QoS choice
 :mod:`gt_fdi.bag.replay_plan`.
 A timer flushes the pending chunk every ``flush_interval`` s: a killed recorder leaves a file
 that reads up to its last flush. A write error (disk full, I/O error) is logged, reported on
-``/diagnostics`` as ERROR (waiting up to 2 s for its subscribers to acknowledge that last
-status), and the node exits non-zero, keeping what was already written.
+``/diagnostics`` as ERROR (waiting, at most ``diagnostics.FINAL_ACK_TIMEOUT_S``, for its
+subscribers to acknowledge that last status), and the node exits non-zero, keeping what was
+already written.
 """
 
 from __future__ import annotations

@@ -189,6 +189,50 @@ def test_share_limit_rejects_a_noisier_residual_only_for_a_limited_class(model, 
         load_direction_model(tmp_path / "isolator.json")
 
 
+def test_corr_limit_rejects_added_white_noise_only_for_a_limited_class(model, tmp_path):
+    # the synthetic f4 raises the variance of an AR(0.5) residual on qoc and pocc, so its
+    # deviation is correlated from sample to sample; white noise added on the same two
+    # channels has the same direction but almost no lag correlation
+    cfg = SymptomConfig(variance_share=True, lag_correlation=True)
+    f4 = synthetic_residual_run(4, 7960, n=1500, size=8.0)
+    free = synthetic_residual_run(NONE, 7961, n=1500)
+    R = free.residuals.copy()
+    rng = np.random.default_rng(7962)
+    for c in (0, 2):
+        R[400:, c] += SIGMA[c] * 4.0 * rng.standard_normal(1100)
+    limited = replace(model, symptom_config=cfg, corr_limit=np.array([-np.inf] * 3 + [0.25]))
+    late = np.arange(1500) >= 700
+    for run, residuals, kept in ((f4, f4.residuals, True), (free, R, False)):
+        S = compute_symptoms(residuals, MU, SIGMA, cfg, run.ready)
+        plain = model.evaluate(S[:, :8])
+        ev = limited.evaluate(S)
+        leans = late & plain.accepted & (plain.best == 3)
+        assert leans.sum() > 300  # both lean to f4 and pass the distance test
+        np.testing.assert_array_equal(ev.posterior, plain.posterior)  # only acceptance changes
+        np.testing.assert_array_equal(ev.accepted, plain.accepted & ~(ev.corr < 0.25))
+        share = np.mean(ev.accepted[leans])
+        assert share > 0.95 if kept else share < 0.05, share
+    with pytest.raises(ValueError, match="symptoms must have 16 columns"):
+        limited.evaluate(S[:, :12])
+    # the file keeps the limits, no limit (-inf) included, and streaming equals batch
+    back, _ = load_direction_model(save_direction_model(tmp_path / "isolator.json", limited))
+    np.testing.assert_array_equal(back.corr_limit, limited.corr_limit)
+    assert back.symptom_config.lag_correlation
+    b = isolate_episodes(back, R, np.arange(len(R)) >= 420, free.ready, CFG)
+    iso = DirectionIsolator(limited, CFG)
+    out = [iso.push(R[k], k >= 420, bool(free.ready[k]), sample=k) for k in range(len(R))]
+    np.testing.assert_array_equal([x.fault for x in out], b.fault)
+    np.testing.assert_array_equal(b.accepted, ev.accepted)
+    assert not (b.fault == 4).any()  # the noise is never named f4
+    assert (isolate_episodes(replace(back, corr_limit=None), R, np.arange(len(R)) >= 420,
+                             free.ready, CFG).fault == 4).any()  # without the check it is
+    d = json.loads((tmp_path / "isolator.json").read_text())
+    d["corr_limit"] = [0.5]
+    (tmp_path / "isolator.json").write_text(json.dumps(d))
+    with pytest.raises(ModelFileError, match="corr_limit has 1 entries for 4 classes"):
+        load_direction_model(tmp_path / "isolator.json")
+
+
 @pytest.fixture(scope="module")
 def noisy(model):
     """The same class Gaussians widened by the fault-free symptom noise."""

@@ -18,7 +18,13 @@ from gt_fdi.isolate import (
     compute_symptoms,
     signature_table,
 )
-from gt_fdi.isolate.symptoms import variance_share, white_share
+from gt_fdi.isolate.symptoms import (
+    lag_correlation,
+    symptom_names,
+    variance_share,
+    white_lag_correlation,
+    white_share,
+)
 from gt_fdi.isolate.synthetic import MU, SIGMA, SIGNATURES, labelled_runs, synthetic_residual_run
 
 
@@ -135,6 +141,53 @@ def test_variance_share_tells_a_noisier_residual_from_an_offset():
     with pytest.raises(ValueError, match="variance share needs 12 symptom columns, got 8"):
         variance_share(S_off[:, :8], cfg, 4)
     assert np.isnan(variance_share(np.full((1, 12), np.nan), cfg, 4)).all()
+
+
+def test_lag_correlation_tells_a_slow_wander_from_added_white_noise():
+    cfg = SymptomConfig(variance_share=True, lag_correlation=True)
+    rng = np.random.default_rng(7)
+    mu, sigma = np.zeros(4), np.ones(4)
+    noisier = rng.standard_normal((6000, 4))
+    noisier[:, 3] *= 3.0  # white noise, nine times the fault-free variance, on the fourth
+    wander = rng.standard_normal((6000, 4))
+    # a deviation that moves on a scale of a few samples, faster than the signed change
+    # follows (as friction's slips do): a first-order process of pole 0.8 and 3 sigma
+    slow = np.zeros(6000)
+    for k in range(1, 6000):
+        slow[k] = 0.8 * slow[k - 1] + 1.8 * rng.standard_normal()
+    wander[:, 3] += slow
+    S_noise, S_wander = (compute_symptoms(z, mu, sigma, cfg) for z in (noisier, wander))
+    assert S_noise.shape == (6000, 16) and cfg.n_symptoms(4) == 16
+    # the first 12 columns are the variance-share config's
+    share_cfg = SymptomConfig(variance_share=True)
+    np.testing.assert_array_equal(S_noise[:, :12], compute_symptoms(noisier, mu, sigma,
+                                                                    share_cfg))
+    assert white_lag_correlation(cfg) == pytest.approx(-0.5 * cfg.alpha_signed)
+    white = lag_correlation(S_noise, cfg, 4)[2000:]
+    assert abs(np.median(white) - white_lag_correlation(cfg)) < 0.03  # white at any size
+    assert np.median(lag_correlation(S_wander, cfg, 4)[2000:]) > 0.6
+    # fault-free white residuals read the same level
+    free = compute_symptoms(rng.standard_normal((200000, 4)), mu, sigma, cfg)
+    c = free[1000:, 12:] / (free[1000:, 8:12] + 1.0) ** 2
+    assert np.mean(c) == pytest.approx(white_lag_correlation(cfg), abs=0.003)
+    # streaming equals batch, after a reset too; the setting round-trips (old files: none)
+    f = SymptomFilter(mu, sigma, cfg)
+    rows = np.concatenate([wander[:200], np.full((1, 4), np.nan), wander[201:400]])
+    np.testing.assert_allclose(np.array([f.push(r) for r in rows]),
+                               compute_symptoms(rows, mu, sigma, cfg), rtol=1e-12, atol=1e-12)
+    assert SymptomConfig.from_dict(cfg.to_dict()) == cfg
+    old = {k: v for k, v in cfg.to_dict().items() if k != "lag_correlation"}
+    assert SymptomConfig.from_dict(old).lag_correlation is False
+    names = symptom_names(cfg, OUTPUTS[:4])
+    assert len(names) == 16 and names[-4:] == tuple(f"c_{o}" for o in OUTPUTS[:4])
+    with pytest.raises(ValueError, match="lag_correlation needs variance_share=True"):
+        SymptomConfig(lag_correlation=True)
+    with pytest.raises(ValueError, match="lag correlation needs the symptoms of a "
+                                         "lag_correlation config"):
+        lag_correlation(S_noise[:, :12], share_cfg, 4)
+    with pytest.raises(ValueError, match="lag correlation needs 16 symptom columns, got 12"):
+        lag_correlation(S_noise[:, :12], cfg, 4)
+    assert np.isnan(lag_correlation(np.full((1, 16), np.nan), cfg, 4)).all()
 
 
 def test_bad_inputs_are_rejected():

@@ -174,6 +174,8 @@ class BatchedIsolator:
         self._s = np.zeros((self.n, k))
         self._ms = np.ones((self.n, k))
         self._msd = np.ones((self.n, k))  # about the signed change (variance share)
+        self._d = np.zeros((self.n, k))  # the last z - s, and its lag-1 product's filter
+        self._c = np.zeros((self.n, k))
         self.n_valid = np.zeros(self.n, np.int64)  #: valid samples since the last reset
         if self.paper:
             self._voting = np.zeros(self.n, bool)  # a non-empty vote
@@ -188,6 +190,8 @@ class BatchedIsolator:
         self._s[idx] = 0.0
         self._ms[idx] = 1.0
         self._msd[idx] = 1.0
+        self._d[idx] = 0.0
+        self._c[idx] = 0.0
         self.n_valid[idx] = 0
         if self.paper:
             for i in idx[self._voting[idx]]:
@@ -292,7 +296,15 @@ class BatchedIsolator:
             return np.concatenate([s, e], axis=1)
         d = z - s
         msd = self._lowpass("_msd", g, every, d * d, self._a_e)
-        return np.concatenate([s, e, np.sqrt(np.maximum(msd, 0.0)) - 1.0], axis=1)
+        parts = [s, e, np.sqrt(np.maximum(msd, 0.0)) - 1.0]
+        if self.symptom_config.lag_correlation:
+            prev = self._d if every else self._d[g]
+            parts.append(self._lowpass("_c", g, every, d * prev, self._a_e))
+            if every:
+                self._d = d
+            else:
+                self._d[g] = d
+        return np.concatenate(parts, axis=1)
 
     def _direction(self, out: BatchDecision, g: np.ndarray, S: np.ndarray,
                    det: np.ndarray) -> None:

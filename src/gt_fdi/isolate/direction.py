@@ -29,7 +29,14 @@ Per class ``c`` the unit vectors of the training patterns are modelled as a Gaus
   offset or drift class (f1-f3) does not explain a residual that has only grown noisier,
   however its direction looks. The limits are set on validation samples
   (:func:`gt_fdi.training.isolator.share_limits`); a class whose own evidence is a change
-  of variance (friction's slips) has none.
+  of variance (friction's slips) has none;
+* lag correlation (``corr_limit``, with symptoms of a ``lag_correlation`` config): the lag-1
+  correlation of the leading channel about its signed change
+  (:func:`.symptoms.lag_correlation`). A sample whose correlation is below the limit of its
+  most probable class is rejected: friction's slips make the fuel-path residual wander
+  slowly, while a noisy fuel-flow meter adds white noise of the same direction. The limits
+  are set on validation samples (:func:`gt_fdi.training.isolator.corr_limits`); a class whose
+  own evidence is as white as noise has none.
 
 The hybrid (``class_model``, ``class_weight`` ``a > 0``): the posterior is
 ``(1 - a) * p_directions + a * p_MLP`` with the calibrated class probabilities of a coded MLP
@@ -58,7 +65,7 @@ from scipy.special import logsumexp
 from gt_fdi import OUTPUTS
 from gt_fdi.isolate.classifier import FaultClassifier
 from gt_fdi.isolate.hybrid import code_posterior, mlp_from_dict, mlp_logits, mlp_to_dict
-from gt_fdi.isolate.symptoms import SymptomConfig, variance_share
+from gt_fdi.isolate.symptoms import SymptomConfig, lag_correlation, variance_share
 from gt_fdi.modelfile import ModelFileError, jsonable, library_versions, read_json
 
 __all__ = ["DirectionModel", "Evidence", "direction_features", "fit_direction_model",
@@ -119,6 +126,8 @@ class Evidence:
     projection: np.ndarray  #: (N, C) |v| along each class's mean direction, sigmas
     #: (N,) variance share of the leading channel (None: the symptoms carry none)
     share: np.ndarray | None = None
+    #: (N,) lag-1 correlation of the leading channel (None: the symptoms carry none)
+    corr: np.ndarray | None = None
 
     @property
     def best(self) -> np.ndarray:
@@ -155,6 +164,8 @@ class DirectionModel:
     residual_sigma: np.ndarray | None = None
     #: (C,) largest variance share each class accepts (inf: no limit; None: no check)
     share_limit: np.ndarray | None = None
+    #: (C,) smallest lag correlation each class accepts (-inf: no limit; None: no check)
+    corr_limit: np.ndarray | None = None
     training: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -176,7 +187,7 @@ class DirectionModel:
             self._set_noise(np.asarray(self.noise_cov, dtype=np.float64))
         self._dirs = self.mean / np.maximum(np.linalg.norm(self.mean, axis=1), EPS)[:, None]
         for name in ("size_gain", "size_rel_sd", "residual_mu", "residual_sigma",
-                     "share_limit"):
+                     "share_limit", "corr_limit"):
             v = getattr(self, name)
             if v is not None:
                 setattr(self, name, np.asarray(v, dtype=np.float64).reshape(-1))
@@ -229,9 +240,9 @@ class DirectionModel:
     @property
     def n_columns(self) -> int:
         """Symptom columns :meth:`evaluate` takes: the signature's ``n_in``, and the energies
-        about the signed change when the symptom settings carry the variance share."""
+        about the signed change and the lag products when the symptom settings carry them."""
         scfg = self.symptom_config
-        return self.n_in + (self.channels if scfg is not None and scfg.variance_share else 0)
+        return self.n_in if scfg is None else scfg.n_symptoms(self.channels)
 
     @property
     def channels(self) -> int:
@@ -264,8 +275,10 @@ class DirectionModel:
             raise ValueError(f"symptoms must have {self.n_columns} columns, got {S.shape}")
         N, C = S.shape[0], len(self.faults)
         ok = np.all(np.isfinite(S), axis=1)
-        share = (variance_share(S, self.symptom_config, self.channels)
-                 if S.shape[1] > self.n_in else None)
+        scfg = self.symptom_config
+        share = variance_share(S, scfg, self.channels) if S.shape[1] > self.n_in else None
+        corr = (lag_correlation(S, scfg, self.channels)
+                if scfg is not None and scfg.lag_correlation else None)
         S = S[:, :self.n_in]
         limited = np.zeros(N, bool)
         post = np.full((N, C), np.nan)
@@ -283,13 +296,17 @@ class DirectionModel:
                 pm = code_posterior(mlp_logits(self.class_model, S[ok]),
                                     self.class_model.codes, self.class_temperature)
                 post[ok] = pm if a == 1.0 else (1.0 - a) * post[ok] + a * pm
+            # the limits of the class the sample supports most (the published posterior's)
+            best = most_probable(post[ok])
             if share is not None and self.share_limit is not None:
-                # the limit of the class the sample supports most (the published posterior's)
-                limited[ok] = share[ok] > self.share_limit[most_probable(post[ok])]
+                limited[ok] = share[ok] > self.share_limit[best]
+            if corr is not None and self.corr_limit is not None:
+                limited[ok] |= corr[ok] < self.corr_limit[best]
             dist[ok] = dc.min(axis=1)
             norm[ok] = nv
             proj[ok] = (u * nv[:, None]) @ self._dirs.T
-        return Evidence(post, dist, norm, ok & self.accepts(norm, dist) & ~limited, proj, share)
+        return Evidence(post, dist, norm, ok & self.accepts(norm, dist) & ~limited, proj, share,
+                        corr)
 
     def accepts(self, norm: np.ndarray, distance: np.ndarray) -> np.ndarray:
         """Acceptance at the current reject levels of samples with evidence length ``norm``
@@ -405,6 +422,8 @@ def save_direction_model(path: str | Path, model: DirectionModel, *,
         "noise_cov": None if model.noise_cov is None else model.noise_cov.tolist(),
         "share_limit": None if model.share_limit is None
         else jsonable(model.share_limit.tolist()),
+        "corr_limit": None if model.corr_limit is None
+        else jsonable(model.corr_limit.tolist()),
         "class_model": None if model.class_model is None else {
             **mlp_to_dict(model.class_model), "temperature": model.class_temperature,
             "weight": model.class_weight},
@@ -423,9 +442,10 @@ def _floats(v: list | None) -> np.ndarray | None:
     return None if v is None else np.array([math.nan if x is None else x for x in v], float)
 
 
-def _limits(v: list | None) -> np.ndarray | None:
-    """Share limits from JSON: None entries are no limit (inf), as :func:`jsonable` wrote."""
-    return None if v is None else np.array([math.inf if x is None else x for x in v], float)
+def _limits(v: list | None, none: float = math.inf) -> np.ndarray | None:
+    """Limits from JSON: None entries are no limit (``none``: inf for an upper limit, -inf for
+    a lower one), as :func:`jsonable` wrote."""
+    return None if v is None else np.array([none if x is None else x for x in v], float)
 
 
 def load_direction_model(path: str | Path) -> tuple[DirectionModel, dict[str, Any]]:
@@ -459,6 +479,7 @@ def load_direction_model(path: str | Path) -> tuple[DirectionModel, dict[str, An
             residual_mu=None if st is None else st["mu"],
             residual_sigma=None if st is None else st["sigma"],
             share_limit=_limits(d.get("share_limit")),
+            corr_limit=_limits(d.get("corr_limit"), -math.inf),
             training=dict(d.get("training") or {}))
     except (KeyError, TypeError, ValueError, AttributeError, np.linalg.LinAlgError) as e:
         raise ModelFileError(p, f"bad isolator content: {e}") from e
@@ -467,7 +488,9 @@ def load_direction_model(path: str | Path) -> tuple[DirectionModel, dict[str, An
         raise ModelFileError(p, f"symptom settings give "
                                 f"{model.symptom_config.n_features(model.channels)} "
                                 f"symptoms but the class means have {model.n_in}")
-    if model.share_limit is not None and model.share_limit.shape != (len(model.faults),):
-        raise ModelFileError(p, f"share_limit has {model.share_limit.size} entries for "
-                                f"{len(model.faults)} classes")
+    for name in ("share_limit", "corr_limit"):
+        v = getattr(model, name)
+        if v is not None and v.shape != (len(model.faults),):
+            raise ModelFileError(p, f"{name} has {v.size} entries for {len(model.faults)} "
+                                    "classes")
     return model, d

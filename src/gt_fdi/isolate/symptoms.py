@@ -41,9 +41,17 @@ them and the energies the share of a channel's excess mean square that is a chan
 variance rather than of mean (about 1 for added sensor noise, about 0 for an offset), which
 the direction isolator checks against each class's (``docs/isolation.md``).
 
+With ``lag_correlation=True`` as well (the default isolator's), ``n`` more columns follow:
+the post-filtered lag-1 product about the signed change ``c_i(k) = LPF_tau_e[d_i(k)
+d_i(k-1)](k)``, ``d = z - s``, from 0 (``d(-1) = 0`` after a reset). :func:`lag_correlation`
+divides it by the mean square about the signed change: the lag-1 correlation of the part of
+the residual the signed change does not follow, near ``-a/2`` (:func:`white_lag_correlation`)
+for white noise at any size and high for a deviation that wanders slowly (friction's slips).
+
 The symptom vector is ``[s_qoc, s_toc, s_pocc, s_pccb, e_qoc, e_toc, e_pocc, e_pccb]``
 (:data:`SYMPTOM_NAMES`); ``energy=False`` keeps only the four signed changes, and
-``variance_share=True`` appends ``[w_qoc, ..., w_pccb]``.
+``variance_share=True`` appends ``[w_qoc, ..., w_pccb]`` and ``lag_correlation=True`` then
+``[c_qoc, ..., c_pccb]``.
 
 Filter state and gaps
 ---------------------
@@ -69,8 +77,10 @@ __all__ = [
     "SymptomConfig",
     "SymptomFilter",
     "compute_symptoms",
+    "lag_correlation",
     "symptom_names",
     "variance_share",
+    "white_lag_correlation",
     "white_share",
     "SYMPTOM_NAMES",
 ]
@@ -95,6 +105,8 @@ class SymptomConfig:
             not follow: a change of variance, not of mean; see :data:`ENERGY_ABOUT`).
         variance_share: append the energies about the signed change (``n`` more columns,
             needs the energies about normal) for :func:`variance_share`.
+        lag_correlation: append the lag-1 products about the signed change (``n`` more
+            columns, needs ``variance_share``) for :func:`lag_correlation`.
     """
 
     tau_signed: float = 2.0
@@ -103,6 +115,7 @@ class SymptomConfig:
     energy: bool = True
     energy_about: str = "normal"
     variance_share: bool = False
+    lag_correlation: bool = False
 
     def __post_init__(self) -> None:
         for name in ("tau_signed", "tau_energy", "sample_time"):
@@ -115,6 +128,9 @@ class SymptomConfig:
         if self.variance_share and not (self.energy and self.energy_about == "normal"):
             raise ValueError("SymptomConfig.variance_share needs the energies about normal "
                              "(energy=True, energy_about='normal')")
+        if self.lag_correlation and not self.variance_share:
+            raise ValueError("SymptomConfig.lag_correlation needs variance_share=True (it is "
+                             "divided by the energies about the signed change)")
 
     @property
     def alpha_signed(self) -> float:
@@ -131,20 +147,22 @@ class SymptomConfig:
         return 2 * n_residuals if self.energy else n_residuals
 
     def n_symptoms(self, n_residuals: int = len(OUTPUTS)) -> int:
-        """All columns: the signature's, and the energies about the signed change with
-        ``variance_share``."""
-        return self.n_features(n_residuals) + (n_residuals if self.variance_share else 0)
+        """All columns: the signature's, the energies about the signed change with
+        ``variance_share`` and the lag-1 products with ``lag_correlation``."""
+        return self.n_features(n_residuals) + n_residuals * (int(self.variance_share)
+                                                             + int(self.lag_correlation))
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> SymptomConfig:
-        # files written before energy_about (variance_share) existed measured the energy
-        # about normal (had no variance share)
+        # files written before energy_about (variance_share, lag_correlation) existed
+        # measured the energy about normal (had no variance share, no lag products)
         return cls(**{k: d[k] for k in ("tau_signed", "tau_energy", "sample_time", "energy")},
                    energy_about=d.get("energy_about", "normal"),
-                   variance_share=bool(d.get("variance_share", False)))
+                   variance_share=bool(d.get("variance_share", False)),
+                   lag_correlation=bool(d.get("lag_correlation", False)))
 
 
 def symptom_names(config: SymptomConfig, outputs: tuple[str, ...] = OUTPUTS) -> tuple[str, ...]:
@@ -152,7 +170,9 @@ def symptom_names(config: SymptomConfig, outputs: tuple[str, ...] = OUTPUTS) -> 
     names = tuple(f"s_{o}" for o in outputs)
     if config.energy:
         names += tuple(f"e_{o}" for o in outputs)
-    return names + tuple(f"w_{o}" for o in outputs) if config.variance_share else names
+    if config.variance_share:
+        names += tuple(f"w_{o}" for o in outputs)
+    return names + tuple(f"c_{o}" for o in outputs) if config.lag_correlation else names
 
 
 def white_share(config: SymptomConfig) -> float:
@@ -166,7 +186,8 @@ def white_share(config: SymptomConfig) -> float:
 def variance_share(symptoms: np.ndarray, config: SymptomConfig, n_residuals: int) -> np.ndarray:
     """Per sample, the variance share of the channel with the largest excess mean square.
 
-    From symptoms ``(N, 3n)`` of a ``variance_share`` config: with ``m = (e + 1)**2`` the
+    From symptoms ``(N, 3n)`` (``(N, 4n)`` with ``lag_correlation``) of a ``variance_share``
+    config: with ``m = (e + 1)**2`` the
     post-filtered mean square about normal (fault-free 1) and ``m_d = (w + 1)**2`` the one
     about the signed change (fault-free ``w0``, :func:`white_share`), the share of channel
     ``i`` is ``(m_d,i - w0) / (w0 (m_i - 1))``, for the channel of largest ``m_i - 1``. A
@@ -177,19 +198,55 @@ def variance_share(symptoms: np.ndarray, config: SymptomConfig, n_residuals: int
     after a reset the share of weak evidence reads high. NaN for rows with a non-finite
     symptom.
     """
-    S = np.atleast_2d(np.asarray(symptoms, dtype=np.float64))
-    n = int(n_residuals)
-    if S.shape[1] != 3 * n:
-        raise ValueError(f"variance share needs {3 * n} symptom columns, got {S.shape[1]}")
     w0 = white_share(config)
+    return _leading(symptoms, config, n_residuals, "variance share",
+                    lambda ex, about, lag: (about - w0) / (w0 * np.maximum(ex, 1e-12)))
+
+
+def white_lag_correlation(config: SymptomConfig) -> float:
+    """The lag-1 correlation about the signed change of a white unit residual: with
+    ``d(k) = (1 - a) (z(k) - s(k-1))``, ``E[d(k) d(k-1)] = -(1 - a)^2 a / (2 - a)`` over
+    :func:`white_share`, ``-a/2`` (-0.020 at the default 2 s)."""
+    return -0.5 * config.alpha_signed
+
+
+def lag_correlation(symptoms: np.ndarray, config: SymptomConfig,
+                    n_residuals: int) -> np.ndarray:
+    """Per sample, the lag-1 correlation about the signed change of the channel with the
+    largest excess mean square (the channel :func:`variance_share` takes).
+
+    From symptoms ``(N, 4n)`` of a ``lag_correlation`` config: ``c_i / m_d,i`` with ``c`` the
+    post-filtered lag-1 product and ``m_d = (w + 1)**2`` the mean square about the signed
+    change. White noise of any size gives about :func:`white_lag_correlation`; a deviation
+    that wanders slowly against the sample time gives nearly 1. NaN for rows with a
+    non-finite symptom.
+    """
+    if not config.lag_correlation:
+        raise ValueError("lag correlation needs the symptoms of a lag_correlation config")
+    return _leading(symptoms, config, n_residuals, "lag correlation",
+                    lambda ex, about, lag: lag / np.maximum(about, 1e-12))
+
+
+def _leading(S: np.ndarray, config: SymptomConfig, n: int, what: str, form) -> np.ndarray:
+    """``form(excess, m_d, lag)`` on the channel of largest excess mean square, per row of the
+    symptoms ``S`` (the signature's columns, then ``w`` and, with ``lag_correlation``, ``c``);
+    NaN for rows with a non-finite symptom."""
+    S = np.atleast_2d(np.asarray(S, dtype=np.float64))
+    n = int(n)
+    if not config.variance_share:
+        raise ValueError(f"{what} needs the symptoms of a variance_share config")
+    if S.shape[1] != config.n_symptoms(n):
+        raise ValueError(f"{what} needs {config.n_symptoms(n)} symptom columns, got "
+                         f"{S.shape[1]}")
     out = np.full(S.shape[0], np.nan)
     ok = np.all(np.isfinite(S), axis=1)
     if ok.any():
         excess = (S[ok, n:2 * n] + 1.0) ** 2 - 1.0
-        about = (S[ok, 2 * n:] + 1.0) ** 2 - w0
         j = np.argmax(excess, axis=1)
         i = np.arange(j.size)
-        out[ok] = about[i, j] / (w0 * np.maximum(excess[i, j], 1e-12))
+        about = (S[ok, 2 * n:3 * n] + 1.0) ** 2
+        lag = S[ok, 3 * n:4 * n] if config.lag_correlation else np.zeros_like(about)
+        out[ok] = form(excess[i, j], about[i, j], lag[i, j])
     return out
 
 
@@ -256,8 +313,12 @@ def compute_symptoms(
             ms = _lowpass(d * d, cfg.alpha_energy, 1.0)
             out[a:b, n:2 * n] = np.sqrt(np.maximum(ms, 0.0)) - 1.0
         if cfg.variance_share:
-            ms = _lowpass((z - s) ** 2, cfg.alpha_energy, 1.0)
-            out[a:b, 2 * n:] = np.sqrt(np.maximum(ms, 0.0)) - 1.0
+            d = z - s
+            ms = _lowpass(d * d, cfg.alpha_energy, 1.0)
+            out[a:b, 2 * n:3 * n] = np.sqrt(np.maximum(ms, 0.0)) - 1.0
+        if cfg.lag_correlation:
+            lag = d * np.concatenate([np.zeros((1, n)), d[:-1]])
+            out[a:b, 3 * n:] = _lowpass(lag, cfg.alpha_energy, 0.0)
     return out
 
 
@@ -278,6 +339,7 @@ class SymptomFilter:
         self._a_e = self.config.alpha_energy
         self._about_signed = self.config.energy_about == "signed"  # decided once, not per push
         self._share = self.config.variance_share
+        self._lag = self.config.lag_correlation
         self.n_samples = 0  #: valid samples since the last reset
         self.reset()
 
@@ -290,6 +352,8 @@ class SymptomFilter:
         self._s = np.zeros(self.mu.size)
         self._ms = np.ones(self.mu.size)
         self._msd = np.ones(self.mu.size)
+        self._d = np.zeros(self.mu.size)  # the last d = z - s (0 after a reset)
+        self._c = np.zeros(self.mu.size)
         self.n_samples = 0
 
     def push(self, residual: np.ndarray) -> np.ndarray:
@@ -314,5 +378,10 @@ class SymptomFilter:
             return np.concatenate([self._s, np.sqrt(np.maximum(self._ms, 0.0)) - 1.0])
         d = z - self._s
         self._msd = self._msd + self._a_e * (d * d - self._msd)
-        return np.concatenate([self._s, np.sqrt(np.maximum(self._ms, 0.0)) - 1.0,
-                               np.sqrt(np.maximum(self._msd, 0.0)) - 1.0])
+        parts = [self._s, np.sqrt(np.maximum(self._ms, 0.0)) - 1.0,
+                 np.sqrt(np.maximum(self._msd, 0.0)) - 1.0]
+        if self._lag:
+            self._c = self._c + self._a_e * (d * self._d - self._c)
+            self._d = d
+            parts.append(self._c.copy())
+        return np.concatenate(parts)

@@ -9,8 +9,8 @@ evidence floor, set on fault-free alarms, rises with the noise; a slower one is 
 lags the fault. The dynamic energy is measured about the fault-free value (an offset raises it
 too) or about the signed change (only a change the signed change does not follow: of
 variance, not of mean; ``SymptomConfig.energy_about``); settings about the fault-free value
-carry the variance-share check of the shipped isolator, which needs that energy, and settings
-about the signed change go without it. For every setting of
+carry the variance-share and lag-correlation checks of the shipped isolator, which need that
+energy, and settings about the signed change go without them. For every setting of
 :data:`CANDIDATES` this script recomputes the symptoms
 of the same training, validation and validation library-fault runs and refits the whole
 default isolator on them (patterns, calibration, rejection, the episode grid and the
@@ -64,9 +64,10 @@ def fit_one(cand: tuple[float, float, str]) -> dict:
     """Refit the isolator at ``cand`` and score its chosen setting on the validation runs."""
     t0 = time.perf_counter()
     scheme = gate_scheme(models_dir())
-    # the variance share needs the energies about normal: the signed variant goes without it
+    # the sample checks need the energies about normal: the signed variant goes without them
+    about_normal = cand[2] == "normal"
     cfg = SymptomConfig(tau_signed=cand[0], tau_energy=cand[1], energy_about=cand[2],
-                        variance_share=cand[2] == "normal")
+                        variance_share=about_normal, lag_correlation=about_normal)
     # the scenarios of gt-fdi train --isolator-only, their symptoms filtered by cfg
     runs = {k: prepare(scheme, v, cfg) for k, v in training_scenarios().items()}
     model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"],

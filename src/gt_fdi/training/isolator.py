@@ -19,6 +19,7 @@ the comparison and of every choice is kept in the model's metadata.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -42,7 +43,13 @@ from gt_fdi.isolate.direction import (
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.isolate.hybrid import fit_code_temperature
 from gt_fdi.isolate.patterns import LabelledRun, select_patterns
-from gt_fdi.isolate.symptoms import SymptomConfig, compute_symptoms, variance_share
+from gt_fdi.isolate.symptoms import (
+    SymptomConfig,
+    compute_symptoms,
+    lag_correlation,
+    variance_share,
+    white_lag_correlation,
+)
 from gt_fdi.paths import project_root
 from gt_fdi.scenario import Scenario, load_scenario
 from gt_fdi.scheme import ResidualScheme, load_scheme, residuals_for_run, sequential_detection
@@ -70,11 +77,13 @@ DISTANCE_NORM_QUANTILE = 0.9
 VALIDATION_DIRS = ("scenarios/isolation/validation", "scenarios/isolation/validation2")
 
 
-#: symptom filters of the default isolator: the defaults, and the energies about the signed
-#: change for the variance-share check (docs/isolation.md)
-ISOLATOR_SYMPTOMS = SymptomConfig(variance_share=True)
-#: the quantile of a class's own variance shares its limit starts from (share_limits): a class
-#: gives up at most this share's complement of its own samples with evidence to the check
+#: symptom filters of the default isolator: the defaults, and the energies and lag products
+#: about the signed change for the variance-share and lag-correlation checks
+#: (docs/isolation.md)
+ISOLATOR_SYMPTOMS = SymptomConfig(variance_share=True, lag_correlation=True)
+#: the quantile of a class's own variance shares its limit starts from (share_limits; its
+#: complement for the lag correlations, corr_limits): a class gives up at most this share's
+#: complement of its own samples with evidence to each check
 SHARE_QUANTILE = 0.999
 #: residual channels of the default isolator: the bank's four and the fuel-path residual of
 #: ff, the channel that sees fuel actuator friction from its first samples (docs/isolation.md)
@@ -263,18 +272,43 @@ def share_limits(S: np.ndarray, y: np.ndarray, config: SymptomConfig,
     (inf) when that quantile reaches 1. Returns the limits in class order with what they
     rest on."""
     share = variance_share(S, config, channels)
-    own_q, limit = [], []
-    for f in FAULTS:
-        own = share[(y == f) & np.isfinite(share)]
-        if own.size == 0:
-            raise ValueError(f"no validation sample of fault {f} for its variance-share limit")
-        q = float(np.quantile(own, SHARE_QUANTILE))
-        own_q.append(q)
-        limit.append(float("inf") if q >= 1.0 else 0.5 * (q + 1.0))
     return {"rule": f"halfway between the {SHARE_QUANTILE} quantile of the class's shares on "
                     "its present-and-detected validation samples with evidence and 1 (a pure "
                     "change of variance); none when that quantile reaches 1",
-            "quantile_own": own_q, "limit": limit, "samples": int(np.isfinite(share).sum())}
+            **_class_limits(share, y, SHARE_QUANTILE, 1.0, True, "variance-share")}
+
+
+def corr_limits(S: np.ndarray, y: np.ndarray, config: SymptomConfig,
+                channels: int) -> dict[str, Any]:
+    """Per class, the smallest lag correlation it accepts: halfway between the
+    ``1 - SHARE_QUANTILE`` quantile of its own correlations (the samples of
+    :func:`share_limits`) and that of white noise (:func:`white_lag_correlation`); none
+    (-inf) when that quantile is no higher than white noise's."""
+    white = white_lag_correlation(config)
+    corr = lag_correlation(S, config, channels)
+    return {"rule": f"halfway between the {1.0 - SHARE_QUANTILE:.3g} quantile of the class's "
+                    "lag correlations on its present-and-detected validation samples with "
+                    f"evidence and white noise's ({white:.4f}); none when that quantile is no "
+                    "higher",
+            **_class_limits(corr, y, 1.0 - SHARE_QUANTILE, white, False,
+                             "lag-correlation")}
+
+
+def _class_limits(stat: np.ndarray, y: np.ndarray, quantile: float, noise: float,
+                  upper: bool, what: str) -> dict[str, Any]:
+    """Per class, halfway between the ``quantile`` of its own ``stat`` and ``noise``, the
+    level of added noise (an ``upper`` limit: noise reads higher than the class), or no limit
+    (+-inf) when that quantile reaches ``noise``."""
+    own_q, limit = [], []
+    for f in FAULTS:
+        own = stat[(y == f) & np.isfinite(stat)]
+        if own.size == 0:
+            raise ValueError(f"no validation sample of fault {f} for its {what} limit")
+        q = float(np.quantile(own, quantile))
+        own_q.append(q)
+        beyond = q >= noise if upper else q <= noise
+        limit.append((math.inf if upper else -math.inf) if beyond else 0.5 * (q + noise))
+    return {"quantile_own": own_q, "limit": limit, "samples": int(np.isfinite(stat).sum())}
 
 
 def compare_paper_mlp(X: np.ndarray, y: np.ndarray, Xv: np.ndarray, yv: np.ndarray,
@@ -346,7 +380,8 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     directions alone, the earlier default; 1 = the MLP's class probabilities alone).
     ``symptom_config``: the filters the runs' symptoms were computed with (default
     :data:`ISOLATOR_SYMPTOMS`, as :func:`prepare`'s), stored in the model for the node; with
-    ``variance_share`` the model gets the share limits of :func:`share_limits`."""
+    ``variance_share`` the model gets the share limits of :func:`share_limits`, with
+    ``lag_correlation`` the correlation limits of :func:`corr_limits`."""
     scfg = symptom_config or ISOLATOR_SYMPTOMS
     mu, sd = residual_stats(scheme)
     nf = scfg.n_features(mu.size)  # the signature's columns; the rest are the share's
@@ -369,10 +404,14 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     free_norm = model.evaluate(Xf).norm
     evidence = ev.norm >= np.quantile(free_norm, DISTANCE_NORM_QUANTILE)
     known_d = ev.distance[evidence]
-    # variance-share limits from the same samples (the distance's, with evidence)
+    # variance-share and lag-correlation limits from the same samples (the distance's, with
+    # evidence)
     share = (share_limits(Sv[evidence], yv[evidence], scfg, mu.size) if scfg.variance_share
              else None)
     model.share_limit = None if share is None else np.array(share["limit"])
+    corr = (corr_limits(Sv[evidence], yv[evidence], scfg, mu.size) if scfg.lag_correlation
+            else None)
+    model.corr_limit = None if corr is None else np.array(corr["limit"])
     reject: dict[str, Any] = {"min_norm_rule": f"quantile of |v| on {len(Xf)} {which} "
                                                "fault-free validation samples, chosen with "
                                                "the episode settings"}
@@ -427,6 +466,8 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
                       "noise": "fault-free validation symptoms" if noise else None}
     if share is not None:
         reject["variance_share"] = share
+    if corr is not None:
+        reject["lag_correlation"] = corr
     rec = {"comparison": comparison, "reject": reject, "sizes": sizes, "episode": episode,
            "labels": {str(f): FAULT_LABELS[f] for f in FAULTS},
            "regenerate": "gt-fdi train --isolator-only (also run by the full gt-fdi train)"}

@@ -10,7 +10,9 @@ Faults outside the four presets f1-f4, for isolation that must answer UNKNOWN:
 * suite ``test-unknown`` (role ``test``): a turbine rotor bypass leak, a compressor discharge
   (bleed) leak, drifts of the pccb, pocc and qoc (torque-meter) sensors, added noise on the
   toc thermocouple, and three two-fault cases: f1 then a qoc torque-meter bias (staggered),
-  f2 with f3 and f1 with f4 (simultaneous: same inception and ramp).
+  f2 with f3 and f1 with f4 (simultaneous: same inception and ramp), and added noise on the
+  fuel-flow meter (4 times its white-noise sigma; ``bench/noise_faults.py`` scores 3 times on
+  validation-role runs).
 
 A pure turbine efficiency loss is not among them: the governor's extra fuel explains most of
 its effect to the bank's predictors (which take the fuel flow as an input), so the shipped
@@ -59,6 +61,8 @@ SUITES = {
         ("toc_noise", [{"type": "noise", "channel": "toc", "size": 2.0}]),
         ("f2_f3", [{"type": "f2", "size": 1.0}, {"type": "f3", "size": 1.0}]),
         ("f1_f4", [{"type": "f1", "size": 1.0}, {"type": "f4", "size": 1.0}]),
+        # last, so the seeds of the runs above stay as they were
+        ("ff_noise", [{"type": "noise", "channel": "ff", "size": 0.006}]),
     ]),
 }
 

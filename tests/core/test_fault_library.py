@@ -340,7 +340,7 @@ def test_unknown_suites_hold_library_faults_with_the_documented_roles() -> None:
         assert len(s.faults) > 1 or not s.faults[0].preset, s.name  # never one preset alone
         assert s.role == {"validation-unknown": "validation", "test-unknown": "test"}[s.suite]
     assert {k: len(v) for k, v in by_suite.items()} == {"validation-unknown": 9,
-                                                        "test-unknown": 27}
+                                                        "test-unknown": 30}
     val = {f.label for s in by_suite["validation-unknown"] for f in s.faults}
     test = {f.label for s in by_suite["test-unknown"] for f in s.faults}
     assert not val & (test - {"compressor_contamination"})  # validation never sees a test fault

@@ -65,7 +65,7 @@ from scipy.special import logsumexp
 from gt_fdi import OUTPUTS
 from gt_fdi.isolate.classifier import FaultClassifier
 from gt_fdi.isolate.hybrid import code_posterior, mlp_from_dict, mlp_logits, mlp_to_dict
-from gt_fdi.isolate.symptoms import SymptomConfig, lag_correlation, variance_share
+from gt_fdi.isolate.symptoms import SymptomConfig, check_statistics
 from gt_fdi.modelfile import ModelFileError, jsonable, library_versions, read_json
 
 __all__ = ["DirectionModel", "Evidence", "direction_features", "fit_direction_model",
@@ -275,10 +275,8 @@ class DirectionModel:
             raise ValueError(f"symptoms must have {self.n_columns} columns, got {S.shape}")
         N, C = S.shape[0], len(self.faults)
         ok = np.all(np.isfinite(S), axis=1)
-        scfg = self.symptom_config
-        share = variance_share(S, scfg, self.channels) if S.shape[1] > self.n_in else None
-        corr = (lag_correlation(S, scfg, self.channels)
-                if scfg is not None and scfg.lag_correlation else None)
+        share, corr = (check_statistics(S, self.symptom_config, self.channels)
+                       if S.shape[1] > self.n_in else (None, None))
         S = S[:, :self.n_in]
         limited = np.zeros(N, bool)
         post = np.full((N, C), np.nan)

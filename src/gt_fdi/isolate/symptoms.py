@@ -76,6 +76,7 @@ from gt_fdi import OUTPUTS, SAMPLE_TIME
 __all__ = [
     "SymptomConfig",
     "SymptomFilter",
+    "check_statistics",
     "compute_symptoms",
     "lag_correlation",
     "symptom_names",
@@ -198,9 +199,7 @@ def variance_share(symptoms: np.ndarray, config: SymptomConfig, n_residuals: int
     after a reset the share of weak evidence reads high. NaN for rows with a non-finite
     symptom.
     """
-    w0 = white_share(config)
-    return _leading(symptoms, config, n_residuals, "variance share",
-                    lambda ex, about, lag: (about - w0) / (w0 * np.maximum(ex, 1e-12)))
+    return check_statistics(symptoms, config, n_residuals, "variance share")[0]
 
 
 def white_lag_correlation(config: SymptomConfig) -> float:
@@ -223,31 +222,34 @@ def lag_correlation(symptoms: np.ndarray, config: SymptomConfig,
     """
     if not config.lag_correlation:
         raise ValueError("lag correlation needs the symptoms of a lag_correlation config")
-    return _leading(symptoms, config, n_residuals, "lag correlation",
-                    lambda ex, about, lag: lag / np.maximum(about, 1e-12))
+    return check_statistics(symptoms, config, n_residuals, "lag correlation")[1]
 
 
-def _leading(S: np.ndarray, config: SymptomConfig, n: int, what: str, form) -> np.ndarray:
-    """``form(excess, m_d, lag)`` on the channel of largest excess mean square, per row of the
-    symptoms ``S`` (the signature's columns, then ``w`` and, with ``lag_correlation``, ``c``);
-    NaN for rows with a non-finite symptom."""
-    S = np.atleast_2d(np.asarray(S, dtype=np.float64))
-    n = int(n)
+def check_statistics(symptoms: np.ndarray, config: SymptomConfig, n_residuals: int,
+                     what: str = "the sample checks") -> tuple[np.ndarray, np.ndarray | None]:
+    """:func:`variance_share` and :func:`lag_correlation` (None without ``lag_correlation``)
+    of the same rows at once, on the channel of largest excess mean square: what the
+    direction isolator's two sample checks read. ``what`` names the caller in errors."""
+    S = np.atleast_2d(np.asarray(symptoms, dtype=np.float64))
+    n = int(n_residuals)
     if not config.variance_share:
         raise ValueError(f"{what} needs the symptoms of a variance_share config")
     if S.shape[1] != config.n_symptoms(n):
         raise ValueError(f"{what} needs {config.n_symptoms(n)} symptom columns, got "
                          f"{S.shape[1]}")
-    out = np.full(S.shape[0], np.nan)
+    share = np.full(S.shape[0], np.nan)
+    corr = share.copy() if config.lag_correlation else None
     ok = np.all(np.isfinite(S), axis=1)
     if ok.any():
         excess = (S[ok, n:2 * n] + 1.0) ** 2 - 1.0
         j = np.argmax(excess, axis=1)
         i = np.arange(j.size)
-        about = (S[ok, 2 * n:3 * n] + 1.0) ** 2
-        lag = S[ok, 3 * n:4 * n] if config.lag_correlation else np.zeros_like(about)
-        out[ok] = form(excess[i, j], about[i, j], lag[i, j])
-    return out
+        about = (S[ok, 2 * n:3 * n][i, j] + 1.0) ** 2
+        w0 = white_share(config)
+        share[ok] = (about - w0) / (w0 * np.maximum(excess[i, j], 1e-12))
+        if corr is not None:
+            corr[ok] = S[ok, 3 * n:4 * n][i, j] / np.maximum(about, 1e-12)
+    return share, corr
 
 
 def _check_stats(mu: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

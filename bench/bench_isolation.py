@@ -59,9 +59,15 @@ def _unknown_by_fault(v: dict) -> dict[str, list[int]]:
 
 
 #: the columns of the goal table: result key and heading (a key absent from the JSON is left
-#: out); ``streak_off`` is the default isolator with its streak off, the baseline of the streak
+#: out); ``streak_off`` is the default isolator with its streak off, the baseline of the
+#: streak, and the two ``*_check_off`` columns the default without one of its sample checks,
+#: the baselines of those checks
 COLUMNS = (("default", "default"), ("streak_off", "default, streak off"),
+           ("share_check_off", "default, variance-share check off"),
+           ("lag_check_off", "default, lag-correlation check off"),
            ("paper", "paper preset"))
+#: the model fields each ``*_check_off`` column sets to None (no check)
+CHECKS_OFF = {"share_check_off": "share_limit", "lag_check_off": "corr_limit"}
 
 
 def _percent_or_dash(e: float | None) -> str:
@@ -143,13 +149,14 @@ DOC = ROOT / "docs" / "isolation.md"
 RESULT = ROOT / "bench" / "results" / "isolation.json"
 
 
-def _share_text(sh: dict | None, faults: list[int]) -> str:
-    """The variance-share limits of the model record, as a clause of the calibration line."""
+def _limits_text(what: str, sh: dict | None, faults: list[int]) -> str:
+    """The limits of one sample check in the model record (``variance_share`` or
+    ``lag_correlation``), as a clause of the calibration line."""
     if sh is None:
         return ""
     per = [f"f{f} {'none' if lim is None else f'{lim:.3f}'} (its quantile {q:.3f})"
            for f, lim, q in zip(faults, sh["limit"], sh["quantile_own"], strict=True)]
-    return (f"; variance-share limits {', '.join(per)}, from {sh['samples']} validation "
+    return (f"; {what} limits {', '.join(per)}, from {sh['samples']} validation "
             f"samples ({sh['rule']})")
 
 
@@ -188,7 +195,8 @@ def choices_block(meta: dict) -> str:
         + "; maximum distance "
         f"{rj['max_distance']:.3g} ({rj['max_distance_rule']}"
         + (f": {', '.join(rj['unknown_runs'])}" if rj.get("unknown_runs") else "") + ")"
-        + _share_text(rj.get("variance_share"), meta["faults"]) + ".", "",
+        + _limits_text("variance-share", rj.get("variance_share"), meta["faults"])
+        + _limits_text("lag-correlation", rj.get("lag_correlation"), meta["faults"]) + ".", "",
         f"Episode: window {ep['window']} detected samples, commit {ep['commit']:g}, a class "
         "named after at least "
         + (f"{ep['window']} (the full window)" if ep.get("min_samples") is None
@@ -460,10 +468,14 @@ def main(argv: list[str] | None = None) -> int:
     known_r, unk_r, pair_r = (prepare(scheme, s, model.symptom_config)
                               for s in (test, unknown, pairs))
     # the default isolator with its streak off, as the baseline of the streak in the same run
-    episodes = {"default": ep, "streak_off": replace(ep, streak=None), "paper": ep}
-    kinds = {"default": "default", "streak_off": "default", "paper": "paper"}
-    res = {key: score(kinds[key], known_r, unk_r, pair_r, model=model, episode=episodes[key],
-                      paper=paper) for key in episodes}
+    # and without each of its sample checks, their baselines
+    episodes = {"default": ep, "streak_off": replace(ep, streak=None),
+                **dict.fromkeys(CHECKS_OFF, ep), "paper": ep}
+    kinds = {k: "paper" if k == "paper" else "default" for k in episodes}
+    models = {k: replace(model, **{CHECKS_OFF[k]: None}) if k in CHECKS_OFF else model
+              for k in episodes}
+    res = {key: score(kinds[key], known_r, unk_r, pair_r, model=models[key],
+                      episode=episodes[key], paper=paper) for key in episodes}
     # the calibrated detector raises (almost) no false alarm on the test runs: the band rule's
     # chance alarms on the same fault-free residuals stand in for them
     stand_in = stand_in_alarms(scheme, known_r)
@@ -471,10 +483,11 @@ def main(argv: list[str] | None = None) -> int:
     looser = {f"{b:g}": budget_alarms(scheme, known_r, b) for b in LOOSER_BUDGETS}
     for key in episodes:
         kind, e = kinds[key], episodes[key]
-        res[key]["stand_in_false_alarm"] = score(kind, stand_in, model=model, episode=e,
+        m = models[key]
+        res[key]["stand_in_false_alarm"] = score(kind, stand_in, model=m, episode=e,
                                                  paper=paper)["false_alarm"]
         res[key]["budget_false_alarm"] = {
-            b: score(kind, runs, model=model, episode=e, paper=paper)["false_alarm"]
+            b: score(kind, runs, model=m, episode=e, paper=paper)["false_alarm"]
             for b, runs in looser.items()}
     res["budget"] = scheme.budget
     res["runs"] = {"test": len(test), "unknown": len(unknown), "pairs": len(pairs)}

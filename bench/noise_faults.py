@@ -3,27 +3,29 @@
     python bench/noise_faults.py [--json bench/results/noise_faults.json]
 
 The fault library's ``noise`` kind (extra white noise on one sensor) is a fault the isolator
-was never trained on, so it should end UNKNOWN. The test suite holds one such fault out (added
-noise on the toc thermocouple); this script asks the same of the other five channels on
-validation-role runs built in memory: noise of three times the channel's own white-noise
-sigma (the toc case is about 2.9 times), under the random, steps and ramps profiles; seeds
-47000 + 10 channel + profile, used nowhere else; not written to scenarios/ so that no training
-or calibration step reads them.
+was never trained on, so it should end UNKNOWN. The test suite holds such faults out (added
+noise on the toc thermocouple, and on the fuel-flow meter at four times its sigma); this
+script asks the same of the other five channels on validation-role runs built in memory:
+noise of three times the channel's own white-noise sigma (the toc case is about 2.9 times),
+under the random, steps and ramps profiles; seeds 47000 + 10 channel + profile, used nowhere
+else; not written to scenarios/ so that no training or calibration step reads them.
 
 Per channel it reports, on the samples where the fault is present and detected by the nodes'
 default detector, what the shipped isolator publishes (its episode decision): the share
 UNKNOWN, the runs that end on a fault name, and the median rejection distance against the
-model's largest accepted distance; and, with the distance test set aside, what the
-variance-share check alone rejects (the samples' median share, and how many of those the
-model would otherwise accept exceed the limit of the class they support most). Where a
-channel's noise is named, it compares that channel's samples with the validation runs of the
-named class (``scenarios/isolation/validation``) on three statistics of the noisy channel that
-the symptom direction does not use (the first is what the variance share is built from), by
-the area under the ROC curve:
+model's largest accepted distance, and beside them, in the same run, the share UNKNOWN and
+the runs ending named without its two sample checks (variance share, lag correlation); and,
+with the distance test set aside, what each check alone rejects (the samples' median
+statistic, and how many of those the model would otherwise accept fail the limit of the class
+they support most). Where a channel's noise is named without the checks, it compares that
+channel's samples with the validation runs of the named class
+(``scenarios/isolation/validation``) on three statistics of the noisy channel that the
+symptom direction does not use (the first is what the variance share is built from, the third
+what the lag-correlation check reads), by the area under the ROC curve:
 the energy about the signed change ``sqrt(LPF[(z - s)^2]) - 1``, the first-difference
 energy ``sqrt(LPF[(z_t - z_(t-1))^2] / 2) - 1`` (both 0 on white fault-free residuals) and the
 lag-1 autocorrelation about the signed change ``LPF[d_t d_(t-1)] / LPF[d_t^2]`` with
-``d = z - s`` (0 on white residuals, near 1 on a slow wander).
+``d = z - s`` (about -0.02 on white residuals, near 1 on a slow wander).
 """
 
 from __future__ import annotations
@@ -107,34 +109,21 @@ def difference_energy(z: np.ndarray, alpha: float) -> np.ndarray:
     return np.sqrt(out / 2.0) - 1.0
 
 
-def autocorrelation(z: np.ndarray, cfg: SymptomConfig) -> np.ndarray:
-    """``LPF[d_t d_(t-1)] / LPF[d_t^2]`` of one column about its signed change ``s``
-    (``d = z - s``), from the fault-free state (white: 0)."""
-    s = cc = 0.0
-    ee, prev = 1.0, 0.0
-    out = np.empty_like(z)
-    for k, zk in enumerate(z):
-        s += cfg.alpha_signed * (zk - s)
-        d = zk - s
-        ee += cfg.alpha_energy * (d * d - ee)
-        cc += cfg.alpha_energy * (d * prev - cc)
-        prev = d
-        out[k] = cc / ee
-    return out
-
-
 def statistics(runs: list, column: int, mu: np.ndarray, sd: np.ndarray,
                cfg: SymptomConfig) -> dict[str, np.ndarray]:
     """The three statistics of one residual column on present-and-detected samples (the
-    energy about the signed change is the runs' own variance-share column)."""
+    energy about the signed change and the lag-1 autocorrelation from the runs' own columns
+    of the two sample checks)."""
     about, diff, corr = [], [], []
+    n = ISOLATOR_CHANNELS
+    w, c = cfg.n_features(n) + column, cfg.n_features(n) + n + column
     for r in runs:
         R, ready = r.isolator_input(ISOLATOR_CHANNELS)
         m = (r.truth != NONE) & r.detected & ready
-        about.append(r.symptoms[m, cfg.n_features(R.shape[1]) + column])
+        about.append(r.symptoms[m, w])
         z = np.where(ready[:, None], (R - mu) / sd, 0.0)
         diff.append(difference_energy(z, cfg.alpha_energy)[m, column])
-        corr.append(autocorrelation(z[:, column], cfg)[m])
+        corr.append(r.symptoms[m, c] / (r.symptoms[m, w] + 1.0) ** 2)
     return {"energy_about_signed_change": np.concatenate(about),
             "first_difference_energy": np.concatenate(diff),
             "lag1_autocorrelation": np.concatenate(corr)}
@@ -163,27 +152,42 @@ def score(model, cfg: EpisodeConfig, runs: list) -> dict:
             "median_distance": round(float(np.nanmedian(d)), 2) if d.size else None}
 
 
-def share_check(model, runs: list) -> dict:
-    """The variance-share check on one channel's present-and-detected samples, the distance
-    test aside: the median share, and of the samples the model would accept without the
-    check (evidence strong enough, any distance) how many the check rejects, by the class they
-    support most."""
-    checked = replace(model, max_distance=math.inf)
-    plain = replace(checked, share_limit=None)
-    share, kept, rejected, best = [], 0, 0, []
+#: the isolator's sample checks: the model field of each one's limits, and the Evidence field
+#: of its statistic
+CHECKS = {"share_check": ("share_limit", "share"), "lag_check": ("corr_limit", "corr")}
+
+
+def without_checks(model):
+    """The model without its sample checks (the variance share and the lag correlation)."""
+    return replace(model, **{limit: None for limit, _ in CHECKS.values()})
+
+
+def sample_check(model, runs: list, check: str) -> dict:
+    """One of the sample checks (:data:`CHECKS`) alone on one channel's present-and-detected
+    samples, the distance test and the other check aside: the median of its statistic, and of
+    the samples the model would accept without any check (evidence strong enough, any
+    distance) how many this check rejects, by the class they support most."""
+    limit, stat = CHECKS[check]
+    plain = replace(without_checks(model), max_distance=math.inf)
+    checked = replace(plain, **{limit: getattr(model, limit)})
+    values, kept, rejected, best = [], 0, 0, []
     for r in runs:
         m = (r.truth != NONE) & r.detected & r.ready
         e = plain.evaluate(r.symptoms[m])
-        share.append(e.share)
+        values.append(getattr(e, stat))
         kept += int(e.accepted.sum())
         rejected += int((e.accepted & ~checked.evaluate(r.symptoms[m]).accepted).sum())
         best.append(np.asarray(model.faults)[e.best[e.accepted]])
     b = np.concatenate(best) if best else np.array([], int)
-    sh = np.concatenate(share) if share else np.array([])
-    return {"median_share": round(float(np.nanmedian(sh)), 3) if sh.size else None,
-            "accepted_without_distance": kept, "rejected_by_share": rejected,
+    v = np.concatenate(values) if values else np.array([])
+    return {"median": round(float(np.nanmedian(v)), 3) if v.size else None,
+            "accepted_without_distance": kept, "rejected": rejected,
             "most_probable": {str(f): int((b == f).sum()) for f in model.faults
                               if (b == f).any()}}
+
+
+def _limits(values) -> list:
+    return [None if math.isinf(x) else round(float(x), 3) for x in values]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -200,19 +204,23 @@ def main(argv: list[str] | None = None) -> int:
     res = {"command": "python bench/noise_faults.py",
            "isolator_sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
            "max_distance": round(model.max_distance, 2), "times_sigma": TIMES_SIGMA,
-           "share_limit": [None if math.isinf(x) else round(float(x), 3)
-                           for x in model.share_limit],
+           "share_limit": _limits(model.share_limit), "corr_limit": _limits(model.corr_limit),
            "channels": {}}
     for ch in CHANNELS:
         mine = [r for r in runs if r.run.name.startswith(f"val_{ch}_noise")]
         row = {"size": round(noise_size(ch), 6), **score(model, cfg, mine), "against": {}}
+        # the baseline in the same run: the same isolator without its sample checks
+        off = score(without_checks(model), cfg, mine)
+        row["checks_off"] = {k: off[k] for k in ("unknown_samples", "unknown_share",
+                                                 "runs_ending_named", "named")}
         if row["detected_samples"]:
-            row["share_check"] = share_check(model, mine)
+            row.update({c: sample_check(model, mine, c) for c in CHECKS})
         col = RESIDUAL_OF.get(ch)
-        named = row["named"] if col is not None else []
+        named = off["named"] if col is not None else []
         if named:
             a = statistics(mine, col, mu, sd, model.symptom_config)
-        for f in named:  # only the named class's validation runs are simulated
+        for f in named:  # only the named class's validation runs are simulated (the class
+            # the noise is named without the checks, the statistics' question)
             ref = prepare(scheme, [s for s in val if s.fault.code == f], model.symptom_config)
             b = statistics(ref, col, mu, sd, model.symptom_config)
             row["against"][str(f)] = {"runs": len(ref), "samples": int(len(b[next(iter(b))])),
@@ -225,12 +233,15 @@ def main(argv: list[str] | None = None) -> int:
               f"{row['runs']} runs, {row['detected_samples']} samples, UNKNOWN "
               f"{row['unknown_samples']} ({row['unknown_share']}), runs ending named "
               f"{row['runs_ending_named']}, median distance {row['median_distance']} "
-              f"(largest accepted {res['max_distance']})")
-        if "share_check" in row:
-            sc = row["share_check"]
-            print(f"  variance share: median {sc['median_share']}; the distance test aside, "
-                  f"{sc['rejected_by_share']} of {sc['accepted_without_distance']} accepted "
-                  f"samples rejected by the share check (most probable {sc['most_probable']})")
+              f"(largest accepted {res['max_distance']}); without the sample checks UNKNOWN "
+              f"{off['unknown_samples']} ({off['unknown_share']}), runs ending named "
+              f"{off['runs_ending_named']}")
+        for c, what in (("share_check", "variance share"), ("lag_check", "lag correlation")):
+            if c in row:
+                sc = row[c]
+                print(f"  {what}: median {sc['median']}; the distance test and the other check "
+                      f"aside, {sc['rejected']} of {sc['accepted_without_distance']} accepted "
+                      f"samples rejected by it (most probable {sc['most_probable']})")
         for f, v in row["against"].items():
             print(f"  against f{f} ({v['runs']} validation runs, {v['samples']} samples): AUC "
                   f"energy about the signed change {v['energy_about_signed_change']}, "
@@ -240,46 +251,64 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def _lim(values: list) -> str:
+    return ", ".join(f"f{i + 1} {'none' if x is None else f'{x:g}'}"
+                     for i, x in enumerate(values))
+
+
+def _ends(runs: list) -> str:
+    return ", ".join(f"{n} (f{f})" for n, f in runs) or "none"
+
+
+def _pct(share: float | None) -> str:
+    return "-" if share is None else f"{100 * share:.1f} %"
+
+
 def noise_block(res: dict) -> str:
     """The doc block of docs/isolation.md, from bench/results/noise_faults.json."""
     lines = [
         f"Measured by `{res['command']}` with the shipped isolator on validation-role runs "
         f"built in memory (noise of {res['times_sigma']:g} times the channel's white-noise "
         "sigma, three profiles per channel; seeds in the script; read by no training or "
-        "calibration step), on the samples where the fault is present and detected:", "",
+        "calibration step), on the samples where the fault is present and detected; the last "
+        "two columns are the same isolator without its two sample checks (variance share and "
+        "lag correlation), in the same run:", "",
         "| sensor | noise sigma | runs detected | detected samples | published UNKNOWN | "
         f"runs ending on a fault name | median distance (largest accepted "
-        f"{res['max_distance']:g}) |", "|---|---|---|---|---|---|---|"]
+        f"{res['max_distance']:g}) | without the checks: UNKNOWN | runs ending on a fault "
+        "name |", "|---|---|---|---|---|---|---|---|---|"]
     for ch, v in res["channels"].items():
-        share = "-" if v["unknown_share"] is None else f"{100 * v['unknown_share']:.1f} %"
-        ends = ", ".join(f"{n} (f{f})" for n, f in v["runs_ending_named"]) or "none"
         med = "-" if v["median_distance"] is None else f"{v['median_distance']:g}"
+        off = v["checks_off"]
         lines.append(f"| {ch} | {v['size']:.4g} {UNITS[ch]} | {v['runs_detected']} of "
-                     f"{v['runs']} | {v['detected_samples']} | {share} | {ends} | {med} |")
-    lim = ", ".join(f"f{i + 1} {'none' if x is None else f'{x:g}'}"
-                    for i, x in enumerate(res["share_limit"]))
-    lines += ["", "The variance-share check (limits " + lim + ") on the same samples, the "
-              "distance test aside: of the samples the model would accept without the check "
-              "(evidence strong enough, at any distance), those whose share exceeds the limit "
-              "of the class they support most:", "",
-              "| sensor | median variance share | accepted without the distance test | "
-              "rejected by the share check | most probable class of those accepted |",
-              "|---|---|---|---|---|"]
+                     f"{v['runs']} | {v['detected_samples']} | {_pct(v['unknown_share'])} | "
+                     f"{_ends(v['runs_ending_named'])} | {med} | {_pct(off['unknown_share'])} "
+                     f"| {_ends(off['runs_ending_named'])} |")
+    lines += ["", f"Each sample check alone (variance-share limits {_lim(res['share_limit'])}; "
+              f"lag-correlation limits {_lim(res['corr_limit'])}) on the same samples, the "
+              "distance test aside: of the samples the model would accept without any check "
+              "(evidence strong enough, at any distance), those the check rejects (a share "
+              "above, or a lag correlation below, the limit of the class they support most):",
+              "",
+              "| sensor | most probable class of those accepted | accepted without the distance "
+              "test | median variance share | rejected by the share check | median lag "
+              "correlation | rejected by the lag check |", "|---|---|---|---|---|---|---|"]
     for ch, v in res["channels"].items():
         if "share_check" in v:
-            sc = v["share_check"]
+            sc, lc = v["share_check"], v["lag_check"]
             top = ", ".join(f"f{f} {n}" for f, n in sc["most_probable"].items()) or "-"
-            lines.append(f"| {ch} | {sc['median_share']:g} | {sc['accepted_without_distance']} "
-                         f"| {sc['rejected_by_share']} | {top} |")
+            lines.append(f"| {ch} | {top} | {sc['accepted_without_distance']} | "
+                         f"{sc['median']:g} | {sc['rejected']} | {lc['median']:g} | "
+                         f"{lc['rejected']} |")
     for ch, v in res["channels"].items():
         for f, a in v["against"].items():
             lines += ["", f"The {ch} noise samples against the {a['samples']} samples of the "
-                      f"{a['runs']} f{f} validation runs, on the {ch} residual channel (area "
-                      "under the ROC curve; 0.5 is no separation, 0 or 1 full separation): "
-                      f"energy about the signed change {a['energy_about_signed_change']:.3f}, "
-                      f"first-difference energy {a['first_difference_energy']:.3f}, lag-1 "
-                      f"autocorrelation about the signed change "
-                      f"{a['lag1_autocorrelation']:.3f} (its median "
+                      f"{a['runs']} f{f} validation runs (the class it is named without the "
+                      f"checks), on the {ch} residual channel (area under the ROC curve; 0.5 "
+                      "is no separation, 0 or 1 full separation): energy about the signed "
+                      f"change {a['energy_about_signed_change']:.3f}, first-difference energy "
+                      f"{a['first_difference_energy']:.3f}, lag-1 autocorrelation about the "
+                      f"signed change {a['lag1_autocorrelation']:.3f} (its median "
                       f"{a['medians']['lag1_autocorrelation'][0]:g} on the noise, "
                       f"{a['medians']['lag1_autocorrelation'][1]:g} on f{f})."]
     return "\n".join(lines)

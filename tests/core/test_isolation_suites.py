@@ -119,9 +119,20 @@ def test_doc_prose_on_the_unknown_faults_holds_for_the_bench_figures():
     per = bench_isolation._unknown_by_fault(json.loads(bench_isolation.RESULT.read_text())[
         "default"])
     meets = {name for name, (unknown, detected, _, _) in per.items() if unknown >= 0.9 * detected}
-    # "the three sensor drifts meet the goal ... the two leaks and the toc noise do not"
-    assert meets == {"pccb_drift", "pocc_drift", "qoc_drift"}
+    # "of the seven held-out test library faults the three sensor drifts and the ff noise meet
+    # the goal ... the two leaks and the toc noise do not"
+    assert meets == {"pccb_drift", "pocc_drift", "qoc_drift", "ff_noise"}
     assert set(per) - meets == {"bleed_leak", "turbine_leak", "toc_noise"}
+    # "the lag-correlation check rejects every detected sample of its three runs (with that
+    # check off, every run ends on f4 ...)"
+    res = json.loads(bench_isolation.RESULT.read_text())
+    ff = {k: [r for r in res[k]["unknown"]["per_run"] if r["faults"] == ["ff_noise"]]
+          for k in ("default", "lag_check_off")}
+    assert len(ff["default"]) == 3 and all(r["unknown"] == r["detected"] > 0 and
+                                           r["end"] == UNKNOWN for r in ff["default"])
+    assert len(ff["lag_check_off"]) == 3 and all(r["end"] == 4 for r in ff["lag_check_off"])
+    # "on the test runs the check costs f4 nothing"
+    assert res["default"]["accuracy"]["f4"] == res["lag_check_off"]["accuracy"]["f4"]
 
 
 def test_doc_prose_on_the_toc_noise_holds_for_the_bench_figures():
@@ -167,11 +178,11 @@ def test_doc_prose_numbers_are_the_code_constants():
 def test_doc_prose_on_the_variance_share_is_the_code_and_the_model():
     import json
 
-    from gt_fdi.isolate.symptoms import SymptomConfig, white_share
+    from gt_fdi.isolate.symptoms import SymptomConfig, white_lag_correlation, white_share
     from gt_fdi.training.isolator import ISOLATOR_SYMPTOMS, SHARE_QUANTILE
 
     text = " ".join((ROOT / "docs" / "isolation.md").read_text().split())
-    assert ISOLATOR_SYMPTOMS == SymptomConfig(variance_share=True)
+    assert ISOLATOR_SYMPTOMS == SymptomConfig(variance_share=True, lag_correlation=True)
     assert f"`w0 = 2(1 − a)²/(2 − a)` = {white_share(ISOLATOR_SYMPTOMS):.3f}" in text
     assert f"between the {SHARE_QUANTILE:g} quantile of the shares of its own" in text
     sh = json.loads((ROOT / "models" / "isolator.json").read_text())["extra"]["reject"][
@@ -181,6 +192,17 @@ def test_doc_prose_on_the_variance_share_is_the_code_and_the_model():
     q, lim = sh["quantile_own"], sh["limit"]
     assert q[2] >= 1 and q[3] >= 1 and lim[2] is None and lim[3] is None
     assert q[0] < 1 and q[1] < 1 and 1 - SHARE_QUANTILE == pytest.approx(0.001)
+    # the lag correlation: "about `−a/2` = −0.020 for white noise"; "halfway between the 0.001
+    # quantile of the lag correlations of its own samples ... and the white level; a class
+    # whose quantile is no higher than the white level has none (f1–f3 ...)"
+    white = white_lag_correlation(ISOLATOR_SYMPTOMS)
+    assert f"`−a/2` = {white:.3f}".replace("-", "−") in text
+    assert "halfway between the 0.001 quantile of the lag correlations of its own" in text
+    lc = json.loads((ROOT / "models" / "isolator.json").read_text())["extra"]["reject"][
+        "lag_correlation"]
+    q, lim = lc["quantile_own"], lc["limit"]
+    assert all(x <= white for x in q[:3]) and lim[:3] == [None] * 3
+    assert q[3] > white and lim[3] == pytest.approx(0.5 * (q[3] + white))
 
 
 def test_isolation_doc_states_the_near_miss_margin():
@@ -227,10 +249,17 @@ def test_doc_prose_on_added_noise_holds_for_the_bench_figures():
         assert ch[c]["runs_ending_named"] == []
         assert ch[c]["median_distance"] > 2 * res["max_distance"]
     assert ch["av"]["runs_detected"] == 0
-    # "named f4 ... every run ends on f4"; "median distance is just under the largest accepted"
+    # "named f4 ... without the sample checks, and every run then ends on f4"; "its median
+    # distance is just under the largest accepted"; "with it every detected ff noise sample is
+    # UNKNOWN and no run ends on a name, since the check rejects every sample the model would
+    # otherwise accept"
     ff = ch["ff"]
-    assert ff["named"] == [4] and len(ff["runs_ending_named"]) == ff["runs"]
-    assert ff["unknown_share"] < 0.1
+    off = ff["checks_off"]
+    assert off["named"] == [4] and len(off["runs_ending_named"]) == ff["runs"]
+    assert off["unknown_share"] < 0.1
+    assert ff["unknown_samples"] == ff["detected_samples"] > 0 and ff["runs_ending_named"] == []
+    lag = ff["lag_check"]
+    assert lag["rejected"] == lag["accepted_without_distance"] > 0
     assert 0.9 * res["max_distance"] < ff["median_distance"] < res["max_distance"]
     # "the area is well under 0.5" / "does not separate them" / "does, fully on these runs:
     # friction's deviation wanders slowly, the meter's noise is white"
@@ -246,11 +275,12 @@ def test_doc_prose_on_added_noise_holds_for_the_bench_figures():
     assert res["share_limit"][2] is None and res["share_limit"][3] is None
     for c in ("ff", "qoc", "pocc", "pccb"):
         sc = ch[c]["share_check"]
-        assert abs(sc["median_share"] - 1.0) < 0.05
+        assert abs(sc["median"] - 1.0) < 0.05
         lean = max(sc["most_probable"], key=sc["most_probable"].get)
         assert lean == {"ff": "4", "qoc": "2", "pocc": "3", "pccb": "3"}[c]
     q = ch["qoc"]["share_check"]
-    assert q["rejected_by_share"] > 0.99 * q["accepted_without_distance"] > 0
+    assert q["rejected"] > 0.99 * q["accepted_without_distance"] > 0
+    assert ch["ff"]["share_check"]["rejected"] == 0  # f4 has no share limit
     # "the f4 direction's ff energy component is near 1, its signed ff component near 0"
     model = load_direction_model(path)[0]
     f4 = np.asarray(model.mean)[model.index(4)]

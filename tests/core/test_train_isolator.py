@@ -10,10 +10,10 @@ import pytest
 
 from gt_fdi.dataset import TestScenarioError
 from gt_fdi.isolate.direction import load_direction_model
-from gt_fdi.isolate.symptoms import SymptomConfig, white_share
+from gt_fdi.isolate.symptoms import SymptomConfig, white_lag_correlation, white_share
 from gt_fdi.paths import project_root
 from gt_fdi.training.episode_grid import CLASS_WEIGHTS, MIN_NORM_QUANTILES, rank
-from gt_fdi.training.isolator import SHARE_QUANTILE, share_limits, train_isolator
+from gt_fdi.training.isolator import SHARE_QUANTILE, corr_limits, share_limits, train_isolator
 
 SUITES = project_root() / "scenarios" / "isolation"
 
@@ -106,6 +106,14 @@ def test_small_training_writes_a_model_chosen_on_validation(small):
     for q, lim, got in zip(sh["quantile_own"], sh["limit"], model.share_limit, strict=True):
         want = np.inf if q >= 1.0 else 0.5 * (q + 1.0)
         assert got == pytest.approx(want) and (lim is None or lim == pytest.approx(want))
+    # the lag-correlation limits, from the same samples: halfway from the 0.001 quantile to
+    # white noise's level, or none (-inf) at or under it
+    lc = rec["reject"]["lag_correlation"]
+    white = white_lag_correlation(model.symptom_config)
+    assert model.symptom_config.lag_correlation and lc["samples"] == sh["samples"]
+    for q, lim, got in zip(lc["quantile_own"], lc["limit"], model.corr_limit, strict=True):
+        want = -np.inf if q <= white else 0.5 * (q + white)
+        assert got == pytest.approx(want) and (lim is None or lim == pytest.approx(want))
 
 
 def test_share_limits_lie_halfway_to_a_pure_change_of_variance_or_are_none():
@@ -132,6 +140,35 @@ def test_share_limits_lie_halfway_to_a_pure_change_of_variance_or_are_none():
     assert got["limit"][3] == np.inf and got["samples"] == 200
     with pytest.raises(ValueError, match="no validation sample of fault 4"):
         share_limits(S[:150], y[:150], cfg, 5)
+
+
+def test_corr_limits_lie_halfway_to_white_noise_or_are_none():
+    cfg = SymptomConfig(variance_share=True, lag_correlation=True)
+    white = white_lag_correlation(cfg)
+
+    def rows(corrs):
+        # one leading channel (excess mean square 4 about normal, 2 about the signed change),
+        # its lag-1 product a share r of the latter; the rest at rest
+        S = np.zeros((len(corrs), 20))
+        S[:, 5 + 1] = np.sqrt(1 + 4.0) - 1
+        S[:, 10 + 1] = np.sqrt(2.0) - 1
+        S[:, 15 + 1] = 2.0 * np.asarray(corrs)
+        return S
+
+    corrs = {1: np.linspace(-0.2, 0.1, 50), 2: np.linspace(-0.05, 0.3, 50),
+             3: np.linspace(0.1, 0.4, 50), 4: np.linspace(0.5, 0.9, 50)}
+    S = np.concatenate([rows(v) for v in corrs.values()])
+    y = np.repeat(list(corrs), 50)
+    got = corr_limits(S, y, cfg, 5)
+    want_q = [float(np.quantile(v, 1.0 - SHARE_QUANTILE)) for v in corrs.values()]
+    assert got["quantile_own"] == pytest.approx(want_q)
+    assert want_q[0] <= white and want_q[1] <= white < want_q[2]
+    assert got["limit"][:2] == [-np.inf, -np.inf]
+    assert got["limit"][2:] == pytest.approx([0.5 * (q + white) for q in want_q[2:]])
+    assert got["samples"] == 200
+    with pytest.raises(ValueError, match="no validation sample of fault 4 for its "
+                                         "lag-correlation limit"):
+        corr_limits(S[:150], y[:150], cfg, 5)
 
 
 def test_training_refuses_a_test_role_run(small, tmp_path):

@@ -188,16 +188,15 @@ def variance_share(symptoms: np.ndarray, config: SymptomConfig, n_residuals: int
     """Per sample, the variance share of the channel with the largest excess mean square.
 
     From symptoms ``(N, 3n)`` (``(N, 4n)`` with ``lag_correlation``) of a ``variance_share``
-    config: with ``m = (e + 1)**2`` the
-    post-filtered mean square about normal (fault-free 1) and ``m_d = (w + 1)**2`` the one
-    about the signed change (fault-free ``w0``, :func:`white_share`), the share of channel
-    ``i`` is ``(m_d,i - w0) / (w0 (m_i - 1))``, for the channel of largest ``m_i - 1``. A
-    residual whose variance alone grows by ``x`` gives ``w0 x / (w0 x) = 1`` at any size; an
-    offset or a drift, which the signed change follows, gives about 0. The first seconds of
-    an abrupt offset read near 1 too, until the signed change has caught up. The filter of
-    ``m_d`` starts, as the energies' do, at 1, a little above ``w0``, so for some seconds
-    after a reset the share of weak evidence reads high. NaN for rows with a non-finite
-    symptom.
+    config: with ``m = (e + 1)**2`` the post-filtered mean square about normal (fault-free 1)
+    and ``m_d = (w + 1)**2`` the one about the signed change (fault-free ``w0``,
+    :func:`white_share`), the share of channel ``i`` is ``(m_d,i - w0) / (w0 (m_i - 1))``, for
+    the channel of largest ``m_i - 1``. A residual whose variance alone grows by ``x`` gives
+    ``w0 x / (w0 x) = 1`` at any size; an offset or a drift, which the signed change follows,
+    gives about 0. The first seconds of an abrupt offset read near 1 too, until the signed
+    change has caught up. The filter of ``m_d`` starts, as the energies' do, at 1, a little
+    above ``w0``, so for some seconds after a reset the share of weak evidence reads high. NaN
+    for rows with a non-finite symptom.
     """
     return check_statistics(symptoms, config, n_residuals, "variance share")[0]
 

@@ -212,6 +212,48 @@ def test_sigkill_mid_write_leaves_all_complete_chunks(tmp_path: Path) -> None:
     assert got == list(range(len(got)))
 
 
+CHANGED_CHILD = textwrap.dedent(
+    """
+    import json, os, sys
+    from gt_fdi.bag import BagReader, BagReadError
+    path, how = sys.argv[1], sys.argv[2]
+    out = {"read": 0}
+    with BagReader(path) as reader:
+        try:
+            for m in reader.messages():
+                out["read"] += 1
+                if out["read"] == 120:  # a later chunk's bytes change under the reader
+                    size = os.path.getsize(path)
+                    if how == "truncate":  # to its first page: the next chunk is past it
+                        os.truncate(path, 4096)
+                    else:
+                        with open(path, "r+b") as f:
+                            f.seek(size // 2)
+                            f.write(bytes(range(256)) * 8)
+        except BagReadError as err:
+            out["error"] = str(err)
+    print(json.dumps(out))
+    """
+)
+
+
+@pytest.mark.parametrize("how", ["truncate", "overwrite"])
+def test_a_bag_changed_while_it_is_read_raises_instead_of_killing_the_process(
+        tmp_path: Path, how: str) -> None:
+    # run in a child: reading a memory-mapped page past a file's new end is SIGBUS, which
+    # would take pytest down with it
+    path = small_bag(tmp_path / "changing.mcap", n=2000, every=50)
+    env = {**os.environ, "PYTHONPATH": SRC}
+    proc = subprocess.run([sys.executable, "-c", CHANGED_CHILD, str(path), how], env=env,
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, (proc.returncode, proc.stderr[-2000:])
+    out = json.loads(proc.stdout)
+    assert 120 <= out["read"] < 2000
+    assert out["error"].startswith(f"{path}: the file changed after it was opened: the chunk "
+                                   "at offset ")
+    assert out["error"].endswith("(cut short)") == (how == "truncate")
+
+
 DISK_FULL_CHILD = textwrap.dedent(
     """
     import json, resource, signal, sys

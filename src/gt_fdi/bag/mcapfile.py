@@ -181,6 +181,7 @@ class _Chunk:
     start: int
     end: int
     messages: int
+    length: int  #: bytes of the record's content (after its opcode and length)
 
 
 @dataclass
@@ -300,7 +301,7 @@ class McapFile:
                 return
             try:
                 if op == Opcode.CHUNK and data:
-                    self._chunk(at, _decode(op, self._buf[body:stop]))
+                    self._chunk(at, _decode(op, self._buf[body:stop]), stop - body)
                 elif op == Opcode.MESSAGE and data:
                     msg = _decode(op, self._buf[body:stop])
                     scan.loose.append(msg)
@@ -338,14 +339,14 @@ class McapFile:
             raise _Malformed(f"{kind} id {new.id} redefined with different content (first "
                              f"defined at byte {first})")
 
-    def _chunk(self, at: int, chunk: Chunk) -> None:
+    def _chunk(self, at: int, chunk: Chunk, length: int) -> None:
         counts: dict[int, int] = {}
         for msg in self._chunk_records(chunk, at):
             counts[msg.channel_id] = counts.get(msg.channel_id, 0) + 1
         for cid, k in counts.items():
             self.scan.counts[cid] = self.scan.counts.get(cid, 0) + k
         self.scan.chunks.append(_Chunk(len(self.scan.chunks), at, chunk.message_start_time,
-                                       chunk.message_end_time, sum(counts.values())))
+                                       chunk.message_end_time, sum(counts.values()), length))
 
     def _chunk_records(self, chunk: Chunk, at: int | None) -> list[Message]:
         """The messages of a chunk; on the first pass (``at`` given) also its definitions."""
@@ -433,9 +434,20 @@ class McapFile:
             yield from recs
 
     def _read(self, c: _Chunk) -> list[Message]:
-        _, length = _HEAD.unpack_from(self._buf, c.offset)
-        chunk = _decode(Opcode.CHUNK, self._buf[c.offset + 9 : c.offset + 9 + length])
-        return self._chunk_records(chunk, None)
+        """The messages of chunk ``c``, read again from the file as it is now. Not through the
+        mapping of the scan: reading a mapped page past the end of a file cut short since it
+        was opened ends the process (SIGBUS); read here, it is a :class:`BagReadError`."""
+        self._fh.seek(c.offset + 9)
+        content = self._fh.read(c.length)
+        changed = f"{self.path}: the file changed after it was opened"
+        if len(content) != c.length:
+            raise BagReadError(f"{changed}: the chunk at offset {c.offset} ends after "
+                               f"{len(content)} of its {c.length} bytes (cut short)")
+        try:
+            return self._chunk_records(_decode(Opcode.CHUNK, content), None)
+        except _Malformed as err:
+            raise BagReadError(f"{changed}: the chunk at offset {c.offset}: {err.args[0]}") \
+                from None
 
     def close(self) -> None:
         if isinstance(self._buf, mmap.mmap):

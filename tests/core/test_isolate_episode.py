@@ -150,6 +150,26 @@ def test_model_file_round_trip_and_errors(model, tmp_path):
         load_direction_model(tmp_path / "missing.json")
 
 
+def _saved_and_streamed(limited, limit: str, R, ready, start, tmp_path):
+    """``limited`` saved and loaded again (its ``limit`` field kept, no limit included), and
+    its batch decisions on residuals ``R`` detected from sample ``start``, checked equal to
+    the streaming isolator's; a file whose ``limit`` has the wrong length is refused."""
+    path = save_direction_model(tmp_path / "isolator.json", limited)
+    back, _ = load_direction_model(path)
+    np.testing.assert_array_equal(getattr(back, limit), getattr(limited, limit))
+    det = np.arange(len(R)) >= start
+    b = isolate_episodes(back, R, det, ready, CFG)
+    iso = DirectionIsolator(limited, CFG)
+    out = [iso.push(R[k], bool(det[k]), bool(ready[k]), sample=k) for k in range(len(R))]
+    np.testing.assert_array_equal([x.fault for x in out], b.fault)
+    d = json.loads(path.read_text())
+    d[limit] = [0.5, 0.5]
+    path.write_text(json.dumps(d))
+    with pytest.raises(ModelFileError, match=f"{limit} has 2 entries for 4 classes"):
+        load_direction_model(path)
+    return back, b
+
+
 def test_share_limit_rejects_a_noisier_residual_only_for_a_limited_class(model, tmp_path):
     # a toc thermocouple whose noise grows threefold and nothing else: its direction leans to
     # f2 (toc) and passes the distance test, but its variance share is high
@@ -174,19 +194,9 @@ def test_share_limit_rejects_a_noisier_residual_only_for_a_limited_class(model, 
     with pytest.raises(ValueError, match="symptoms must have 12 columns"):
         limited.evaluate(S[:, :8])
     # the file keeps the limits, no limit (inf) included, and streaming equals batch
-    back, _ = load_direction_model(save_direction_model(tmp_path / "isolator.json", limited))
-    np.testing.assert_array_equal(back.share_limit, limited.share_limit)
+    back, b = _saved_and_streamed(limited, "share_limit", R, r.ready, 320, tmp_path)
     assert back.symptom_config.variance_share
-    b = isolate_episodes(back, R, np.arange(len(R)) >= 320, r.ready, CFG)
-    iso = DirectionIsolator(limited, CFG)
-    out = [iso.push(R[k], k >= 320, bool(r.ready[k]), sample=k) for k in range(len(R))]
-    np.testing.assert_array_equal([x.fault for x in out], b.fault)
     np.testing.assert_array_equal(b.accepted, ev.accepted)
-    d = json.loads((tmp_path / "isolator.json").read_text())
-    d["share_limit"] = [0.5, 0.5]
-    (tmp_path / "isolator.json").write_text(json.dumps(d))
-    with pytest.raises(ModelFileError, match="share_limit has 2 entries for 4 classes"):
-        load_direction_model(tmp_path / "isolator.json")
 
 
 def test_corr_limit_rejects_added_white_noise_only_for_a_limited_class(model, tmp_path):
@@ -215,22 +225,12 @@ def test_corr_limit_rejects_added_white_noise_only_for_a_limited_class(model, tm
     with pytest.raises(ValueError, match="symptoms must have 16 columns"):
         limited.evaluate(S[:, :12])
     # the file keeps the limits, no limit (-inf) included, and streaming equals batch
-    back, _ = load_direction_model(save_direction_model(tmp_path / "isolator.json", limited))
-    np.testing.assert_array_equal(back.corr_limit, limited.corr_limit)
+    back, b = _saved_and_streamed(limited, "corr_limit", R, free.ready, 420, tmp_path)
     assert back.symptom_config.lag_correlation
-    b = isolate_episodes(back, R, np.arange(len(R)) >= 420, free.ready, CFG)
-    iso = DirectionIsolator(limited, CFG)
-    out = [iso.push(R[k], k >= 420, bool(free.ready[k]), sample=k) for k in range(len(R))]
-    np.testing.assert_array_equal([x.fault for x in out], b.fault)
     np.testing.assert_array_equal(b.accepted, ev.accepted)
     assert not (b.fault == 4).any()  # the noise is never named f4
     assert (isolate_episodes(replace(back, corr_limit=None), R, np.arange(len(R)) >= 420,
                              free.ready, CFG).fault == 4).any()  # without the check it is
-    d = json.loads((tmp_path / "isolator.json").read_text())
-    d["corr_limit"] = [0.5]
-    (tmp_path / "isolator.json").write_text(json.dumps(d))
-    with pytest.raises(ModelFileError, match="corr_limit has 1 entries for 4 classes"):
-        load_direction_model(tmp_path / "isolator.json")
 
 
 @pytest.fixture(scope="module")

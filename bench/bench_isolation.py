@@ -396,6 +396,24 @@ def bound_block(res: dict) -> str:
             f"{100 * b['detector_false_alarm_0.5']:.2f} / "
             f"{100 * b['detector_false_alarm_1']:.2f} % | {v['level_for_goal']} σ | "
             f"{d['samples']} ({d['leaning_to_it']}) | {c['samples']} ({c['leaning_to_it']}) |")
+    heads = {"settling": "filters settling after a reset", "under_floor": "evidence under the "
+             "floor", "far": "direction unlike every class", "sample_check": "rejected by a "
+             "sample check", "other_class_on_top": "another class most probable",
+             "right_under_commit": "the right class most probable, under the commit level",
+             "right_at_commit": "the right class at the commit level or more (the rule "
+             "waiting)", "named_wrong": "named wrong"}
+    lost = {f: v["not_right"] for f, v in res["faults"].items() if "not_right" in v}
+    if lost:
+        after = sum(v["after_first_name"] for v in lost.values())
+        lines += ["", "Where the shipped isolator's accuracy goes on the same samples: each "
+                  "present-and-detected sample it does not publish right, by what its evidence "
+                  "was (a sample counts in the first column that holds; "
+                  f"{after} of them come after a run's first name):", "",
+                  "| fault | not right | " + " | ".join(heads.values()) + " |",
+                  "|---|---|" + "---|" * len(heads)]
+        for f, v in lost.items():
+            lines.append(f"| f{f} | {sum(v[k] for k in heads)} | "
+                         + " | ".join(str(v[k]) for k in heads) + " |")
     lines += ["", f"The shipped isolator on the detector's own false alarms at looser budgets, "
               f"on the {res['fault_free_runs']} fault-free validation runs:", "",
               "| budget (false alarms per day) | detected samples (episodes) | published with a "

@@ -29,7 +29,13 @@ isolator's symptoms:
   of their samples it names, and which fault-free runs end named;
 * for every kind of false alarm, the longest streak per class the episode rule would count
   (samples in a row each accepted with that class most probable at the shipped commit level
-  or more), against the shipped streak length of that class.
+  or more), against the shipped streak length of that class;
+* where the shipped isolator's accuracy goes, per fault: every present-and-detected sample it
+  does not publish right, by what the evidence of that sample was (:data:`BEFORE_NAME`): the
+  symptom filters still settling after a reset, evidence under the floor, a direction unlike
+  every class, a sample check's rejection, another class most probable, the right class most
+  probable under the commit level, or at it (the episode rule still waiting); and any sample
+  named wrong.
 """
 
 from __future__ import annotations
@@ -40,12 +46,13 @@ from pathlib import Path
 
 import numpy as np
 
-from gt_fdi import NONE
+from gt_fdi import NONE, UNKNOWN
 from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.isolate.online import batch_inputs
 from gt_fdi.metrics import episodes
 from gt_fdi.paths import models_dir, project_root
-from gt_fdi.training.episode_grid import score_runs, streak_lengths
+from gt_fdi.training.episode_grid import published, score_runs, streak_lengths
 from gt_fdi.training.isolator import (
     ISOLATOR_FILE,
     VALIDATION_DIRS,
@@ -63,6 +70,41 @@ QUANTILES = (0.5, 0.9, 1.0)
 #: false-alarm budgets of the sequential detector (episodes per day) scored on the fault-free
 #: validation runs: the default, and looser ones with more of the detector's own false alarms
 BUDGETS = (1.0, 10.0, 100.0, 300.0, 1000.0)
+
+
+#: what a present-and-detected sample the shipped isolator does not publish right was, in
+#: the order the categories are tested (each sample counts in the first that holds)
+BEFORE_NAME = ("settling", "under_floor", "far", "sample_check", "other_class_on_top",
+               "right_under_commit", "right_at_commit", "named_wrong")
+
+
+def not_right(model, runs, evidence, pub, warmup: int, commit: float) -> dict[int, dict]:
+    """Per fault, the present-and-detected samples not published right, by
+    :data:`BEFORE_NAME`, and how many of them come after the run's first name."""
+    out = {f: dict.fromkeys(BEFORE_NAME + ("after_first_name",), 0) for f in GOALS}
+    for r, ev, p in zip(runs, evidence, pub, strict=True):
+        if r.code not in GOALS:
+            continue
+        k = (r.truth != NONE) & r.detected & r.ready
+        R, ready = r.isolator_input(model.channels)
+        count = batch_inputs(R, r.detected, ready)[3]  # valid samples since the last reset
+        top = ev.best == model.index(r.code)
+        sure = np.nan_to_num(ev.posterior.max(axis=1)) >= commit
+        with np.errstate(invalid="ignore"):
+            tests = (count <= warmup, ~(ev.norm >= model.min_norm),
+                     ~(ev.distance <= model.max_distance), ~ev.accepted, ~top, ~sure,
+                     np.ones_like(top), p != UNKNOWN)
+        wrong = k & (p != r.truth)
+        left = wrong & (p == UNKNOWN)
+        o = out[r.code]
+        o["named_wrong"] += int((wrong & (p != UNKNOWN)).sum())
+        for name, test in zip(BEFORE_NAME[:-1], tests[:-1], strict=True):
+            o[name] += int((left & test).sum())
+            left &= ~test
+        named = np.flatnonzero(k & (p != UNKNOWN))
+        if named.size:
+            o["after_first_name"] += int((wrong[named[0]:]).sum())
+    return out
 
 
 def _episodes(mask: np.ndarray) -> list[int]:
@@ -182,6 +224,11 @@ def main(argv: list[str] | None = None) -> int:
                 "samples": int(np.sum(d["norms"] >= L)),
                 "leaning_to_it": int(np.sum((d["norms"] >= L) & (d["best"] == f)))}
                for name, d in (("detector_false_alarm", det), ("stand_in", chance))}}
+    pub = published(model, runs, episode, evidence)
+    lost = not_right(model, runs, evidence, pub,
+                     episode.warmup_samples(model.symptom_config), episode.commit)
+    for f, v in lost.items():
+        res["faults"][str(f)]["not_right"] = v
     for d in (det, chance):
         d.pop("norms"), d.pop("best")
     res["budgets"] = {}
@@ -213,6 +260,8 @@ def main(argv: list[str] | None = None) -> int:
                   for k, name in (("detector_false_alarm_at_or_above",
                                    "detector false-alarm samples"),
                                   ("stand_in_at_or_above", "chance alarms"))))
+    for f, v in res["faults"].items():
+        print(f"f{f}: samples not published right, by what their evidence was: {v['not_right']}")
     for b, v in res["budgets"].items():
         print(f"detector at {b} false alarms per day on the fault-free runs: {v['samples']} "
               f"samples in {v['episodes']} episodes, {v['named']} named by the shipped "

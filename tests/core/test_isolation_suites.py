@@ -205,6 +205,30 @@ def test_doc_prose_on_the_variance_share_is_the_code_and_the_model():
     assert q[3] > white and lim[3] == pytest.approx(0.5 * (q[3] + white))
 
 
+def test_doc_prose_on_where_the_accuracy_goes_holds_for_the_bound_figures():
+    import json
+
+    res = json.loads((ROOT / "bench" / "results" / "isolation_bound.json").read_text())
+    lost = {int(f): v["not_right"] for f, v in res["faults"].items()}
+    cols = [k for k in lost[1] if k != "after_first_name"]
+    for f, v in lost.items():
+        total = sum(v[k] for k in cols)
+        # the categories account for every sample the shipped isolator loses (its accuracy
+        # is stored to 4 decimals)
+        n = res["faults"][str(f)]["samples"]
+        assert total == pytest.approx((1 - res["faults"][str(f)]["shipped"]) * n,
+                                      abs=5e-5 * n + 0.5)
+        # "no sample is named wrong and none is lost after a run's first name"
+        assert v["named_wrong"] == 0 and v["after_first_name"] == 0
+        share = {k: v[k] / total for k in cols}
+        if f in (2, 4):  # "for f2 and f4 most of it is evidence still under the floor"
+            assert share["under_floor"] > 0.5
+        if f == 1:  # "for f1 most of it is evidence already accepted while ... spread"
+            assert share["other_class_on_top"] + share["right_under_commit"] > 0.5
+        if f == 3:  # "for f3 the largest part is the rule's own wait"
+            assert max(share, key=share.get) == "right_at_commit"
+
+
 def test_isolation_doc_states_the_near_miss_margin():
     from gt_fdi.training.episode_grid import NEAR_MISS_MARGIN
 

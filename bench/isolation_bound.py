@@ -31,7 +31,7 @@ isolator's symptoms:
   (samples in a row each accepted with that class most probable at the shipped commit level
   or more), against the shipped streak length of that class;
 * where the shipped isolator's accuracy goes, per fault: every present-and-detected sample it
-  does not publish right, by what the evidence of that sample was (:data:`BEFORE_NAME`): the
+  does not publish right, by what the evidence of that sample was (:data:`NOT_RIGHT`): the
   symptom filters still settling after a reset, evidence under the floor, a direction unlike
   every class, a sample check's rejection, another class most probable, the right class most
   probable under the commit level, or at it (the episode rule still waiting); and any sample
@@ -74,14 +74,14 @@ BUDGETS = (1.0, 10.0, 100.0, 300.0, 1000.0)
 
 #: what a present-and-detected sample the shipped isolator does not publish right was, in
 #: the order the categories are tested (each sample counts in the first that holds)
-BEFORE_NAME = ("settling", "under_floor", "far", "sample_check", "other_class_on_top",
+NOT_RIGHT = ("settling", "under_floor", "far", "sample_check", "other_class_on_top",
                "right_under_commit", "right_at_commit", "named_wrong")
 
 
 def not_right(model, runs, evidence, pub, warmup: int, commit: float) -> dict[int, dict]:
     """Per fault, the present-and-detected samples not published right, by
-    :data:`BEFORE_NAME`, and how many of them come after the run's first name."""
-    out = {f: dict.fromkeys(BEFORE_NAME + ("after_first_name",), 0) for f in GOALS}
+    :data:`NOT_RIGHT`, and how many of them come after the run's first name."""
+    out = {f: dict.fromkeys(NOT_RIGHT + ("after_first_name",), 0) for f in GOALS}
     for r, ev, p in zip(runs, evidence, pub, strict=True):
         if r.code not in GOALS:
             continue
@@ -98,7 +98,7 @@ def not_right(model, runs, evidence, pub, warmup: int, commit: float) -> dict[in
         left = wrong & (p == UNKNOWN)
         o = out[r.code]
         o["named_wrong"] += int((wrong & (p != UNKNOWN)).sum())
-        for name, test in zip(BEFORE_NAME[:-1], tests[:-1], strict=True):
+        for name, test in zip(NOT_RIGHT[:-1], tests[:-1], strict=True):
             o[name] += int((left & test).sum())
             left &= ~test
         named = np.flatnonzero(k & (p != UNKNOWN))

@@ -123,8 +123,8 @@ def test_doc_prose_on_the_unknown_faults_holds_for_the_bench_figures():
     # the goal ... the two leaks and the toc noise do not"
     assert meets == {"pccb_drift", "pocc_drift", "qoc_drift", "ff_noise"}
     assert set(per) - meets == {"bleed_leak", "turbine_leak", "toc_noise"}
-    # "the lag-correlation check rejects every detected sample of its three runs (with that
-    # check off, every run ends on f4 ...)"
+    # "the lag-correlation check rejects every detected sample of its three runs (with it off,
+    # every run ends on f4 ...)"
     res = json.loads(bench_isolation.RESULT.read_text())
     ff = {k: [r for r in res[k]["unknown"]["per_run"] if r["faults"] == ["ff_noise"]]
           for k in ("default", "lag_check_off")}

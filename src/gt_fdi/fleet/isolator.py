@@ -279,6 +279,16 @@ class BatchedIsolator:
         x[g] = x[g] + alpha * (u - x[g])
         return x[g]
 
+    def _swap(self, name: str, g: np.ndarray, every: bool, new: np.ndarray) -> np.ndarray:
+        """The state ``name`` of turbines ``g`` before it is set to ``new``."""
+        x = getattr(self, name)
+        if every:
+            setattr(self, name, new)
+            return x
+        old = x[g]
+        x[g] = new
+        return old
+
     def _filter(self, g: np.ndarray, R: np.ndarray) -> np.ndarray:
         """The symptom filters of turbines ``g`` (as ``SymptomFilter.push``)."""
         every = g.size == self.n  # the usual case: no gather/scatter
@@ -298,12 +308,8 @@ class BatchedIsolator:
         msd = self._lowpass("_msd", g, every, d * d, self._a_e)
         parts = [s, e, np.sqrt(np.maximum(msd, 0.0)) - 1.0]
         if self.symptom_config.lag_correlation:
-            prev = self._d if every else self._d[g]
+            prev = self._swap("_d", g, every, d)
             parts.append(self._lowpass("_c", g, every, d * prev, self._a_e))
-            if every:
-                self._d = d
-            else:
-                self._d[g] = d
         return np.concatenate(parts, axis=1)
 
     def _direction(self, out: BatchDecision, g: np.ndarray, S: np.ndarray,

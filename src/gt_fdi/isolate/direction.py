@@ -275,7 +275,7 @@ class DirectionModel:
             raise ValueError(f"symptoms must have {self.n_columns} columns, got {S.shape}")
         N, C = S.shape[0], len(self.faults)
         ok = np.all(np.isfinite(S), axis=1)
-        share, corr = (check_statistics(S, self.symptom_config, self.channels)
+        share, corr = (check_statistics(S, self.symptom_config, self.channels, finite=ok)
                        if S.shape[1] > self.n_in else (None, None))
         S = S[:, :self.n_in]
         limited = np.zeros(N, bool)

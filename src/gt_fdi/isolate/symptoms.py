@@ -225,10 +225,12 @@ def lag_correlation(symptoms: np.ndarray, config: SymptomConfig,
 
 
 def check_statistics(symptoms: np.ndarray, config: SymptomConfig, n_residuals: int,
-                     what: str = "the sample checks") -> tuple[np.ndarray, np.ndarray | None]:
+                     what: str = "the sample checks", finite: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray | None]:
     """:func:`variance_share` and :func:`lag_correlation` (None without ``lag_correlation``)
     of the same rows at once, on the channel of largest excess mean square: what the
-    direction isolator's two sample checks read. ``what`` names the caller in errors."""
+    direction isolator's two sample checks read. ``what`` names the caller in errors;
+    ``finite``: the rows whose symptoms are all finite, if the caller has already found them."""
     S = np.atleast_2d(np.asarray(symptoms, dtype=np.float64))
     n = int(n_residuals)
     if not config.variance_share:
@@ -238,7 +240,7 @@ def check_statistics(symptoms: np.ndarray, config: SymptomConfig, n_residuals: i
                          f"{S.shape[1]}")
     share = np.full(S.shape[0], np.nan)
     corr = share.copy() if config.lag_correlation else None
-    ok = np.all(np.isfinite(S), axis=1)
+    ok = np.all(np.isfinite(S), axis=1) if finite is None else finite
     if ok.any():
         excess = (S[ok, n:2 * n] + 1.0) ** 2 - 1.0
         j = np.argmax(excess, axis=1)
@@ -288,7 +290,8 @@ def compute_symptoms(
 
     Returns:
         ``(N, 2n)`` symptoms ``[signed changes, dynamic energies]`` (``(N, n)`` without energy,
-        ``(N, 3n)`` with the energies about the signed change of ``variance_share``).
+        ``(N, 3n)`` with the energies about the signed change of ``variance_share``, ``(N, 4n)``
+        with the lag-1 products of ``lag_correlation`` too).
     """
     cfg = config or SymptomConfig()
     mu, sigma = _check_stats(mu, sigma)

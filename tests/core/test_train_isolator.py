@@ -61,32 +61,38 @@ def test_small_training_writes_a_model_chosen_on_validation(small):
     assert np.isfinite(model.max_distance) and model.min_norm >= 0
     grid, ep = rec["episode"]["grid"], rec["episode"]
     per = ep["class_streaks"]
-    # with a streak chosen, its one length is refined to one per class
-    assert (per is None) == (ep["chosen"]["streak"] is None)
-    chosen = next(g for g in grid if g["window"] == ep["chosen"]["window"]
-                  and g["commit"] == ep["chosen"]["commit"]
-                  and g["min_samples"] == ep["chosen"]["min_samples"]
-                  and g["streak"] == (None if per is None else per["start"][0])
-                  and g["min_norm"] == model.min_norm
-                  and g["class_weight"] == model.class_weight)
-    if per is not None:
-        assert per["start"] == [chosen["streak"]] * 4 and ep["chosen"]["streak"] == per["chosen"]
-        assert set(per["chosen"]) <= {5, 20, chosen["streak"]}
-        # a class is given a shorter length only with twice the margin over the longest
-        # streak validation runs built for it as the wrong class, and never a longer one
-        for k, start, longest, allowed in zip(per["chosen"], per["start"],
-                                              per["longest_wrong"], per["allowed"],
-                                              strict=True):
-            assert k in allowed and k <= start and (k == start or 2 * longest < k)
-        # the longest over all is the longest of the kinds of run it is recorded for
-        by = per["longest_wrong_by"]
-        assert set(by) <= {"validation", "stand_in", "alarms"} and "validation" in by
-        assert per["longest_wrong"] == np.max(list(by.values()), axis=0).tolist()
-        tried = {tuple(t["streak"]): t for t in per["tried"]}
-        # the per-class lengths rank no worse than the grid's one length
-        assert rank(tried[tuple(per["chosen"])]) <= rank(tried[tuple(per["start"])])
-        assert rank(tried[tuple(per["start"])]) == rank(chosen)
-        chosen = tried[tuple(per["chosen"])]
+    # the best grid row of the chosen share: its one streak length (or, off, twice the
+    # window's, which names nothing the window would not) is refined to one per class
+    chosen = rec["episode"]["best_per_class_weight"][f"{model.class_weight:g}"]
+    chosen = next(g for g in grid if all(g[k] == chosen[k] for k in (
+        "window", "commit", "min_samples", "streak", "min_norm_quantile"))
+        and g["class_weight"] == model.class_weight)
+    assert chosen["min_norm"] == model.min_norm
+    assert {k: chosen[k] for k in ("window", "commit", "min_samples")} == {
+        k: ep["chosen"][k] for k in ("window", "commit", "min_samples")}
+    assert per["start"] == [chosen["streak"] or 2 * chosen["window"]] * 4
+    assert ep["chosen"]["streak"] == per["chosen"]
+    # every share's best row was refined, and the chosen share's lengths rank first
+    by = ep["class_streaks_by_weight"]
+    assert set(by) == {f"{a:g}" for a in CLASS_WEIGHTS}
+    assert by[f"{model.class_weight:g}"]["chosen"] == per["chosen"]
+    assert all(rank(by[f"{model.class_weight:g}"]) <= rank(b) for b in by.values())
+    assert set(per["chosen"]) <= {5, 20, per["start"][0]}
+    # a class is given a shorter length only with twice the margin over the longest
+    # streak validation runs built for it as the wrong class, and never a longer one
+    for k, start, longest, allowed in zip(per["chosen"], per["start"],
+                                          per["longest_wrong"], per["allowed"], strict=True):
+        assert k in allowed and k <= start and (k == start or 2 * longest < k)
+    # the longest over all is the longest of the kinds of run it is recorded for
+    by = per["longest_wrong_by"]
+    assert set(by) <= {"validation", "stand_in", "alarms"} and "validation" in by
+    assert per["longest_wrong"] == np.max(list(by.values()), axis=0).tolist()
+    tried = {tuple(t["streak"]): t for t in per["tried"]}
+    # the per-class lengths rank no worse than the grid's one length, and the start (the
+    # streak off: twice the window) ranks as the grid row it starts from
+    assert rank(tried[tuple(per["chosen"])]) <= rank(tried[tuple(per["start"])])
+    assert rank(tried[tuple(per["start"])]) == rank(chosen)
+    chosen = tried[tuple(per["chosen"])]
     assert chosen["final_wrong"] == 0 and chosen["false_alarm_named"] == 0
     assert {g["class_weight"] for g in grid} == set(CLASS_WEIGHTS)
     assert {g["streak"] for g in grid} == {None, 10}  # the fixture's streaks, each scored
@@ -262,6 +268,8 @@ def test_near_miss_record_is_the_wrong_classes_best_before_a_name():
     model, _ = load_direction_model(project_root() / "models" / "isolator.json")
     sc = [s for s in load_suite(SUITES / "validation") if s.name.endswith(
         ("f1_random_08", "f3_steps_01", "f2_table_04", "ff_table_04"))]
+    # abrupt f1 runs: their first samples lean to f3 and build wrong streaks
+    sc += [s for s in load_suite(SUITES / "validation3") if "_f1_" in s.name][:5]
     runs = prepare(gate_scheme(project_root() / "models"), sc)
     # a streak too long to name, so that every wrong streak before the window's name counts
     cfg = EpisodeConfig(window=50, commit=0.8, min_samples=10, streak=1000)

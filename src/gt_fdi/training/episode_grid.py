@@ -337,6 +337,11 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
                   lengths: Sequence[int] | None = None, passes: int = 4) -> dict[str, Any]:
     """One streak length per class, from ``config``'s single length, on validation runs.
 
+    With the streak off in ``config`` every class starts from twice the window's length,
+    which names nothing the window would not (a streak as long as the window fills it with
+    samples at the commit level) and counts no near miss it would not (half of it is a
+    wrong streak as long as the window), so a class kept there is named by the window
+    alone.
     A class may take a length of ``lengths`` (default :data:`CLASS_STREAKS`) shorter than
     the grid's only if that is more than ``1 / NEAR_MISS_STREAK`` times the longest streak
     any validation run builds for it as the wrong class (:func:`longest_wrong_streaks` over
@@ -349,7 +354,8 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
     class (in ``model.faults`` order) and every setting tried with its figures."""
     lengths = CLASS_STREAKS if lengths is None else tuple(lengths)
     C = len(model.faults)
-    start = [int(k) for k in config.streaks(C)]
+    start = ([2 * config.window] * C if config.streak is None
+             else [int(k) for k in config.streaks(C)])
     recs = {name: record_runs(model, runs, EpisodeConfig(window=config.window), e)
             for name, runs, e in (("validation", validation, ev), ("stand_in", stand_in, ef),
                                   ("alarms", alarms, ea)) if runs}
@@ -425,12 +431,14 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
     accuracy of the worse validation suite (the mean of its per-class accuracies), so that
     the choice holds on each suite, not on their sum. ``free_norm``: evidence lengths of
     fault-free alarm samples; ``class_weights``: shares of the MLP tried (0 = the signature
-    directions alone; a weight above 0 needs ``model.class_model``). With a streak chosen,
-    :func:`class_streaks` then sets one length per class from it, with the margin it keeps
-    from the streaks of ``alarms`` too (the detector's false alarms at looser budgets on the
-    fault-free validation runs); ``chosen["streak"]`` is then the list, in ``model.faults``
-    order, and ``class_streaks`` records what it tried. Sets the chosen ``min_norm`` and
-    ``class_weight`` on ``model``."""
+    directions alone; a weight above 0 needs ``model.class_model``). For the best row of
+    each share, :func:`class_streaks` then sets one length per class from its streak (from
+    twice the window's length when it has none), with the margin it keeps from the streaks of
+    ``alarms`` too (the detector's false alarms at looser budgets on the fault-free
+    validation runs), and the share whose per-class lengths the same order puts first is
+    chosen (``class_streaks_by_weight``; a tie keeps the lower share); ``chosen["streak"]``
+    is the list, in ``model.faults`` order, and ``class_streaks`` records what it tried.
+    Sets the chosen ``min_norm`` and ``class_weight`` on ``model``."""
     rows = []
     for a in class_weights:
         model.class_weight = float(a)
@@ -445,19 +453,20 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
                              "min_samples": cfg.min_samples, "commit": cfg.commit,
                              "streak": cfg.streak, **_row(s, fa)})
 
-    best = min(rows, key=rank)
-    model.min_norm, model.class_weight = best["min_norm"], best["class_weight"]
-    chosen = {k: best[k] for k in ("window", "commit", "min_samples", "streak")}
-    per_class = None
-    if best["streak"] is not None:
-        ev, ef, ea = (_floored(model, [model.evaluate(r.symptoms) for r in runs])
-                      for runs in (validation, stand_in, alarms))
-        per_class = class_streaks(model, validation, stand_in, ev, ef,
-                                  EpisodeConfig(**chosen), alarms, ea)
-        chosen["streak"] = list(per_class["chosen"])
     per_weight = {f"{a:g}": min((r for r in rows if r["class_weight"] == a), key=rank)
                   for a in class_weights}
+    refined = {a: _per_class(model, r, validation, stand_in, alarms)
+               for a, r in per_weight.items()}
+    a = min(refined, key=lambda a: rank(refined[a][1]))  # a tie keeps the lower share
+    best, (per_class, _) = per_weight[a], refined[a]
+    model.min_norm, model.class_weight = best["min_norm"], best["class_weight"]
+    chosen = {k: best[k] for k in ("window", "commit", "min_samples")}
+    chosen["streak"] = list(per_class["chosen"])
     return {"grid": rows, "chosen": chosen, "class_streaks": per_class,
+            "class_streaks_by_weight": {w: {"chosen": p["chosen"], **{k: r[k] for k in (
+                "final_wrong", "false_alarm_named", "stand_in_alarm_named", "final_right",
+                "detected_runs", "near_misses", "worst_suite_accuracy")}}
+                for w, (p, r) in refined.items()},
             "min_norm_quantile": best["min_norm_quantile"],
             "class_weight": best["class_weight"],
             "best_per_class_weight": {a: {k: r[k] for k in (
@@ -465,6 +474,19 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
                 "final_wrong", "detected_runs", "false_alarm_named", "stand_in_alarm_named",
                 "near_misses", "suite_accuracy", "worst_suite_accuracy")}
                 for a, r in per_weight.items()}}
+
+
+def _per_class(model: DirectionModel, best: dict[str, Any], validation: Sequence[PreparedRun],
+               stand_in: Sequence[PreparedRun], alarms: Sequence[PreparedRun]
+               ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """:func:`class_streaks` from one grid row (its share of the MLP and evidence floor set
+    on ``model``): the record and the figures of the lengths it chose."""
+    model.min_norm, model.class_weight = best["min_norm"], best["class_weight"]
+    ev, ef, ea = (_floored(model, [model.evaluate(r.symptoms) for r in runs])
+                  for runs in (validation, stand_in, alarms))
+    cfg = EpisodeConfig(**{k: best[k] for k in ("window", "commit", "min_samples", "streak")})
+    per = class_streaks(model, validation, stand_in, ev, ef, cfg, alarms, ea)
+    return per, next(r for r in per["tried"] if r["streak"] == per["chosen"])
 
 
 def share_reason(best: dict[str, dict[str, Any]], chosen: float) -> str:

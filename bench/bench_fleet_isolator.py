@@ -55,7 +55,8 @@ def fleet_inputs(n: int, samples: int, in_episode: float, seed: int = 0,
     free, fault = _streams(T + 200)
     for d in (free, fault):
         d["residual"], d["ready"] = isolator_input(channels, d["residual"], d["ready"],
-                                                   d.get("fuel_residual"))
+                                                   d.get("fuel_residual"),
+                                                   parity_residual=d.get("parity_residual"))
     first = int(np.argmax(fault["detected"]))
     if not fault["detected"].any() or first + T > len(fault["detected"]):
         raise RuntimeError("the faulty bench run is not detected early enough")

@@ -10,7 +10,8 @@ A thin adapter over two isolators of the core, chosen by the live parameter ``is
   until the evidence names a class, then that class until the episode ends; a calibrated
   ``confidence`` and, once named, a size estimate with its uncertainty (docs/isolation.md);
   a model of five residual channels also takes the message's fuel-path residual
-  (``ff_residual``; a sample is ready for it only with ``ff_ready``);
+  (``ff_residual``; a sample is ready for it only with ``ff_ready``), a model of six the toc
+  parity residual after it (``toc_parity_residual``, ready with ``toc_parity_ready``);
 * ``paper``: the paper's 25-15-2 coded MLP with a majority vote (:class:`gt_fdi.isolate.Isolator`,
   ``models/classifier.json``); confidence and size are NaN.
 
@@ -83,7 +84,8 @@ class FdiClassifierNode(ManagedFdiNode):
         self.isolator = None
         self.pub = None
         self.counts = {"processed": 0, "not_ready": 0, "invalid": 0, "isolated": 0,
-                       "mode_mismatch": 0, "no_fuel_path": 0}
+                       "mode_mismatch": 0, "no_fuel_path": 0, "no_parity": 0}
+        self._parity_missing = 0  # bank and fuel path ready, parity not, samples in a row
         self.last = FaultIsolation.NONE
         super().__init__("fdi_classifier_node", PARAMS, **kwargs)
 
@@ -145,7 +147,8 @@ class FdiClassifierNode(ManagedFdiNode):
             r, ready = np.full(4, np.nan), False
         bank_ready = ready
         r, ready = message_input(self.isolator, r, ready, float(msg.ff_residual),
-                                 bool(msg.ff_ready))
+                                 bool(msg.ff_ready), float(msg.toc_parity_residual),
+                                 bool(msg.toc_parity_ready))
         d = self.isolator.push(r, bool(msg.fault_detected) and ready, ready, sample=k)
         self.ingest.message_info(t, info, self.isolator.order.jump)
         if d is None:  # duplicate or late sample: ignored, counted
@@ -157,11 +160,22 @@ class FdiClassifierNode(ManagedFdiNode):
             self.diag.problem(f"sample {k}: non-finite residual {r.tolist()}")
         if not ready:
             self.counts["not_ready"] += 1
-        if bank_ready and not ready:  # the residuals are, the fuel-path channel is not
+        if bank_ready and not ready and not msg.ff_ready:  # the residuals are, ff is not
             self.counts["no_fuel_path"] += 1
             self.diag.problem(f"sample {k}: ff_ready is false; the default isolator takes the "
                               "fuel-path residual (isolator:=paper takes the four residuals "
                               "alone)")
+        elif bank_ready and not ready:  # the toc parity channel is not (filling, or absent)
+            self.counts["no_parity"] += 1
+            self._parity_missing += 1
+            if self._parity_missing > PARITY_FILL:
+                self.diag.problem(f"sample {k}: toc_parity_ready has been false for "
+                                  f"{self._parity_missing} samples; the default isolator "
+                                  "takes the toc parity residual (models/toc_parity.json of "
+                                  "the residual node; isolator:=paper takes the four "
+                                  "residuals alone)")
+        else:
+            self._parity_missing = 0
         if ready and self.mode and msg.mode and msg.mode != self.mode:
             self.counts["mode_mismatch"] += 1
             self.diag.problem(f"residuals in mode '{msg.mode}', classifier trained on "
@@ -187,9 +201,15 @@ class FdiClassifierNode(ManagedFdiNode):
         rep = self.ingest.report(now_ns())
         values = {**c, "gaps": o.gaps, "duplicates": o.duplicates, "late": o.late,
                   "restarts": o.restarts, **rep.values}
-        bad = c["invalid"] or c["mode_mismatch"] or c["no_fuel_path"] or rep.problem
+        bad = (c["invalid"] or c["mode_mismatch"] or c["no_fuel_path"]
+               or self._parity_missing > PARITY_FILL or rep.problem)
         level = WARN if bad else OK
         return level, rep.problem or f"last decision {self.last}", values
+
+
+#: samples in a row the toc parity channel may be not ready while the others are (its delay
+#: line filling after a start or a gap) before the node WARNs that it is missing
+PARITY_FILL = 100
 
 
 def main(args=None) -> int:

@@ -158,6 +158,7 @@ class FdiResidualNode(ManagedFdiNode):
         out.residual, out.alarm = step.residual.tolist(), step.alarm.tolist()
         out.fault_detected, out.ready = step.detected, step.ready
         out.ff_residual, out.ff_alarm, out.ff_ready = step.ff_residual, step.ff_alarm, step.ff_ready
+        out.toc_parity_residual, out.toc_parity_ready = step.parity_residual, step.parity_ready
         out.statistic, out.threshold = step.statistic, step.threshold
         self.pub.publish(out)
         self.ingest.done(now_ns())

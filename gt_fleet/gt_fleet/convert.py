@@ -123,6 +123,8 @@ def residuals_array(ids: Sequence[str], rows: np.ndarray, step, site: SiteSettin
         alarm=bools(step.alarm[r]), fault_detected=bools(step.detected[r]),
         ready=bools(step.ready[r]), ff_residual=f64(step.ff_residual[r]),
         ff_alarm=bools(step.ff_alarm[r]), ff_ready=bools(step.ff_ready[r]),
+        toc_parity_residual=f64(step.parity_residual[r]),
+        toc_parity_ready=bools(step.parity_ready[r]),
         statistic=f64(step.statistic[r]), threshold=f64(step.threshold[r]),
         lower=np.asarray(site.lower, np.float64), upper=np.asarray(site.upper, np.float64),
         ff_lower=float(site.ff_lower), ff_upper=float(site.ff_upper), beta=float(site.beta),

@@ -20,6 +20,9 @@ float64 ff_upper         # upper threshold of ff_residual, mu + beta*sigma [kg/s
 bool ff_alarm            # ff_residual outside its band; not part of alarm
 bool ff_ready            # false while the fuel-path delay line fills, after a gap or a rejected sample
 
+float64 toc_parity_residual  # toc parity residual: toc minus its linear prediction from av, ff, qoc, pocc, pccb [K]; NaN when not toc_parity_ready
+bool toc_parity_ready        # false while the parity delay line fills, after a gap or a rejected sample, or without a parity model
+
 # Decision of the detector named in `detector`: the calibrated sequential detector (default;
 # latched, clears after a hold below a fraction of the threshold) or "paper" (the band rule).
 float64 statistic        # detector statistic of this sample, NaN when not ready [1]

@@ -16,6 +16,8 @@ bool[] ready             # false while the turbine's delay lines fill, after a g
 float64[] ff_residual    # fuel-path residual per turbine; NaN when not ff_ready [kg/s]
 bool[] ff_alarm          # ff_residual outside its band
 bool[] ff_ready          # false while the turbine's fuel-path delay line fills
+float64[] toc_parity_residual  # toc parity residual per turbine; NaN when not toc_parity_ready [K]
+bool[] toc_parity_ready        # false while the turbine's parity delay line fills, or without a parity model
 float64[] statistic      # detector statistic per turbine, NaN when not ready [1]
 float64[] threshold      # its threshold per turbine [1]
 

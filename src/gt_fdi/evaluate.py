@@ -293,7 +293,10 @@ def _sequential(models: EvaluationModels, name: str, R: np.ndarray, ready: np.nd
 
                 model, episode = models.default_isolator
                 ff = fuel_channel(Rd) if models.detector_fuel is not None else None
-                Ri, ri = isolator_input(model.channels, R, ready, ff)
+                par = (None if models.detector_parity is None
+                       else models.detector_parity.residuals(meas))
+                par = None if par is None else np.where(par["ready"], par["residual"], np.nan)
+                Ri, ri = isolator_input(model.channels, R, ready, ff, parity_residual=par)
                 mr.default_fault = isolate_episodes(model, Ri, det, ri, episode).fault
                 mr.default = operator_metrics(det, k0, ready, mr.default_fault, fault)
         mr.sequential[f"{b:g}"] = {"threshold": det_model.threshold(b),

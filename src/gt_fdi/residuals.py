@@ -78,6 +78,10 @@ class ResidualStep:
     ff_residual: float = float("nan")
     ff_alarm: bool = False
     ff_ready: bool = False
+    #: toc parity channel (:mod:`gt_fdi.toc_parity`): its residual [K] (NaN when not ready or
+    #: without a parity model) and readiness; a channel of the default isolator
+    parity_residual: float = float("nan")
+    parity_ready: bool = False
 
 
 @dataclass
@@ -96,7 +100,7 @@ class ResidualGenerator:
     def __init__(self, bank, band: ThresholdBand, rule: DetectionRule | None = None,
                  restart_back: int = RESTART_BACK,
                  sequential: SequentialDetector | None = None, fuel: Any = None,
-                 parity: Any = None) -> None:
+                 parity: Any = None, parity_to_detector: bool = True) -> None:
         if bank.n_outputs != len(band.mu):
             raise ValueError(f"bank has {bank.n_outputs} outputs but the band has "
                              f"{len(band.mu)}")
@@ -107,11 +111,14 @@ class ResidualGenerator:
         #: the step's ``ff_*`` fields, and the ff channel of the sequential detector's input
         #: when that detector has one
         self.fuel = fuel
-        #: toc parity stream (:class:`gt_fdi.toc_parity.TocParityStream`): the first channel
-        #: of the sequential detector's input when that detector takes it (not published)
-        self.parity = parity if sequential is not None else None
-        self._fuel_to_detector = (sequential is not None and
-                                  sequential.width > len(OUTPUTS) + (self.parity is not None))
+        #: toc parity stream (:class:`gt_fdi.toc_parity.TocParityStream`): published as the
+        #: step's ``parity_*`` fields, and the first channel of the sequential detector's
+        #: input when ``parity_to_detector`` (that detector takes it)
+        self.parity = parity
+        self._parity_to_detector = (sequential is not None and parity is not None
+                                    and parity_to_detector)
+        self._fuel_to_detector = (sequential is not None and sequential.width
+                                  > len(OUTPUTS) + self._parity_to_detector)
         self.order = SampleOrder(restart_back)
         self.count = Counters()
         self._band_of_limits: ThresholdBand | None = None
@@ -178,7 +185,7 @@ class ResidualGenerator:
         self.count.processed += 1
         if not ready:
             self.detector.push(False, False)
-            return _with_fuel(self._not_ready(sample, n, reason or "filling"), fuel)
+            return _with_channels(self._not_ready(sample, n, reason or "filling"), fuel, par)
         r = y - yhat
         rl = r.tolist()
         lo, hi = self._limits()
@@ -193,7 +200,7 @@ class ResidualGenerator:
             step = ResidualStep(sample, r, alarm, detected, True, reason, stat, self.band.beta)
         else:  # the band rule's window is not used by this decision
             ok = True
-            if self.parity is not None:
+            if self._parity_to_detector:
                 rl.insert(0, par)
                 ok = par == par  # not NaN: the delay line is full
             if self._fuel_to_detector:
@@ -204,7 +211,7 @@ class ResidualGenerator:
                                 self.sequential.threshold)
         self.count.alarms += any_alarm
         self.count.detections += step.detected
-        return _with_fuel(step, fuel)
+        return _with_channels(step, fuel, par)
 
     def _limits(self) -> tuple[list[float], list[float]]:
         """The band's lower and upper limits as floats (recomputed when the band changes)."""
@@ -222,8 +229,10 @@ class ResidualGenerator:
                             threshold=self.threshold, restarted=restarted)
 
 
-def _with_fuel(step: ResidualStep, fuel: Any) -> ResidualStep:
-    """``step`` with the fuel-path channel's fields (unchanged when there is no fuel path)."""
+def _with_channels(step: ResidualStep, fuel: Any, parity: float) -> ResidualStep:
+    """``step`` with the fuel-path channel's fields (unchanged when there is no fuel path)
+    and the toc parity residual (NaN: not ready, or no parity model)."""
     if fuel is not None:
         step.ff_residual, step.ff_alarm, step.ff_ready = fuel.residual, fuel.alarm, fuel.ready
+    step.parity_residual, step.parity_ready = parity, parity == parity
     return step

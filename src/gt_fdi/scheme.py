@@ -48,6 +48,7 @@ __all__ = [
     "BANK_FILES",
     "SCHEME_FORMAT",
     "ResidualScheme",
+    "parity_residual",
     "load_scheme",
     "predictor_entries_sha256",
     "residuals_for_run",
@@ -124,9 +125,18 @@ class ResidualScheme:
     #: fuel-path model (:class:`gt_fdi.fuel_path.FuelPathModel`) when models/ has one: the
     #: ``ff_*`` fields of every step, and the ff channel of a detector that takes it
     fuel: Any = None
-    #: toc parity model (:class:`gt_fdi.toc_parity.TocParityModel`) when the sequential
-    #: detector takes its channel
+    #: toc parity model (:class:`gt_fdi.toc_parity.TocParityModel`) when models/ has one:
+    #: the ``parity_*`` fields of every step (a channel of the default isolator), and the
+    #: first channel of a sequential detector that takes it (:attr:`parity_to_detector`)
     parity: Any = None
+
+    @property
+    def parity_to_detector(self) -> bool:
+        """The sequential detector takes the toc parity residual as its first channel."""
+        from gt_fdi.toc_parity import CHANNEL
+
+        return (self.sequential is not None and self.parity is not None
+                and CHANNEL in self.sequential.channels)
 
     @property
     def detector(self) -> str:
@@ -168,8 +178,9 @@ class ResidualScheme:
                else self.sequential.detector(self.budget, self.family))
         return ResidualGenerator(self.predictor_bank(), self.band, self.rule, sequential=seq,
                                  fuel=None if self.fuel is None else self.fuel.stream(self.beta),
-                                 parity=None if self.parity is None or seq is None
-                                 else self.parity.stream())
+                                 parity=None if self.parity is None
+                                 else self.parity.stream(),
+                                 parity_to_detector=self.parity_to_detector)
 
     def with_budget(self, budget: float) -> ResidualScheme:
         return replace(self, budget=check_budget(budget))
@@ -290,20 +301,29 @@ def load_scheme(model_dir: str | Path = "models", *, bank: str = "mlp", mode: st
                             predictors=preds, stats=stats, metadata=meta,
                             rule=rule or DetectionRule(), path=wpath)
     if detector == "paper":
-        return replace(scheme, fuel=_load_fuel(wpath.parent, needed=False))
+        return replace(scheme, fuel=_load_fuel(wpath.parent, needed=False),
+                       parity=_load_parity(wpath.parent, needed=False))
     seq = _load_sequential(wpath.parent, scheme, detector)
     return replace(scheme, sequential=seq, budget=budget,
                    family=None if detector == "sequential" else detector,
                    fuel=_load_fuel(wpath.parent, needed="ff" in seq.channels),
-                   parity=_load_parity(wpath.parent, seq.channels))
+                   parity=_load_parity(wpath.parent, needed=_takes_parity(seq.channels)))
 
 
-def _load_parity(model_dir: Path, channels: list[str]) -> Any:
-    """The toc parity model of a detector that takes its channel (first, checked by
-    :func:`_load_sequential`); None when it does not, ModelFileError when damaged or absent."""
-    from gt_fdi.toc_parity import CHANNEL, TOC_PARITY_FILE, load_toc_parity
+def _takes_parity(channels: list[str]) -> bool:
+    from gt_fdi.toc_parity import CHANNEL
 
-    return load_toc_parity(model_dir / TOC_PARITY_FILE) if CHANNEL in channels else None
+    return CHANNEL in channels
+
+
+def _load_parity(model_dir: Path, needed: bool) -> Any:
+    """The toc parity model in ``model_dir``; None when absent and not ``needed`` (the
+    detector takes its channel, first, checked by :func:`_load_sequential`), ModelFileError
+    when damaged or needed and absent."""
+    from gt_fdi.toc_parity import TOC_PARITY_FILE, load_toc_parity
+
+    path = model_dir / TOC_PARITY_FILE
+    return load_toc_parity(path) if needed or path.is_file() else None
 
 
 def _load_fuel(model_dir: Path, needed: bool) -> Any:
@@ -358,15 +378,27 @@ def _streaming(scheme: ResidualScheme, m: np.ndarray,
     A = np.zeros((N, n), bool)
     D = np.zeros(N, bool)
     rd = np.zeros(N, bool)
-    S, F = np.full(N, np.nan), np.full(N, np.nan)
+    S, F, P = np.full(N, np.nan), np.full(N, np.nan), np.full(N, np.nan)
     for k in range(N):
         st = gen.push(int(samples[k]), m[k])
         if st is not None:  # a duplicate or late sample leaves its row not ready
             R[k], A[k], D[k], rd[k], S[k] = (st.residual, st.alarm, st.detected, st.ready,
                                              st.statistic)
             F[k] = st.ff_residual if st.ff_ready else np.nan
+            P[k] = st.parity_residual
     out = {"residual": R, "alarm": A, "detected": D, "ready": rd, "statistic": S}
-    return {**out, "fuel_residual": F} if scheme.fuel is not None else out
+    if scheme.fuel is not None:
+        out["fuel_residual"] = F
+    if scheme.parity is not None:
+        out["parity_residual"] = P
+    return out
+
+
+def parity_residual(scheme: ResidualScheme, measurements: np.ndarray) -> np.ndarray:
+    """The toc parity residual of a whole run ``(N, 6)`` (consecutive samples), NaN where
+    not ready: what the steps' ``parity_residual`` holds."""
+    p = scheme.parity.residuals(measurements)
+    return np.where(p["ready"], p["residual"], np.nan)
 
 
 def sequential_detection(scheme: ResidualScheme, R: np.ndarray, ready: np.ndarray,
@@ -380,7 +412,8 @@ def sequential_detection(scheme: ResidualScheme, R: np.ndarray, ready: np.ndarra
 
     if scheme.sequential is None:
         raise ValueError("the scheme has no sequential detector (detector='paper')")
-    Rd, rd = detector_inputs("mlp", R, ready, measurements, None, scheme.fuel, scheme.parity)
+    Rd, rd = detector_inputs("mlp", R, ready, measurements, None, scheme.fuel,
+                             scheme.parity if scheme.parity_to_detector else None)
     out = scheme.sequential.run(Rd, rd, scheme.budget, scheme.family)
     res = {"detected": out["detected"], "statistic": out["statistic"]}
     if scheme.fuel is not None:
@@ -406,7 +439,8 @@ def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
     Returns:
         ``{"residual": (N, 4), "alarm": (N, 4) bool, "detected": (N,) bool,
         "ready": (N,) bool, "statistic": (N,)}`` and, with a fuel-path model (see
-        ``fuel``), ``"fuel_residual": (N,)``; residuals and statistic NaN where not ready;
+        ``fuel``), ``"fuel_residual": (N,)``, with a toc parity model
+        ``"parity_residual": (N,)``; residuals and statistic NaN where not ready;
         ``detected`` is the scheme's decision (paper's rule or sequential detector).
         Equal to pushing every sample through ``scheme.generator()``; consecutive, plausible
         runs use a vectorised path (whole-run one-step prediction, or the free-run recursion
@@ -441,5 +475,7 @@ def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
             stat = np.max(np.abs(R - b.mu) / b.sigma, axis=1)
         if fuel and scheme.fuel is not None:
             extra["fuel_residual"] = scheme.fuel.residuals(m[:, 0], m[:, 1])["residual"]
+    if scheme.parity is not None:
+        extra["parity_residual"] = parity_residual(scheme, m)
     return {"residual": R, "alarm": alarm, "detected": detected, "ready": ready,
             "statistic": stat, **extra}

@@ -85,6 +85,14 @@ class TocParityModel:
     def stream(self) -> TocParityStream:
         return TocParityStream(self)
 
+    @property
+    def validation_rms(self) -> float | None:
+        """The residual's rms on the bank's fault-free validation runs at the chosen lags [K]
+        (the training record's ``selection``; None when the record lacks it)."""
+        rms = (self.metadata.get("selection") or {}).get("validation_rms_K") or {}
+        x = rms.get(str(self.lags))
+        return float(x) if isinstance(x, (int, float)) and x > 0 else None
+
     def fir(self, toc: Any, z: Any) -> Any:
         """``toc - (bias + sum theta z)`` where ``z(c, j)`` gives z_c(k - j): floats or arrays
         (over time or over turbines), the same operations in the same order."""

@@ -15,7 +15,7 @@ from gt_fdi.isolate.episode import message_input
 from gt_fdi.scheme import load_scheme
 
 STEP_FIELDS = ("residual", "alarm", "detected", "ready", "statistic", "threshold", "restarted",
-               "ff_residual", "ff_alarm", "ff_ready")
+               "ff_residual", "ff_alarm", "ff_ready", "parity_residual", "parity_ready")
 DEC_FIELDS = ("fault", "confidence", "size", "size_sd", "distance", "detected", "output")
 T = 700
 
@@ -65,7 +65,8 @@ def test_reference_equals_single_classes(scheme, model, streams) -> None:
             seen["rejected"] += st.reason.startswith("rejected")
             for f in STEP_FIELDS:
                 assert _eq(getattr(step, f)[i], getattr(st, f)), (t, i, f)
-            r, rd = message_input(isos[i], st.residual, st.ready, st.ff_residual, st.ff_ready)
+            r, rd = message_input(isos[i], st.residual, st.ready, st.ff_residual, st.ff_ready,
+                                  st.parity_residual, st.parity_ready)
             d = isos[i].push(r, st.detected and rd, rd, sample=int(k[t, i]))
             assert dec.valid[i]
             seen["decided"] += 1

@@ -98,11 +98,39 @@ def test_the_default_detector_takes_the_channel_and_refuses_to_load_without_its_
 
     sch = load_scheme(detector="sequential")
     assert sch.sequential.channels[0] == "toc_parity" and sch.parity is not None
-    assert sch.generator().parity is not None
-    assert load_scheme(detector="paper").parity is None
+    assert sch.parity_to_detector and sch.generator().parity is not None
+    # the band rule takes no parity channel, but the steps still carry the residual (a
+    # channel of the default isolator)
+    paper = load_scheme(detector="paper")
+    assert paper.parity is not None and not paper.parity_to_detector
     for f in models_dir().iterdir():
         if f.is_file() and f.name != "toc_parity.json":
             shutil.copy(f, tmp_path / f.name)
     with pytest.raises(ModelFileError, match="toc_parity.json: toc parity model not found"):
         load_scheme(tmp_path, detector="sequential")
     assert load_scheme(tmp_path, detector="paper").parity is None
+
+
+@pytest.mark.parametrize("detector", ["sequential", "paper"])
+def test_every_step_carries_the_parity_residual(detector: str) -> None:
+    """The residual steps (what fdi/residuals publishes) hold the parity residual with either
+    detector; the batch, streaming and fleet paths give the same values and readiness."""
+    from gt_fdi.fleet.generator import BatchedResidualGenerator
+    from gt_fdi.scheme import load_scheme, parity_residual, residuals_for_run
+
+    sch = load_scheme(detector=detector)
+    m = run(9)[:600]
+    want = parity_residual(sch, m)
+    assert np.isnan(want[: sch.parity.lags - 1]).all()
+    assert np.isfinite(want[sch.parity.lags - 1:]).all()
+    for streaming in (False, True):
+        got = residuals_for_run(sch, m, streaming=streaming)["parity_residual"]
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9, equal_nan=True)
+    gen = sch.generator()
+    steps = [gen.push(k, row) for k, row in enumerate(m)]
+    assert [s.parity_ready for s in steps] == np.isfinite(want).tolist()
+    fleet = BatchedResidualGenerator(sch, 1)
+    rows = [fleet.push(np.array([k]), row[None, :], np.array([True])) for k, row in enumerate(m)]
+    np.testing.assert_allclose([r.parity_residual[0] for r in rows], want, rtol=0, atol=1e-9,
+                               equal_nan=True)
+    assert [bool(r.parity_ready[0]) for r in rows] == np.isfinite(want).tolist()

@@ -15,7 +15,7 @@ def samples():
                   upper=[1.0, 2.0, 30.0, 40.0], alarm=[False, True, False, True],
                   fault_detected=True, ready=True, beta=2.0, mode="free_run",
                   ff_residual=0.0042, ff_lower=-0.0035, ff_upper=0.0036, ff_alarm=True,
-                  ff_ready=True)
+                  ff_ready=True, toc_parity_residual=-0.41, toc_parity_ready=True)
     f = FaultIsolation(sample=1234, fault=FaultIsolation.FUEL_ACTUATOR_FRICTION,
                        label="fuel_actuator_friction", output=[0.97, 0.02], distance=0.035,
                        detected=True)

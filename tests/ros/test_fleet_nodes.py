@@ -53,7 +53,7 @@ inception = [80, 80]
 ramp = [0, 0]
 """
 RES_FIELDS = ("residual", "alarm", "fault_detected", "ready", "ff_residual", "ff_alarm",
-              "ff_ready", "statistic", "threshold")
+              "ff_ready", "toc_parity_residual", "toc_parity_ready", "statistic", "threshold")
 RES_SITE = ("lower", "upper", "ff_lower", "ff_upper", "beta", "mode", "detector",
             "false_alarms_per_day")
 ISO_FIELDS = ("fault", "label", "distance", "detected", "confidence", "size",

@@ -75,7 +75,8 @@ def test_classifier_node_every_sample_three_times_gives_twenty_outputs(ros):
     big = [-500.0, 8.0, 30000.0, 30000.0]
     for k in range(20):
         m = Residuals(sample=k, residual=big, ready=True, fault_detected=k >= 5,
-                      ff_residual=0.0, ff_ready=True)  # the default isolator takes ff too
+                      ff_residual=0.0, ff_ready=True,  # the default isolator takes ff
+                      toc_parity_residual=0.0, toc_parity_ready=True)  # and the parity too
         for _ in range(3):
             pub.publish(m)
     pub.publish(Residuals(sample=200, residual=big, ready=True))  # a forward jump: a gap

@@ -37,6 +37,9 @@ class BatchStep:
     ff_ready: np.ndarray  #: (N,) bool
     valid: np.ndarray  #: (N,) bool: False where the single generator returns None
     reason: tuple[str, ...] = ()
+    #: (N,) toc parity residual, NaN where not ready or without a parity model
+    parity_residual: np.ndarray | None = None
+    parity_ready: np.ndarray | None = None  #: (N,) bool (filled by every generator)
 
     @classmethod
     def empty(cls, sample: np.ndarray, n_outputs: int = 4) -> BatchStep:
@@ -46,7 +49,7 @@ class BatchStep:
         nan, no = np.full(n, np.nan), np.zeros(n, bool)
         return cls(s.copy(), np.full((n, n_outputs), np.nan), np.zeros((n, n_outputs), bool),
                    no.copy(), no.copy(), nan.copy(), nan.copy(), no.copy(), nan.copy(),
-                   no.copy(), no.copy(), no.copy(), (ABSENT,) * n)
+                   no.copy(), no.copy(), no.copy(), (ABSENT,) * n, nan.copy(), no.copy())
 
     def __len__(self) -> int:
         return int(self.sample.shape[0])

@@ -61,12 +61,13 @@ class BatchedResidualGenerator:
             self.fuel = MaskedStream(scheme.fuel.predictor, n, "one_step")
             self._fuel_band(scheme.beta)
         self.parity = None
-        if scheme.parity is not None and self.sequential is not None:
+        if scheme.parity is not None:
             from gt_fdi.toc_parity import TocParityBatch
 
             self.parity = TocParityBatch(scheme.parity, n)
+        self._parity_to_detector = scheme.parity_to_detector
         self._fuel_to_detector = (self.sequential is not None and self.sequential.width
-                                  > _N_OUT + (self.parity is not None))
+                                  > _N_OUT + self._parity_to_detector)
         self.order = BatchedOrder(n, restart_back)
         #: per turbine, the single generator's ``count`` fields
         self.counts = {k: np.zeros(n, np.int64) for k in
@@ -143,8 +144,9 @@ class BatchedResidualGenerator:
             ff_res = np.where(ff_ready, v[:, 1] - ff_hat, np.nan)
             with np.errstate(invalid="ignore"):
                 ff_alarm = ff_ready & ~((self._ff_lo <= ff_res) & (ff_res <= self._ff_hi))
+        par, par_ready = np.full(n, np.nan), np.zeros(n, bool)
         if self.parity is not None:
-            par, par_ready = self.parity.push(good, v)
+            par, par_ready = self.parity.push(good, v)  # NaN where not ready
         if good.any():
             yhat, bready = self.bank.push(good, v[:, :_N_IN], v[:, _N_IN:])
         else:
@@ -165,7 +167,7 @@ class BatchedResidualGenerator:
             threshold = np.full(n, b.beta)
         else:
             Rd, rd_in = R, rdy
-            if self.parity is not None:
+            if self._parity_to_detector:
                 Rd, rd_in = np.concatenate([par[:, None], Rd], axis=1), rd_in & par_ready
             if self._fuel_to_detector:
                 Rd, rd_in = np.concatenate([Rd, ff_res[:, None]], axis=1), rd_in & ff_ready
@@ -178,7 +180,8 @@ class BatchedResidualGenerator:
         threshold[~act] = np.nan
         step = BatchStep(k.copy(), R, alarm, detected, rdy, stat, threshold, restarted & ~rdy,
                          ff_res, ff_alarm, ff_ready, act, self._reasons(v, p, act, bad, jump,
-                                                                         verdict, good, bready))
+                                                                         verdict, good, bready),
+                         par, par_ready)
         return step
 
     def _reasons(self, v: np.ndarray, p: np.ndarray, act: np.ndarray, bad: np.ndarray,

@@ -221,9 +221,10 @@ class BatchedIsolator:
     def push(self, step: BatchStep) -> BatchDecision:
         """One residual batch (a :class:`BatchStep`): turbine ``i`` is
         pushed when ``step.valid[i]`` with ``detected & ready`` as the classifier node does
-        (a five-channel model takes the fuel-path residual too, :func:`isolator_input`)."""
+        (a five-channel model takes the fuel-path residual too, a six-channel one the toc
+        parity residual after it, :func:`isolator_input`)."""
         R, ready = isolator_input(len(self.mu), step.residual, step.ready, step.ff_residual,
-                                  step.ff_ready)
+                                  step.ff_ready, step.parity_residual, step.parity_ready)
         return self.push_arrays(step.sample, R, step.detected, ready, step.valid)
 
     def push_arrays(self, sample: np.ndarray, residual: np.ndarray, detected: np.ndarray,

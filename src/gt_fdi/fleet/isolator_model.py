@@ -140,5 +140,8 @@ def preset(model: DirectionModel, meta: dict[str, Any],
         if best is None:
             raise ValueError("the isolator file records no setting for the signature "
                              "directions alone")
-        return model.with_class_weight(0.0), best
+        # the grid's best setting for them, with the per-class streaks refined from it
+        per = (ep.get("class_streaks_by_weight") or {}).get("0")
+        return model.with_class_weight(0.0), (best if per is None
+                                              else {**best, "streak": per["chosen"]})
     return model, ep.get("chosen", {})

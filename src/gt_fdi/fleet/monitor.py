@@ -151,8 +151,9 @@ class ReferenceFleetMonitor(_Monitor):
             step.ff_residual[i], step.ff_alarm[i] = st.ff_residual, st.ff_alarm
             step.ff_ready[i], step.valid[i] = st.ff_ready, True
             reason[i] = st.reason
+            step.parity_residual[i], step.parity_ready[i] = st.parity_residual, st.parity_ready
             r, rd = message_input(self.isolators[i], st.residual, st.ready, st.ff_residual,
-                                  st.ff_ready)
+                                  st.ff_ready, st.parity_residual, st.parity_ready)
             d = self.isolators[i].push(r, bool(st.detected) and rd, rd, sample=int(k[i]))
             if d is None:
                 continue

@@ -69,7 +69,7 @@ from gt_fdi.isolate.symptoms import SymptomConfig, check_statistics
 from gt_fdi.modelfile import ModelFileError, jsonable, library_versions, read_json
 
 __all__ = ["DirectionModel", "Evidence", "direction_features", "fit_direction_model",
-           "isolator_input", "most_probable", "BANK_CHANNELS",
+           "isolator_input", "run_input", "most_probable", "BANK_CHANNELS",
            "fit_size_gains", "fit_temperature", "load_direction_model", "noise_covariance",
            "save_direction_model", "size_relative_error", "FORMAT"]
 
@@ -83,23 +83,39 @@ BANK_CHANNELS = len(OUTPUTS)
 
 def isolator_input(channels: int, residual: np.ndarray, ready: np.ndarray | bool,
                    fuel_residual: np.ndarray | float | None = None,
-                   fuel_ready: np.ndarray | bool | None = None
+                   fuel_ready: np.ndarray | bool | None = None,
+                   parity_residual: np.ndarray | float | None = None,
+                   parity_ready: np.ndarray | bool | None = None
                    ) -> tuple[np.ndarray, np.ndarray | bool]:
     """The residual columns and readiness an isolator of ``channels`` residual channels
-    takes: the bank's four residuals ``(..., 4)``, and for a five-channel model the
-    fuel-path residual appended, a sample being ready only when that residual is too
-    (``fuel_residual`` None or NaN: not ready)."""
+    takes: the bank's four residuals ``(..., 4)``; for a five-channel model the fuel-path
+    residual appended, for a six-channel model the toc parity residual after it. A sample
+    is ready only when every residual it takes is (a residual None or NaN: not ready)."""
     R = np.asarray(residual, dtype=np.float64)
     if channels == BANK_CHANNELS:
         return R, ready
-    if channels != BANK_CHANNELS + 1:
-        raise ValueError(f"an isolator takes {BANK_CHANNELS} or {BANK_CHANNELS + 1} residual "
-                         f"channels, this one {channels}")
-    ff = np.full(R.shape[:-1], np.nan) if fuel_residual is None else np.asarray(
-        fuel_residual, dtype=np.float64).reshape(R.shape[:-1])
-    ok = np.isfinite(ff) if fuel_ready is None else np.asarray(fuel_ready, bool) & np.isfinite(ff)
-    R = np.concatenate([R, ff[..., None]], axis=-1)
-    return R, (np.asarray(ready, bool) & ok) if R.ndim > 1 else bool(ready) and bool(ok)
+    if channels not in (BANK_CHANNELS + 1, BANK_CHANNELS + 2):
+        raise ValueError(f"an isolator takes {BANK_CHANNELS}, {BANK_CHANNELS + 1} or "
+                         f"{BANK_CHANNELS + 2} residual channels, this one {channels}")
+    extra = [(fuel_residual, fuel_ready), (parity_residual, parity_ready)]
+    ok = np.asarray(ready, bool)
+    for x, x_ready in extra[:channels - BANK_CHANNELS]:
+        col = np.full(R.shape[:-1], np.nan) if x is None else np.asarray(
+            x, dtype=np.float64).reshape(R.shape[:-1])
+        fine = np.isfinite(col)
+        ok = ok & (fine if x_ready is None else np.asarray(x_ready, bool) & fine)
+        R = np.concatenate([R, col[..., None]], axis=-1)
+    return R, ok if R.ndim > 1 else bool(ok)
+
+
+def run_input(channels: int, residuals: dict[str, np.ndarray]
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`isolator_input` of a whole run's residuals (the dict of
+    :func:`gt_fdi.scheme.residuals_for_run`: ``residual``, ``ready`` and, when the model
+    directory has them, ``fuel_residual`` and ``parity_residual``)."""
+    return isolator_input(channels, residuals["residual"], residuals["ready"],
+                          residuals.get("fuel_residual"),
+                          parity_residual=residuals.get("parity_residual"))
 
 
 def direction_features(symptoms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

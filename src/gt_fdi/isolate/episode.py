@@ -266,12 +266,15 @@ class DirectionIsolator:
 
 
 def message_input(isolator: object, residual: np.ndarray, ready: bool, ff_residual: float,
-                  ff_ready: bool) -> tuple[np.ndarray, bool]:
+                  ff_ready: bool, parity_residual: float = math.nan,
+                  parity_ready: bool = False) -> tuple[np.ndarray, bool]:
     """The residual row and readiness a single isolator takes from one residual message:
     the bank's residuals, with the fuel-path residual appended for a direction model of
-    five channels (:func:`gt_fdi.isolate.direction.isolator_input`)."""
+    five channels and the toc parity residual after it for one of six
+    (:func:`gt_fdi.isolate.direction.isolator_input`)."""
     if isinstance(isolator, DirectionIsolator):
-        return isolator_input(isolator.model.channels, residual, ready, ff_residual, ff_ready)
+        return isolator_input(isolator.model.channels, residual, ready, ff_residual, ff_ready,
+                              parity_residual, parity_ready)
     return np.asarray(residual, dtype=np.float64), ready
 
 

@@ -115,6 +115,30 @@ def test_residual_node_counts_and_warns_about_messages_lost_in_a_full_queue(ros)
     assert np.isfinite(float(v["input_rate_hz"])) and int(v["queue_depth"]) == 200
 
 
+def test_classifier_node_without_the_parity_channel_says_so_after_its_fill(ros):
+    """Residuals whose toc parity channel is not ready (a residual node without its model):
+    the default isolator, which takes that channel, publishes NONE; the node counts every
+    such sample and WARNs once the channel has been missing longer than its delay line
+    takes to fill."""
+    from fdi_classifier_node.node import PARITY_FILL
+
+    out, diag, pub = _io(ros, FaultIsolation, "fdi/fault", Residuals, "fdi/residuals")
+    ros.add(FdiClassifierNode(context=ros.context, namespace=ros.ns))
+    assert ros.spin_until(lambda: pub.get_subscription_count() >= 1)
+    n = PARITY_FILL + 20
+    for k in range(n):
+        pub.publish(Residuals(sample=k, residual=[-500.0, 8.0, 30000.0, 30000.0], ready=True,
+                              fault_detected=True, ff_ready=True, ff_residual=0.0,
+                              toc_parity_ready=False, toc_parity_residual=float("nan")))
+        if k % 50 == 49:
+            assert ros.spin_until(lambda k=k: len(out) >= k + 1, timeout=20)
+    assert ros.spin_until(lambda: len(out) >= n, timeout=20)
+    assert all(m.fault == FaultIsolation.NONE for m in out)
+    v = _last_status(ros, diag, "fdi_classifier_node", lambda v: v.get("no_parity") == str(n))
+    assert v["_level"] == DiagnosticStatus.WARN and "toc_parity_ready" in v["last_problem"]
+    assert v["no_fuel_path"] == "0"
+
+
 def test_classifier_node_without_the_fuel_path_channel_says_so(ros):
     """Residuals whose fuel-path channel is not ready (a residual node without its model):
     the default isolator, which takes that channel, publishes NONE and WARNs why."""

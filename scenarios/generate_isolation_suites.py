@@ -11,14 +11,21 @@ Three roles, each in its own folder of ``scenarios/isolation/``:
 * ``test/`` (role ``test``, suite ``isolation-test``): as validation, other seeds;
 * ``validation2/`` (role ``validation``, suite ``isolation-validation2``): a second
   validation suite drawn the same way with its own seeds, so that the settings chosen on
-  validation runs rest on twice as many runs.
+  validation runs rest on twice as many runs;
+* ``validation3/`` (role ``validation``, suite ``isolation-validation3``): abrupt faults
+  only (ramp 0), 10 runs per fault drawn as validation's otherwise (1300 samples at full
+  size, so that every steps profile has a step), no fault-free runs. With
+  the ramps evenly spaced, each other suite holds one abrupt run per fault, and an abrupt
+  change shows first as a transient whose direction need not be the fault's (early in an
+  abrupt f1 episode the evidence can lean to f3); the settings chosen on validation runs
+  must hold on those too.
 
 Per fault the sizes (0.3-2x nominal), ramps (0-1500 samples, the first abrupt) and inceptions
 (200-1500) are evenly spaced and shuffled independently with the suite's generator, so every
-suite spans the whole range. A run lasts until 1000 samples after the fault reaches full size.
-Seeds: 61000 + 100 f + i (train), 62000 + ... (validation), 63000 + ... (test), 64000 + ...
-(validation2); fault-free 62900 + i, 63900 + i and 64900 + i. The generator load is the
-default random schedule.
+suite spans the whole range. A run lasts until 1000 samples after the fault reaches full size
+(1300 in an abrupt suite). Seeds: 61000 + 100 f + i (train), 62000 + ... (validation),
+63000 + ... (test), 64000 + ... (validation2), 65000 + ... (validation3); fault-free
+62900 + i, 63900 + i and 64900 + i. The generator load is the default random schedule.
 """
 
 from __future__ import annotations
@@ -30,11 +37,17 @@ from generate_suites import KINDS, _profiles, _write
 
 HERE = Path(__file__).resolve().parent / "isolation"
 ROLES = {"train": (61000, 3), "validation": (62000, 2), "test": (63000, 2),
-         "validation2": (64000, 2)}
+         "validation2": (64000, 2), "validation3": (65000, 2)}
 #: the scenario role of a folder whose name is not a role
-ROLE_OF = {"validation2": "validation"}
+ROLE_OF = {"validation2": "validation", "validation3": "validation"}
 #: file-name prefix of a folder (``iso_<prefix>_...``)
-PREFIX = {"train": "train", "validation": "valid", "test": "test", "validation2": "valb"}
+PREFIX = {"train": "train", "validation": "valid", "test": "test", "validation2": "valb",
+          "validation3": "valc"}
+#: folders of abrupt faults only (ramp 0) and no fault-free runs
+ABRUPT = ("validation3",)
+#: samples at full size of an abrupt suite's runs: every run lasts at least 1500 samples, so
+#: a steps profile has at least one step (its first comes after 150-1499 samples)
+ABRUPT_HOLD = 1300
 SIZE = (0.3, 2.0)
 RAMP = (0, 1500)
 INCEPTION = (200, 1500)
@@ -66,12 +79,14 @@ def fault_suite(folder_name: str) -> None:
     for f in range(1, 5):
         sizes = _spread(rng, *SIZE, n)
         ramps = _spread(rng, *RAMP, n).round().astype(int)
+        if folder_name in ABRUPT:
+            ramps[:] = 0
         incs = _spread(rng, *INCEPTION, n).round().astype(int)
         for i in range(n):
             kind = KINDS[i % len(KINDS)]
             seed = base + 100 * f + i
             k0, ramp, size = int(incs[i]), int(ramps[i]), round(float(sizes[i]), 3)
-            duration = k0 + ramp + HOLD
+            duration = k0 + ramp + (ABRUPT_HOLD if folder_name in ABRUPT else HOLD)
             name = f"iso_{PREFIX[folder_name]}_f{f}_{kind}_{i:02d}"
             head = {"name": name, "description": f"f{f} x{size}, inception {k0}, ramp {ramp}, "
                     f"{kind} profile", "seed": seed, "duration": duration, "role": role,
@@ -79,7 +94,7 @@ def fault_suite(folder_name: str) -> None:
             _write_here(folder / f"{name}.toml", head,
                         _profiles(seed, duration, (i // len(KINDS)) % 2)[kind],
                         {"type": f"f{f}", "inception": k0, "ramp": ramp, "size": size})
-    if role == "train":
+    if role == "train" or folder_name in ABRUPT:
         return
     for i in range(2 * len(KINDS)):
         kind = KINDS[i % len(KINDS)]

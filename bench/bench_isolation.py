@@ -176,15 +176,22 @@ def choices_block(meta: dict) -> str:
         "published: the candidates for the default are the shares of that MLP in the class "
         "probabilities of the episode decision (0: the signature directions alone; "
         "rejection, episode and size estimate are the direction model's for every share), "
-        "each with its best episode setting:", "",
+        "each with its best episode setting of the grid, then that setting with one streak "
+        "length per class (`class_streaks`, below):", "",
         "| MLP share | wrong final classes | false-alarm samples named | detected runs not "
-        "ending right | near misses | worse-suite accuracy |", "|---|---|---|---|---|---|",
+        "ending right | near misses | worst-suite accuracy | per-class streaks f1, f2, f3, f4 "
+        "| their wrong final classes, false-alarm samples named, near misses | their "
+        "worst-suite accuracy |", "|---|---|---|---|---|---|---|---|---|",
         *[f"| {a} | {b['final_wrong']} | {b['false_alarm_named'] + b['stand_in_alarm_named']}"
           f" | {b['detected_runs'] - b['final_right']} of {b['detected_runs']} | "
-          f"{b['near_misses']} | {100 * b['worst_suite_accuracy']:.2f} % |"
-          for a, b in x["episode"]["best_per_class_weight"].items()], "",
+          f"{b['near_misses']} | {100 * b['worst_suite_accuracy']:.2f} % | "
+          f"{_per_class_words(r['chosen'], b['window'])} | {r['final_wrong']}, "
+          f"{r['false_alarm_named'] + r['stand_in_alarm_named']}, {r['near_misses']} | "
+          f"{100 * r['worst_suite_accuracy']:.2f} % |"
+          for a, b in x["episode"]["best_per_class_weight"].items()
+          for r in [x["episode"]["class_streaks_by_weight"][a]]], "",
         f"Default: {c['default'].replace('_', ' ')} (MLP share {c['class_weight']:g}), the "
-        "first by the episode rule (`choose_episode`).", "",
+        "first by the episode rule (`choose_episode`) with its per-class streaks.", "",
         f"Calibration: temperature {meta['temperature']:.3g} (directions)"
         + (f", {meta['class_model']['temperature']:.3g} (class MLP)"
            if meta.get("class_model") else "") + "; minimum evidence |v| "
@@ -203,8 +210,8 @@ def choices_block(meta: dict) -> str:
            else f"{ep['min_samples']}")
         + " detected samples"
         + ("" if ep.get("streak") is None else
-           f" or by a streak of {_lengths(ep['streak'])} detected samples in a row accepted "
-           f"for it at {ep['commit']:g} or more")
+           f" or by a streak of {_lengths(ep['streak'], ep['window'])} detected samples in a "
+           f"row accepted for it at {ep['commit']:g} or more")
         + f" (grid {len(x['episode']['grid'])} settings, rule in "
         f"`choose_episode`; on the validation runs: {_chosen_row(x)}). Noise widening of the "
         "class covariances: "
@@ -229,17 +236,26 @@ def _per_class(values: list) -> str:
     return _streaks({str(i + 1): v for i, v in enumerate(values)})
 
 
-def _lengths(streak: int | list[int]) -> str:
-    """A streak setting in words: one length, or one per class."""
-    return f"(per class) {_per_class(streak)}" if isinstance(streak, list) else f"{streak}"
+def _per_class_words(lengths: list[int], window: int) -> str:
+    """Per-class streak lengths, a length of twice the window or more (which names nothing
+    the window would not) as "off"."""
+    return ", ".join("off" if k >= 2 * window else str(k) for k in lengths)
+
+
+def _lengths(streak: int | list[int], window: int) -> str:
+    """A streak setting in words: one length, or one per class ("off": the window alone)."""
+    if not isinstance(streak, list):
+        return f"{streak}"
+    return "(per class) " + _streaks({str(i + 1): "off" if k >= 2 * window else k
+                                      for i, k in enumerate(streak)})
 
 
 def _grid_chosen(x: dict) -> dict:
-    """The chosen setting as the grid tried it: with the grid's one streak length, before
-    the per-class lengths (``class_streaks``) refined it."""
-    ch, per = dict(x["episode"]["chosen"]), x["episode"].get("class_streaks")
-    if per:
-        ch["streak"] = per["start"][0]
+    """The chosen setting as the grid tried it: with the grid's one streak length (or
+    none), before the per-class lengths (``class_streaks``) refined it."""
+    ep = x["episode"]
+    ch = dict(ep["chosen"])
+    ch["streak"] = ep["best_per_class_weight"][f"{ep['class_weight']:g}"]["streak"]
     return ch
 
 
@@ -251,8 +267,12 @@ def _class_streak_rows(x: dict) -> list[str]:
     longest = _per_class(per["longest_wrong"])
     allowed = "; ".join(f"f{i + 1} {', '.join(map(str, a))}"
                         for i, a in enumerate(per["allowed"]))
-    return [f"Then the streak length of each class in turn, the others held, from the grid's "
-            f"{per['start'][0]} (rule in `class_streaks`): a class may take a shorter length "
+    start = _grid_chosen(x)["streak"]
+    start = (f"the grid's {start}" if start is not None else
+             f"{per['start'][0]}, twice the window, since the grid's choice has the streak "
+             "off and a streak that long names nothing the window would not")
+    return [f"Then the streak length of each class in turn, the others held, from {start} "
+            f"(rule in `class_streaks`). A class may take a shorter length "
             f"of {', '.join(map(str, per['lengths']))} only if it is more than twice the "
             "longest streak the validation runs build for that class as the wrong class "
             "(fault runs, unknown faults, chance alarms and the detector's false alarms at "
@@ -260,8 +280,8 @@ def _class_streak_rows(x: dict) -> list[str]:
             "order of settings, a tie keeping the current length. Every setting tried, on "
             "the same validation runs:", "",
             "| streak f1, f2, f3, f4 | wrong final classes | false-alarm samples named | "
-            "near misses | worse-suite accuracy |", "|---|---|---|---|---|",
-            *[f"| {', '.join(map(str, g['streak']))}"
+            "near misses | worst-suite accuracy |", "|---|---|---|---|---|",
+            *[f"| {_per_class_words(g['streak'], x['episode']['chosen']['window'])}"
               + (" (chosen)" if g["streak"] == per["chosen"] else "")
               + f" | {g['final_wrong']} | {g['false_alarm_named'] + g['stand_in_alarm_named']} "
               f"| {g['near_misses']} | {100 * g['worst_suite_accuracy']:.2f} % |"
@@ -279,7 +299,7 @@ def _streak_rows(x: dict) -> list[str]:
         return []
     return ["Each streak with the other chosen settings, on the same validation runs:", "",
             "| streak | wrong final classes | false-alarm samples named | near misses | "
-            "worse-suite accuracy |", "|---|---|---|---|---|",
+            "worst-suite accuracy |", "|---|---|---|---|---|",
             *[f"| {'off' if g['streak'] is None else g['streak']} | {g['final_wrong']} | "
               f"{g['false_alarm_named'] + g['stand_in_alarm_named']} | {g['near_misses']} | "
               f"{100 * g['worst_suite_accuracy']:.2f} % |"
@@ -368,7 +388,7 @@ def bound_block(res: dict) -> str:
     det, si = res["detector_false_alarm"], res["stand_in"]
     lines = [
         f"Measured by `{res['command']}` on the present-and-detected samples of "
-        f"{res['validation_runs']} validation runs of both suites (no test run), with the "
+        f"{res['validation_runs']} validation runs of the three suites (no test run), with the "
         f"shipped bank, detector and isolator (evidence floor {res['floor']} σ"
         + ("" if res.get("streak") is None else
            f"; streak {_streaks(res['streak'])} at the commit level {res['commit']:g}; a "
@@ -439,13 +459,21 @@ def _noise_block() -> str:
     return noise_block(json.loads(NOISE.read_text()))
 
 
+def _parity_block() -> str:
+    from parity_channel import RESULT as PARITY  # noqa: PLC0415 - bench/ is on sys.path
+    from parity_channel import parity_block  # noqa: PLC0415
+
+    return parity_block(json.loads(PARITY.read_text()))
+
+
 RENDER = {"isolation-choices": lambda: choices_block(json.loads(
     (ROOT / "models" / ISOLATOR_FILE).read_text())),
           "isolation-goals": lambda: goals_block(json.loads(RESULT.read_text())),
           "isolation-leaks": lambda: leaks_block(json.loads(LEAKS.read_text())),
           "isolation-bound": lambda: bound_block(json.loads(BOUND.read_text())),
           "isolation-filters": _filters_block,
-          "isolation-noise": _noise_block}
+          "isolation-noise": _noise_block,
+          "isolation-parity": _parity_block}
 
 
 def block(name: str) -> str:

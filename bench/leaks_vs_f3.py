@@ -89,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
           if s.fault.code == 3]
     P3, PL = (prepare(scheme, s, model.symptom_config) for s in (f3, leak_runs()))
     S3 = detected(P3)
-    channels = OUTPUTS + (("ff",) if model.channels > len(OUTPUTS) else ())
+    channels = (*OUTPUTS, "ff", "toc_parity")[:model.channels]
     names = [f"u_{n}" for n in symptom_names(SymptomConfig(), channels)] + ["evidence_length"]
     res = {"f3_runs": len(P3), "f3_samples": int(len(S3)), "leaks": {}}
     u3, n3 = direction_features(S3[:, :model.n_in])

@@ -67,7 +67,8 @@ RESULT = ROOT / "bench" / "results" / "noise_faults.json"
 #: the channels whose noise is scored here (toc's is the test suite's held-out fault)
 CHANNELS = ("av", "ff", "qoc", "pocc", "pccb")
 #: the isolator's residual column of each sensor: the bank's outputs, then the fuel-path
-#: residual of ff (av, an input only, has none)
+#: residual of ff (av, an input only, has none; the toc parity residual, the last column,
+#: belongs to no one sensor)
 RESIDUAL_OF = {c: i for i, c in enumerate((*OUTPUTS, "ff")[:ISOLATOR_CHANNELS])}
 TIMES_SIGMA = 3.0
 PROFILES = ("random", "steps", "ramps")

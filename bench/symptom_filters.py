@@ -17,7 +17,7 @@ default isolator on them (patterns, calibration, rejection, the episode grid and
 per-class streaks: ``gt_fdi.training.isolator.fit_isolator``), then reports the figures of
 the setting each fit chose by the episode rule (``gt_fdi.training.episode_grid.rank``:
 wrong final classes plus false-alarm samples named, detected runs not ending right, near
-misses, worse-suite accuracy). The shipped setting (``models/isolator.json``) is one of them,
+misses, worst-suite accuracy). The shipped setting (``models/isolator.json``) is one of them,
 so the baseline is in the same run. No test run is read. Each fit takes minutes.
 """
 
@@ -114,7 +114,7 @@ def filters_block(res: dict) -> str:
            "those settings, at the setting that fit chose:", "",
            "| tau signed, energy [s] | energy about | wrong final classes | "
            "false-alarm samples named | detected runs not ending right | near misses | "
-           "worse-suite accuracy | f1 / f2 / f3 / f4 accuracy | "
+           "worst-suite accuracy | f1 / f2 / f3 / f4 accuracy | "
            "per-sample accuracy of the directions | chosen episode |",
            "|---|---|---|---|---|---|---|---|---|---|"]
     about = {"normal": "the fault-free value", "signed": "the signed change"}
@@ -122,7 +122,8 @@ def filters_block(res: dict) -> str:
         mark = " (shipped)" if setting(r) == res["shipped"] else ""
         ep = r["episode"]
         streak = "off" if ep["streak"] is None else (
-            ", ".join(map(str, ep["streak"])) if isinstance(ep["streak"], list)
+            ", ".join("off" if k >= 2 * ep["window"] else str(k) for k in ep["streak"])
+            if isinstance(ep["streak"], list)
             else str(ep["streak"]))
         least = ep["min_samples"] if ep["min_samples"] is not None else "the window"
         out.append(

@@ -31,7 +31,7 @@ def streams() -> dict[str, np.ndarray]:
     twice their nominal size from sample 150 (a short ramp), through the shipped scheme."""
     scheme = load_scheme(detector="sequential")
     base = load_scenario(builtin_dir() / "f1_nominal.toml")
-    R, D, rd, F = [], [], [], []
+    R, D, rd, F, P = [], [], [], [], []
     for code in range(5):
         sc = replace(base, seed=5100 + code, duration=N_SAMPLES,
                      fault=FaultSpec(code=code, inception=150, ramp=100, size=2.0))
@@ -40,17 +40,17 @@ def streams() -> dict[str, np.ndarray]:
         D.append(out["detected"])
         rd.append(out["ready"])
         F.append(out["fuel_residual"])
+        P.append(out["parity_residual"])
     return {"residual": np.stack(R), "detected": np.stack(D), "ready": np.stack(rd),
-            "fuel": np.stack(F)}
+            "fuel": np.stack(F), "parity": np.stack(P)}
 
 
 @pytest.fixture(scope="module")
 def direction():
     model, meta = load_direction_model(models_dir() / "isolator.json")
     chosen = meta["extra"]["episode"]["chosen"]
-    assert chosen.get("min_samples") is not None  # naming before the window is full
     return model, EpisodeConfig(window=int(chosen["window"]), commit=float(chosen["commit"]),
-                                min_samples=int(chosen["min_samples"]),
+                                min_samples=chosen.get("min_samples"),
                                 streak=chosen.get("streak"))
 
 
@@ -64,7 +64,8 @@ def fleet_inputs(streams, n: int, seed: int = 0, channels: int = 4) -> dict[str,
     """``n`` turbines, each one of the five runs started at its own offset: arrays
     ``(T, n, ...)`` of sample, residual (of an isolator of ``channels`` residual channels,
     :func:`isolator_input`), detected, ready and pushed (all True)."""
-    R, ready = isolator_input(channels, streams["residual"], streams["ready"], streams["fuel"])
+    R, ready = isolator_input(channels, streams["residual"], streams["ready"], streams["fuel"],
+                              parity_residual=streams["parity"])
     rng = np.random.default_rng(seed)
     src = (np.arange(n) + 1) % 5  # turbine 0: f1; 4, 9, ...: fault-free
     off = rng.integers(0, 60, n)
@@ -234,7 +235,7 @@ def test_stacked_products_equal_the_single_models_row_by_row(streams, direction,
 
     model, _ = direction
     R, ready = isolator_input(model.channels, streams["residual"], streams["ready"],
-                              streams["fuel"])
+                              streams["fuel"], parity_residual=streams["parity"])
     S = compute_symptoms(R.reshape(-1, model.channels), model.residual_mu,
                          model.residual_sigma, model.symptom_config, ready.reshape(-1))[::3]
     assert np.isnan(S).any() and np.isfinite(S).all(axis=1).sum() > 500
@@ -291,7 +292,11 @@ def test_direction_preset_is_the_directions_alone_with_their_settings():
     d, h = load_isolator_model(None, "direction"), load_isolator_model(None, "default")
     assert d.direction.class_weight == 0.0 and not d.direction.hybrid
     assert h.direction.class_weight == ep["class_weight"]
-    for im, want in ((d, ep["best_per_class_weight"]["0"]), (h, ep["chosen"])):
+    alone = {**ep["best_per_class_weight"]["0"],
+             "streak": ep["class_streaks_by_weight"]["0"]["chosen"]}
+    if not h.direction.hybrid:  # the default is the directions alone: the same settings
+        assert alone == {**alone, **ep["chosen"]}
+    for im, want in ((d, alone), (h, ep["chosen"])):
         streak = want["streak"]
         assert (im.episode.window, im.episode.commit, im.episode.min_samples,
                 im.episode.streak) == (want["window"], want["commit"], want["min_samples"],

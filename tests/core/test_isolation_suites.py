@@ -26,7 +26,8 @@ def _load(folder: str) -> list:
     return [load_scenario(p) for p in sorted((SUITES / folder).glob("*.toml"))]
 
 
-@pytest.mark.parametrize("folder", ["train", "validation", "test", "validation2"])
+@pytest.mark.parametrize("folder", ["train", "validation", "test", "validation2",
+                                    "validation3"])
 def test_each_role_spans_the_space(folder):
     sc = _load(folder)
     role = gen.ROLE_OF.get(folder, folder)
@@ -38,12 +39,13 @@ def test_each_role_spans_the_space(folder):
         ramps = [s.fault.ramp for s in mine]
         incs = [s.fault.inception for s in mine]
         assert min(sizes) == pytest.approx(0.3) and max(sizes) == pytest.approx(2.0)
-        assert min(ramps) == 0 and max(ramps) == 1500
+        assert min(ramps) == 0 and max(ramps) == (0 if folder in gen.ABRUPT else 1500)
         assert min(incs) == 200 and max(incs) == 1500
         assert {s.profile.kind for s in mine} == set(gen.KINDS)
-        assert all(s.duration == s.fault.inception + s.fault.ramp + gen.HOLD for s in mine)
+        hold = gen.ABRUPT_HOLD if folder in gen.ABRUPT else gen.HOLD
+        assert all(s.duration == s.fault.inception + s.fault.ramp + hold for s in mine)
     if role != "train":
-        assert len(sc) - len(faulty) == 2 * len(gen.KINDS)
+        assert len(sc) - len(faulty) == (0 if folder in gen.ABRUPT else 2 * len(gen.KINDS))
 
 
 def test_training_reads_both_validation_suites_and_no_test_suite():
@@ -108,9 +110,9 @@ def test_doc_prose_on_the_confidence_holds_for_the_bench_figures():
     rel = json.loads(bench_isolation.RESULT.read_text())["default"]["confidence_reliability"]
     # "in the single-fault runs every name is right at every confidence"
     assert all(b["right"] == b["of"] for b in rel["known"]) and rel["known"][0]["of"] > 0
-    # the unknown faults' names "come at every confidence, most of them at the top"
+    # the unknown faults' names "come at the higher confidences, most of them at the top"
     named = [b["of"] for b in rel["unknown"]]
-    assert min(named) > 0 and named[-1] > sum(named) / 2
+    assert named[:2] == [0, 0] and named[-1] > sum(named) / 2
 
 
 def test_doc_prose_on_the_unknown_faults_holds_for_the_bench_figures():
@@ -119,10 +121,10 @@ def test_doc_prose_on_the_unknown_faults_holds_for_the_bench_figures():
     per = bench_isolation._unknown_by_fault(json.loads(bench_isolation.RESULT.read_text())[
         "default"])
     meets = {name for name, (unknown, detected, _, _) in per.items() if unknown >= 0.9 * detected}
-    # "of the seven held-out test library faults the three sensor drifts and the ff noise meet
-    # the goal ... the two leaks and the toc noise do not"
-    assert meets == {"pccb_drift", "pocc_drift", "qoc_drift", "ff_noise"}
-    assert set(per) - meets == {"bleed_leak", "turbine_leak", "toc_noise"}
+    # "of the seven held-out test library faults the three sensor drifts and the two added
+    # noises meet the goal ... the two leaks do not"
+    assert meets == {"pccb_drift", "pocc_drift", "qoc_drift", "ff_noise", "toc_noise"}
+    assert set(per) - meets == {"bleed_leak", "turbine_leak"}
     # "the lag-correlation check rejects every detected sample of its three runs (with it off,
     # every run ends on f4 ...)"
     res = json.loads(bench_isolation.RESULT.read_text())
@@ -139,21 +141,12 @@ def test_doc_prose_on_the_toc_noise_holds_for_the_bench_figures():
     import json
 
     res = json.loads(bench_isolation.RESULT.read_text())
-    runs = {k: {r["run"]: r for r in res[k]["unknown"]["per_run"] if "toc_noise" in r["run"]}
-            for k in ("default", "streak_off")}
-    ramp = {n: load_scenario(ROOT / "scenarios" / "unknown" / f"{n}.toml").faults[0].ramp
-            for n in runs["default"]}
-    # "with the streak off every detected sample of the three runs is UNKNOWN"
-    assert len(runs["streak_off"]) == 3
-    assert all(r["unknown"] == r["detected"] and r["end"] == UNKNOWN
-               for r in runs["streak_off"].values())
-    # "the run whose noise comes in at once stays UNKNOWN, but in the runs where it ramps in
-    # over 1000 and over 300 samples an f2 streak forms after 16 and 26 detected samples"
-    by_ramp = {ramp[n]: r for n, r in runs["default"].items()}
-    assert set(by_ramp) == {0, 1000, 300}
-    assert by_ramp[0]["unknown"] == by_ramp[0]["detected"] and by_ramp[0]["end"] == UNKNOWN
-    assert [(by_ramp[k]["unknown"], by_ramp[k]["end"]) for k in (1000, 300)] == [(16, 2),
-                                                                                  (26, 2)]
+    # "every detected sample of the three runs is UNKNOWN, with the streak or without, and
+    # with either sample check off too"
+    for k in ("default", "streak_off", "share_check_off", "lag_check_off"):
+        runs = [r for r in res[k]["unknown"]["per_run"] if r["faults"] == ["toc_noise"]]
+        assert len(runs) == 3, k
+        assert all(r["unknown"] == r["detected"] > 0 and r["end"] == UNKNOWN for r in runs), k
 
 
 def test_doc_prose_numbers_are_the_code_constants():
@@ -221,12 +214,24 @@ def test_doc_prose_on_where_the_accuracy_goes_holds_for_the_bound_figures():
         # "no sample is named wrong and none is lost after a run's first name"
         assert v["named_wrong"] == 0 and v["after_first_name"] == 0
         share = {k: v[k] / total for k in cols}
-        if f in (2, 4):  # "for f2 and f4 most of it is evidence still under the floor"
+        if f == 4:  # "for f4 most of it is evidence still under the floor"
             assert share["under_floor"] > 0.5
         if f == 1:  # "for f1 most of it is evidence already accepted while ... spread"
             assert share["other_class_on_top"] + share["right_under_commit"] > 0.5
-        if f == 3:  # "for f3 the largest part is the rule's own wait"
+        if f in (2, 3):  # "for f2 and f3 the largest part is the rule's own wait"
             assert max(share, key=share.get) == "right_at_commit"
+        # "both oracles meet the goal for f1, f2 and f4, and the oracle at the floor for f3"
+        g = res["faults"][str(f)]
+        assert g["bound"]["floor"] >= g["goal"]
+        assert (g["bound_accepted_right"] >= g["goal"]) == (f != 3)
+    # "a class keeps the window alone where some validation run builds a long confident
+    # streak for it while it is the wrong class: f2 ... and f3"
+    window = json.loads((ROOT / "models" / "isolator.json").read_text())["extra"]["episode"][
+        "chosen"]["window"]
+    assert [k >= 2 * window for k in res["streak"].values()] == [False, True, True, False]
+    # "the isolator keeps every one UNKNOWN, at every budget" and they "build no f2 streak"
+    assert all(b["named"] == 0 and b["longest_streak"]["2"] == 0
+               for b in res["budgets"].values())
 
 
 def test_isolation_doc_states_the_near_miss_margin():
@@ -293,19 +298,50 @@ def test_doc_prose_on_added_noise_holds_for_the_bench_figures():
     assert a["lag1_autocorrelation"] in (0.0, 1.0)
     noise, friction = a["medians"]["lag1_autocorrelation"]
     assert abs(noise) < 0.2 and friction > 0.5
-    # "the variance share of each detected noise reads about 1"; "rejects nearly every qoc
-    # noise sample ..., most of them leaning to f2"; "the pocc and pccb noise lean to f3 and
-    # the ff noise to f4, classes without a limit"
+    # "the variance share of each detected noise reads about 1"; "rejects the qoc noise
+    # samples the model would otherwise accept as f1 or f2, about half of them; the rest lean
+    # to f3, and the pocc and pccb noise lean to f3 and the ff noise to f4, classes without a
+    # share limit"
     assert res["share_limit"][2] is None and res["share_limit"][3] is None
     for c in ("ff", "qoc", "pocc", "pccb"):
         sc = ch[c]["share_check"]
         assert abs(sc["median"] - 1.0) < 0.05
         lean = max(sc["most_probable"], key=sc["most_probable"].get)
-        assert lean == {"ff": "4", "qoc": "2", "pocc": "3", "pccb": "3"}[c]
+        assert lean == {"ff": "4", "qoc": "3", "pocc": "3", "pccb": "3"}[c]
     q = ch["qoc"]["share_check"]
-    assert q["rejected"] > 0.99 * q["accepted_without_distance"] > 0
+    lean = q["most_probable"]
+    assert q["rejected"] == lean.get("1", 0) + lean.get("2", 0)
+    assert 0.35 < q["rejected"] / q["accepted_without_distance"] < 0.65
     assert ch["ff"]["share_check"]["rejected"] == 0  # f4 has no share limit
     # "the f4 direction's ff energy component is near 1, its signed ff component near 0"
     model = load_direction_model(path)[0]
     f4 = np.asarray(model.mean)[model.index(4)]
-    assert abs(f4[4]) < 0.05 and f4[9] > 0.9
+    n = model.channels  # signed changes, then energies; ff is channel 4
+    assert abs(f4[4]) < 0.05 and f4[n + 4] > 0.9
+
+
+def test_doc_prose_on_the_parity_channel_holds_for_the_bench_figures():
+    import json
+
+    from parity_channel import RESULT
+
+    six, five = json.loads(RESULT.read_text())["variants"].values()
+    # "both fits end every detected validation run right, with no near miss and no
+    # false-alarm sample named ... it puts the six channels first"
+    for v in (six, five):
+        assert v["final_right"] == v["detected_runs"] and v["final_wrong"] == 0
+        assert v["near_misses"] == 0 and v["stand_in_alarm_named"] == 0
+    assert six["worst_suite_accuracy"] > five["worst_suite_accuracy"]
+    # "f2 and f3 gain, f1 and f4 lose a little"
+    gain = {f: six["accuracy"][f]["percent"] - five["accuracy"][f]["percent"]
+            for f in six["accuracy"]}
+    lab = list(gain)
+    assert gain[lab[1]] > 0 and gain[lab[2]] > 0 and -1.0 < gain[lab[0]] < 0
+    assert -1.0 < gain[lab[3]] < 0
+    # "without the parity channel the detector's false alarms at looser budgets build long
+    # f2 streaks ..., with it none"; "keeps f3 from a streak in both"
+    assert five["longest_wrong_streak"]["alarms"][1] > 20
+    assert six["longest_wrong_streak"]["alarms"][1] == 0
+    for v in (six, five):
+        assert v["episode"]["streak"][2] >= 2 * v["episode"]["window"]
+        assert v["longest_wrong_streak"]["validation"][2] >= 10

@@ -91,7 +91,7 @@ def test_classifier_never_isolates_on_unready_or_nan_residuals(ros):
 def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
     # residuals of a short f2 run through the shipped bank, published to the classifier node
     # with the residual node's detection; the live decisions equal isolate_episodes
-    from gt_fdi.isolate.direction import isolator_input, load_direction_model
+    from gt_fdi.isolate.direction import load_direction_model, run_input
     from gt_fdi.isolate.episode import EpisodeConfig, isolate_episodes
     from gt_fdi.paths import models_dir
     from gt_fdi.scheme import load_scheme, residuals_for_run
@@ -99,10 +99,10 @@ def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
     sc = load_scenario(builtin_dir() / "f2_nominal.toml")
     res = residuals_for_run(load_scheme(), simulate(sc).measurements[:900], fuel=True)
     model, meta = load_direction_model(models_dir() / "isolator.json")
-    assert model.channels == 5  # the shipped isolator takes the fuel-path residual too
+    assert model.channels == 6  # the shipped isolator takes the fuel path and toc parity too
     ep = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
-    ff = res["fuel_residual"]
-    Ri, ri = isolator_input(model.channels, res["residual"], res["ready"], ff)
+    ff, par = res["fuel_residual"], res["parity_residual"]
+    Ri, ri = run_input(model.channels, res)
     off = isolate_episodes(model, Ri, res["detected"], ri, ep)
     io = ros.node("io")
     out = []
@@ -114,7 +114,9 @@ def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
     for k in range(len(R)):
         pub.publish(Residuals(sample=k, residual=R[k].tolist(), ready=bool(res["ready"][k]),
                               fault_detected=bool(res["detected"][k]),
-                              ff_residual=float(ff[k]), ff_ready=bool(np.isfinite(ff[k]))))
+                              ff_residual=float(ff[k]), ff_ready=bool(np.isfinite(ff[k])),
+                              toc_parity_residual=float(par[k]),
+                              toc_parity_ready=bool(np.isfinite(par[k]))))
         if k % 100 == 99:
             ros.spin_until(lambda k=k: len(out) >= k - 50, timeout=60)
     assert ros.spin_until(lambda: len(out) >= len(R), timeout=120)
@@ -128,7 +130,8 @@ def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
     n0 = len(out)
     for k in range(len(R), len(R) + 40):
         pub.publish(Residuals(sample=k, residual=R[-1].tolist(), ready=True,
-                              fault_detected=True, ff_residual=float(ff[-1]), ff_ready=True))
+                              fault_detected=True, ff_residual=float(ff[-1]), ff_ready=True,
+                              toc_parity_residual=float(par[-1]), toc_parity_ready=True))
     assert ros.spin_until(lambda: len(out) >= n0 + 40, timeout=60)
     from gt_fdi.fleet.isolator_model import preset
     from gt_fdi.isolate.episode import DirectionIsolator
@@ -136,7 +139,7 @@ def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
     alone, chosen = preset(model, meta, "direction")
     iso = DirectionIsolator(alone, EpisodeConfig(**{k: chosen[k] for k in (
         "window", "commit", "min_samples", "streak")}))
-    want = [iso.push(np.append(R[-1], ff[-1]), True, True).output for _ in range(40)]
+    want = [iso.push(np.r_[R[-1], ff[-1], par[-1]], True, True).output for _ in range(40)]
     np.testing.assert_allclose([list(m.output) for m in out[n0:n0 + 40]], want, atol=1e-12)
     assert out[-1].isolator == "direction" and not alone.hybrid
     assert model.class_weight == meta["extra"]["episode"]["class_weight"]
@@ -148,7 +151,8 @@ def test_default_isolator_live_equals_offline_and_switches_to_paper(ros):
     n0 = len(out)
     for k in range(len(R) + 40, len(R) + 80):
         pub.publish(Residuals(sample=k, residual=R[-1].tolist(), ready=True,
-                              fault_detected=True, ff_residual=float(ff[-1]), ff_ready=True))
+                              fault_detected=True, ff_residual=float(ff[-1]), ff_ready=True,
+                              toc_parity_residual=float(par[-1]), toc_parity_ready=True))
     assert ros.spin_until(lambda: len(out) >= n0 + 40, timeout=60)
     assert out[-1].isolator == "paper" and len(out[-1].output) == 2
     assert np.isnan(out[-1].confidence)
@@ -201,3 +205,16 @@ def test_residual_node_publishes_the_fuel_path_channel_as_offline(ros):
     assert [by_k[k].ff_alarm for k in range(len(run))] == \
         np.r_[first["alarm"], False, after["alarm"]].tolist()
     assert node.gen.fuel is not None and W > 0
+    # the toc parity channel: the shipped parity model's residuals of the same samples, not
+    # ready while its delay line refills after the rejected one
+    from gt_fdi.toc_parity import load_toc_parity
+
+    par = load_toc_parity()
+    p1, p2 = par.residuals(run[:bad]), par.residuals(run[bad + 1:])
+    got = np.array([by_k[k].toc_parity_residual for k in range(len(run))])
+    ready = np.array([by_k[k].toc_parity_ready for k in range(len(run))])
+    np.testing.assert_array_equal(ready, np.r_[p1["ready"], False, p2["ready"]])
+    np.testing.assert_allclose(got[:bad][p1["ready"]], p1["residual"][p1["ready"]], atol=1e-9)
+    np.testing.assert_allclose(got[bad + 1:][p2["ready"]], p2["residual"][p2["ready"]],
+                               atol=1e-9)
+    assert np.isnan(got[~ready]).all()

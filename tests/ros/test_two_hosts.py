@@ -79,7 +79,7 @@ def _offline_decisions(measurements: np.ndarray):
     """What the residual and classifier nodes decide for these samples with their default
     parameters (the sequential detector, the default isolator)."""
     from fdi_residual_node.node import PARAMS
-    from gt_fdi.isolate.direction import isolator_input, load_direction_model
+    from gt_fdi.isolate.direction import load_direction_model, run_input
     from gt_fdi.isolate.episode import EpisodeConfig, isolate_episodes
     from gt_fdi.paths import models_dir
     from gt_fdi.scheme import load_scheme, residuals_for_run
@@ -89,8 +89,7 @@ def _offline_decisions(measurements: np.ndarray):
     res = residuals_for_run(scheme, measurements)
     model, meta = load_direction_model(models_dir() / "isolator.json")
     ep = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
-    R, ready = isolator_input(model.channels, res["residual"], res["ready"],
-                              res.get("fuel_residual"))
+    R, ready = run_input(model.channels, res)
     return res, isolate_episodes(model, R, res["detected"], ready, ep)
 
 

@@ -37,6 +37,7 @@ from gt_fdi.isolate.direction import (
     fit_temperature,
     isolator_input,
     noise_covariance,
+    run_input,
     save_direction_model,
     size_relative_error,
 )
@@ -74,7 +75,8 @@ SAME_SIGNATURE = {"toc_bias": "same sensor and sign as f2 (thermocouple drift)"}
 DISTANCE_NORM_QUANTILE = 0.9
 #: the validation suites (each a folder of ``scenarios/isolation``): the choice is scored on
 #: each and ranked by the worse of them, so it must hold on both
-VALIDATION_DIRS = ("scenarios/isolation/validation", "scenarios/isolation/validation2")
+VALIDATION_DIRS = ("scenarios/isolation/validation", "scenarios/isolation/validation2",
+                   "scenarios/isolation/validation3")
 
 
 #: symptom filters of the default isolator: the defaults, and the energies and lag products
@@ -85,9 +87,10 @@ ISOLATOR_SYMPTOMS = SymptomConfig(variance_share=True, lag_correlation=True)
 #: complement for the lag correlations, corr_limits): a class gives up at most this share's
 #: complement of its own samples with evidence to each check
 SHARE_QUANTILE = 0.999
-#: residual channels of the default isolator: the bank's four and the fuel-path residual of
-#: ff, the channel that sees fuel actuator friction from its first samples (docs/isolation.md)
-ISOLATOR_CHANNELS = BANK_CHANNELS + 1
+#: residual channels of the default isolator: the bank's four, the fuel-path residual of ff
+#: (the channel that sees fuel actuator friction from its first samples) and the toc parity
+#: residual (which a thermocouple drift passes whole; docs/isolation.md)
+ISOLATOR_CHANNELS = BANK_CHANNELS + 2
 
 #: looser budgets of the detector (false alarms per day) whose false alarms on the fault-free
 #: validation runs a per-class streak length must keep its margin from: an operator may raise
@@ -129,10 +132,13 @@ class PreparedRun:
     symptoms: np.ndarray
     #: (N,) the fuel-path residual of ff (NaN without a fuel-path model or while not ready)
     fuel_residual: np.ndarray | None = None
+    #: (N,) the toc parity residual (NaN without a parity model or while not ready)
+    parity_residual: np.ndarray | None = None
 
     def isolator_input(self, channels: int) -> tuple[np.ndarray, np.ndarray]:
         """Residual columns and readiness for an isolator of ``channels`` channels."""
-        return isolator_input(channels, self.residual, self.ready, self.fuel_residual)
+        return isolator_input(channels, self.residual, self.ready, self.fuel_residual,
+                              parity_residual=self.parity_residual)
 
     @property
     def truth(self) -> np.ndarray:
@@ -161,16 +167,26 @@ def load_suite(folder: str | Path, role: str | None = None) -> list[Scenario]:
     return sc
 
 
-def residual_stats(scheme: ResidualScheme) -> tuple[np.ndarray, np.ndarray]:
+def residual_stats(scheme: ResidualScheme, channels: int = ISOLATOR_CHANNELS
+                   ) -> tuple[np.ndarray, np.ndarray]:
     """Fault-free mean and standard deviation of the isolator's residual channels: the
-    bank's four and the fuel-path residual's (:data:`ISOLATOR_CHANNELS`)."""
+    bank's four, the fuel-path residual's and the toc parity residual's (0 and its rms on
+    the bank's validation runs, from its training record), as many as ``channels``."""
     mu, sd = scheme.band.mu, scheme.band.sigma
-    if ISOLATOR_CHANNELS == BANK_CHANNELS:
+    if channels == BANK_CHANNELS:
         return mu, sd
     if scheme.fuel is None:
         raise FileNotFoundError("the isolator takes the fuel-path residual, but the model "
                                 "directory has no fuel-path model (fuel_path.json)")
-    return np.append(mu, scheme.fuel.mu), np.append(sd, scheme.fuel.sigma)
+    mu, sd = np.append(mu, scheme.fuel.mu), np.append(sd, scheme.fuel.sigma)
+    if channels == BANK_CHANNELS + 1:
+        return mu, sd
+    rms = None if scheme.parity is None else scheme.parity.validation_rms
+    if rms is None:
+        raise FileNotFoundError("the isolator takes the toc parity residual, but the model "
+                                "directory has no toc parity model with its validation rms "
+                                "(toc_parity.json)")
+    return np.append(mu, 0.0), np.append(sd, rms)
 
 
 def prepare(scheme: ResidualScheme, scenarios: Sequence[Scenario],
@@ -183,10 +199,10 @@ def prepare(scheme: ResidualScheme, scenarios: Sequence[Scenario],
     out = []
     for run in _simulate(list(scenarios)):
         res = detection(scheme, run)
-        ff = res.get("fuel_residual")
-        R, ready = isolator_input(ISOLATOR_CHANNELS, res["residual"], res["ready"], ff)
+        R, ready = run_input(ISOLATOR_CHANNELS, res)
         S = compute_symptoms(R, mu, sd, scfg, ready)
-        out.append(PreparedRun(run, res["residual"], ready, res["detected"] & ready, S, ff))
+        out.append(PreparedRun(run, res["residual"], ready, res["detected"] & ready, S,
+                               res.get("fuel_residual"), res.get("parity_residual")))
     return out
 
 
@@ -370,6 +386,7 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
                  mlp_epochs: int = 100, noise: bool = True,
                  class_weights: Sequence[float] = CLASS_WEIGHTS,
                  symptom_config: SymptomConfig | None = None,
+                 stats: tuple[np.ndarray, np.ndarray] | None = None,
                  progress: Callable[[str], None] = lambda s: None
                  ) -> tuple[DirectionModel, dict[str, Any]]:
     """Every fit and choice of :func:`train_isolator` on prepared runs: training runs
@@ -381,9 +398,12 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     ``symptom_config``: the filters the runs' symptoms were computed with (default
     :data:`ISOLATOR_SYMPTOMS`, as :func:`prepare`'s), stored in the model for the node; with
     ``variance_share`` the model gets the share limits of :func:`share_limits`, with
-    ``lag_correlation`` the correlation limits of :func:`corr_limits`."""
+    ``lag_correlation`` the correlation limits of :func:`corr_limits`. ``stats``: the
+    fault-free mean and standard deviation of the runs' residual channels (default
+    :func:`residual_stats`, those of :data:`ISOLATOR_CHANNELS`), for runs whose
+    ``isolator_input`` gives other channels."""
     scfg = symptom_config or ISOLATOR_SYMPTOMS
-    mu, sd = residual_stats(scheme)
+    mu, sd = residual_stats(scheme) if stats is None else stats
     nf = scfg.n_features(mu.size)  # the signature's columns; the rest are the share's
     pats = select_patterns([r.labelled() for r in train], classes=FAULTS, per_class=per_class,
                            seed=seed)

@@ -1,0 +1,183 @@
+"""The toc parity channel of the default isolator against the five channels without it
+(validation runs only).
+
+    python bench/parity_channel.py [--json bench/results/parity_channel.json]
+
+The default isolator takes six residual channels: the bank's four, the fuel-path residual and
+the parity residual of toc (``gt_fdi.toc_parity``), which a thermocouple drift passes whole.
+Without that last channel, the bank's toc predictor (it sees only av and ff) leaves a slow
+model error in the toc residual beside the thermocouple's noise, and that wander is what the
+band rule's chance alarms lean to f2 with (docs/isolation.md, "How early a name can come").
+
+This script refits the whole default isolator (``fit_isolator``: every fit and choice of
+``gt-fdi train --isolator-only``) twice on the same simulated runs, with the six channels (the
+shipped design) and with the five of the bank and the fuel path (the baseline, as shipped
+before), and prints what each fit chose and its figures on the validation runs: f1-f4
+accuracy on present-and-detected samples, runs ending right, false-alarm samples named, the
+longest streak each kind of run builds for a wrong class. No test run is read and the shipped
+model is not changed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from gt_fdi import FAULT_LABELS, NONE
+from gt_fdi.isolate.direction import isolator_input
+from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.isolate.symptoms import compute_symptoms
+from gt_fdi.paths import models_dir, project_root
+from gt_fdi.training.episode_grid import published
+from gt_fdi.training.isolator import (
+    FAULTS,
+    ISOLATOR_CHANNELS,
+    ISOLATOR_SYMPTOMS,
+    PreparedRun,
+    fit_isolator,
+    gate_scheme,
+    prepare,
+    residual_stats,
+    stand_in_alarms,
+    training_scenarios,
+)
+
+ROOT = project_root()
+RESULT = ROOT / "bench" / "results" / "parity_channel.json"
+#: (name, residual channels) of the two fits
+VARIANTS = (("six channels (shipped)", ISOLATOR_CHANNELS),
+            ("five channels (without the toc parity residual)", ISOLATOR_CHANNELS - 1))
+
+
+def with_channels(runs: list[PreparedRun], channels: int, mu: np.ndarray,
+                  sd: np.ndarray) -> list[PreparedRun]:
+    """The same runs with the symptoms of an isolator of ``channels`` residual channels."""
+    if channels == ISOLATOR_CHANNELS:
+        return list(runs)
+    out = []
+    for r in runs:  # ready: the bank's residuals (NaN while not) and the fuel path's
+        R, ready = isolator_input(channels, r.residual, np.isfinite(r.residual).all(axis=1),
+                                  r.fuel_residual, parity_residual=r.parity_residual)
+        S = compute_symptoms(R, mu, sd, ISOLATOR_SYMPTOMS, ready)
+        # the detector takes the parity channel too, so every detected sample stays ready
+        out.append(replace(r, ready=ready, detected=r.detected & ready, symptoms=S))
+    return out
+
+
+def accuracy(model, runs: list[PreparedRun], config: EpisodeConfig) -> dict[str, dict]:
+    """Per fault: present-and-detected validation samples published right, of all."""
+    faults = [r for r in runs if r.code in FAULTS]
+    acc: dict[int, list[int]] = {}
+    for r, p in zip(faults, published(model, faults, config), strict=True):
+        k = (r.truth != NONE) & r.detected
+        a = acc.setdefault(r.code, [0, 0])
+        a[0] += int((p[k] == r.code).sum())
+        a[1] += int(k.sum())
+    return {FAULT_LABELS[f]: {"right": a[0], "samples": a[1],
+                              "percent": round(100 * a[0] / a[1], 2)}
+            for f, a in sorted(acc.items())}
+
+
+def fit(scheme, runs: dict[str, list[PreparedRun]], mu, sd) -> dict:
+    t = time.perf_counter()
+    model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"],
+                              runs["left"], stats=(mu, sd))
+    ep = rec["episode"]
+    cfg = EpisodeConfig(**ep["chosen"])
+    free = [r for r in runs["val"] if r.code == NONE]
+    stand = stand_in_alarms(scheme, free)
+    named = sum(int(((p != 0) & (p != 255) & r.detected).sum())
+                for r, p in zip(stand, published(model, stand, cfg), strict=True))
+    row = next(r for r in ep["class_streaks"]["tried"]
+               if r["streak"] == ep["class_streaks"]["chosen"])
+    return {"fit_seconds": round(time.perf_counter() - t, 1),
+            "per_sample_accuracy": {
+                "directions": rec["comparison"]["nearest_signature_direction"][
+                    "validation_accuracy"],
+                "mlp": rec["comparison"]["paper_mlp_25_15_2"]["validation_accuracy"]},
+            "class_weight": model.class_weight, "min_norm": model.min_norm,
+            "max_distance": model.max_distance, "episode": ep["chosen"],
+            "accuracy": accuracy(model, runs["val"], cfg),
+            "final_right": row["final_right"], "final_wrong": row["final_wrong"],
+            "detected_runs": row["detected_runs"], "near_misses": row["near_misses"],
+            "worst_suite_accuracy": row["worst_suite_accuracy"],
+            "stand_in_alarm_samples": sum(int(r.detected.sum()) for r in stand),
+            "stand_in_alarm_named": named,
+            "longest_wrong_streak": ep["class_streaks"]["longest_wrong_by"],
+            "by_class_weight": ep["class_streaks_by_weight"]}
+
+
+def _streaks(by: dict[str, list[int]]) -> str:
+    kinds = {"validation": "validation runs", "stand_in": "chance alarms",
+             "alarms": "detector false alarms at looser budgets"}
+    return "; ".join(f"{kinds[k]} {', '.join(map(str, v))}" for k, v in by.items())
+
+
+def parity_block(res: dict) -> str:
+    """The docs/isolation.md block of this script's JSON."""
+    n = res["runs"]
+    lines = ["Measured by `python bench/parity_channel.py` on the validation runs only (the "
+             f"{n['train']} training, {n['val']} validation and {n['unknown'] + n['left']} "
+             "validation library-fault runs of `gt-fdi train --isolator-only`, simulated once); "
+             "each row is a whole refit of the default isolator, in the same run:", "",
+             "| residual channels | f1 / f2 / f3 / f4 accuracy | detected runs ending right; "
+             "wrong | near misses | chance-alarm samples named | worst-suite accuracy | "
+             "per-sample accuracy: directions, MLP | MLP share | chosen episode |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for name, v in res["variants"].items():
+        acc = " / ".join(f"{a['percent']:.2f}" for a in v["accuracy"].values())
+        ep = v["episode"]
+        lines.append(
+            f"| {name} | {acc} % | {v['final_right']} of {v['detected_runs']}; "
+            f"{v['final_wrong']} | {v['near_misses']} | {v['stand_in_alarm_named']} of "
+            f"{v['stand_in_alarm_samples']} | {100 * v['worst_suite_accuracy']:.2f} % | "
+            f"{100 * v['per_sample_accuracy']['directions']:.2f} %, "
+            f"{100 * v['per_sample_accuracy']['mlp']:.2f} % | {v['class_weight']:g} | "
+            f"window {ep['window']}, commit {ep['commit']:g}, min samples "
+            f"{ep['min_samples'] or 'the window'}, streak "
+            f"{', '.join('off' if k >= 2 * ep['window'] else str(k) for k in ep['streak'])} |")
+    lines += ["", "The longest streak each kind of validation run builds for a class while it "
+              "is the wrong one (f1, f2, f3, f4):", ""]
+    lines += [f"- {name}: {_streaks(v['longest_wrong_streak'])}"
+              for name, v in res["variants"].items()]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", default=str(RESULT))
+    args = ap.parse_args(argv)
+    scheme = gate_scheme(models_dir())
+    if scheme.parity is None:
+        raise SystemExit("the shipped detector takes no toc parity channel "
+                         "(models/toc_parity.json)")
+    sc = training_scenarios()
+    t = time.perf_counter()
+    prepared = {k: prepare(scheme, v) for k, v in sc.items()}
+    res = {"runs": {k: len(v) for k, v in prepared.items()},
+           "simulate_seconds": round(time.perf_counter() - t, 1), "variants": {}}
+    for name, channels in VARIANTS:
+        mu, sd = residual_stats(scheme, channels)
+        runs = {k: with_channels(v, channels, mu, sd) for k, v in prepared.items()}
+        v = fit(scheme, runs, mu, sd)
+        res["variants"][name] = {"channels": channels, **v}
+        acc = " / ".join(f"{a['percent']:.2f}" for a in v["accuracy"].values())
+        print(f"{name}: f1-f4 accuracy {acc} %; {v['final_right']} of {v['detected_runs']} "
+              f"detected runs end right, {v['final_wrong']} wrong; {v['near_misses']} near "
+              f"misses; chance alarms named {v['stand_in_alarm_named']} of "
+              f"{v['stand_in_alarm_samples']}; worst suite {100 * v['worst_suite_accuracy']:.2f}"
+              f" %; per sample {100 * v['per_sample_accuracy']['directions']:.2f} % "
+              f"(directions), {100 * v['per_sample_accuracy']['mlp']:.2f} % (MLP); MLP share "
+              f"{v['class_weight']:g}, episode {v['episode']}; longest wrong streaks "
+              f"{v['longest_wrong_streak']}; fit {v['fit_seconds']} s", flush=True)
+    Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

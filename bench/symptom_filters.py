@@ -45,10 +45,11 @@ from gt_fdi.training.isolator import (
 
 ROOT = project_root()
 RESULT = ROOT / "bench" / "results" / "symptom_filters.json"
-#: (tau_signed, tau_energy) pairs in seconds: the shipped (2, 5), faster and slower ones
+#: (tau_signed, tau_energy) pairs in seconds: the filters' defaults (2, 5), faster and slower
+#: ones (fixed, whichever of them is shipped)
 TIME_CONSTANTS = ((1.0, 2.5), (1.5, 5.0), (2.0, 5.0), (3.0, 5.0), (2.0, 7.5))
 #: (tau_signed, tau_energy, energy_about): every pair with the energy about normal, and the
-#: shipped pair with the energy about the signed change
+#: defaults with the energy about the signed change
 CANDIDATES = tuple((*t, "normal") for t in TIME_CONSTANTS) + ((2.0, 5.0, "signed"),)
 KEYS = ("final_wrong", "false_alarm_named", "stand_in_alarm_named", "detected_runs",
         "final_right", "near_misses", "worst_suite_accuracy")
@@ -160,8 +161,17 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default=str(RESULT))
     ap.add_argument("--jobs", type=int, default=1, help="fits run in parallel")
+    ap.add_argument("--relabel", action="store_true", help="refit nothing: mark the setting "
+                    "of the shipped models/isolator.json in the JSON's rows (after a retrain "
+                    "at one of them)")
     args = ap.parse_args(argv)
     sc = load_direction_model(models_dir() / ISOLATOR_FILE)[0].symptom_config
+    if args.relabel:
+        res = json.loads(Path(args.json).read_text())
+        res["shipped"] = setting(sc) if sc else None
+        Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
+        print(filters_block(res))
+        return 0
     with ProcessPoolExecutor(max_workers=max(args.jobs, 1)) as pool:
         rows = list(pool.map(fit_one, CANDIDATES))
     res = {"command": "python bench/symptom_filters.py", "rows": rows,

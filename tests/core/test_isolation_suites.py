@@ -96,12 +96,18 @@ def test_shipped_symptom_filters_are_the_pair_validation_put_first():
             assert symptom_filters.rank(r) > top_rank
             assert r["worst_suite_accuracy"] < top["worst_suite_accuracy"]
             # "about as well per sample; names later": longer wrong f2 streaks of the
-            # looser budgets' alarms, a higher commit level, longer f2 and f3 streaks
+            # looser budgets' alarms, and no f2 streak where the shipped setting has one
             assert abs(r["direction_sample_accuracy"] - top["direction_sample_accuracy"]) < 0.002
             assert (r["longest_wrong_streak"]["alarms"]["2"]
                     > 2 * top["longest_wrong_streak"]["alarms"]["2"])
-            assert r["episode"]["commit"] > top["episode"]["commit"]
-            assert all(r["episode"]["streak"][c] > top["episode"]["streak"][c] for c in (1, 2))
+            assert r["episode"]["streak"][1] >= 2 * r["episode"]["window"]
+            assert top["episode"]["streak"][1] < top["episode"]["window"]
+    # "the pairs separate the four faults about equally" per sample
+    acc = [r["direction_sample_accuracy"] for r in res["rows"]]
+    assert max(acc) - min(acc) < 0.005
+    # "with the six channels and the three validation suites the faster signed change put
+    # first here is the shipped one"
+    assert symptom_filters.setting(top)[0] < 2.0
 
 
 def test_doc_prose_on_the_confidence_holds_for_the_bench_figures():
@@ -110,9 +116,9 @@ def test_doc_prose_on_the_confidence_holds_for_the_bench_figures():
     rel = json.loads(bench_isolation.RESULT.read_text())["default"]["confidence_reliability"]
     # "in the single-fault runs every name is right at every confidence"
     assert all(b["right"] == b["of"] for b in rel["known"]) and rel["known"][0]["of"] > 0
-    # the unknown faults' names "come at the higher confidences, most of them at the top"
+    # the unknown faults' names "come at every confidence, most of them at the top"
     named = [b["of"] for b in rel["unknown"]]
-    assert named[:2] == [0, 0] and named[-1] > sum(named) / 2
+    assert min(named) > 0 and named[-1] > sum(named) / 2
 
 
 def test_doc_prose_on_the_unknown_faults_holds_for_the_bench_figures():
@@ -121,10 +127,10 @@ def test_doc_prose_on_the_unknown_faults_holds_for_the_bench_figures():
     per = bench_isolation._unknown_by_fault(json.loads(bench_isolation.RESULT.read_text())[
         "default"])
     meets = {name for name, (unknown, detected, _, _) in per.items() if unknown >= 0.9 * detected}
-    # "of the seven held-out test library faults the three sensor drifts and the two added
-    # noises meet the goal ... the two leaks do not"
-    assert meets == {"pccb_drift", "pocc_drift", "qoc_drift", "ff_noise", "toc_noise"}
-    assert set(per) - meets == {"bleed_leak", "turbine_leak"}
+    # "of the seven held-out test library faults the three sensor drifts and the ff noise meet
+    # the goal ... the two leaks and the toc noise do not"
+    assert meets == {"pccb_drift", "pocc_drift", "qoc_drift", "ff_noise"}
+    assert set(per) - meets == {"bleed_leak", "turbine_leak", "toc_noise"}
     # "the lag-correlation check rejects every detected sample of its three runs (with it off,
     # every run ends on f4 ...)"
     res = json.loads(bench_isolation.RESULT.read_text())
@@ -141,12 +147,24 @@ def test_doc_prose_on_the_toc_noise_holds_for_the_bench_figures():
     import json
 
     res = json.loads(bench_isolation.RESULT.read_text())
-    # "every detected sample of the three runs is UNKNOWN, with the streak or without, and
-    # with either sample check off too"
-    for k in ("default", "streak_off", "share_check_off", "lag_check_off"):
-        runs = [r for r in res[k]["unknown"]["per_run"] if r["faults"] == ["toc_noise"]]
-        assert len(runs) == 3, k
-        assert all(r["unknown"] == r["detected"] > 0 and r["end"] == UNKNOWN for r in runs), k
+    runs = {k: {r["run"]: r for r in res[k]["unknown"]["per_run"] if "toc_noise" in r["run"]}
+            for k in ("default", "streak_off", "share_check_off")}
+    ramp = {n: load_scenario(ROOT / "scenarios" / "unknown" / f"{n}.toml").faults[0].ramp
+            for n in runs["default"]}
+    # "with that check off every run ends on f2"
+    assert len(runs["share_check_off"]) == 3
+    assert all(r["end"] == 2 for r in runs["share_check_off"].values())
+    # "with the streak off every detected sample of the three runs is UNKNOWN"
+    assert len(runs["streak_off"]) == 3
+    assert all(r["unknown"] == r["detected"] and r["end"] == UNKNOWN
+               for r in runs["streak_off"].values())
+    # "the runs whose noise comes in at once and over 300 samples stay UNKNOWN, but in the run
+    # where it ramps in over 1000 samples an f2 streak forms after 43 detected samples"
+    by_ramp = {ramp[n]: r for n, r in runs["default"].items()}
+    assert set(by_ramp) == {0, 1000, 300}
+    for k in (0, 300):
+        assert by_ramp[k]["unknown"] == by_ramp[k]["detected"] and by_ramp[k]["end"] == UNKNOWN
+    assert (by_ramp[1000]["unknown"], by_ramp[1000]["end"]) == (43, 2)
 
 
 def test_doc_prose_numbers_are_the_code_constants():
@@ -175,7 +193,8 @@ def test_doc_prose_on_the_variance_share_is_the_code_and_the_model():
     from gt_fdi.training.isolator import ISOLATOR_SYMPTOMS, SHARE_QUANTILE
 
     text = " ".join((ROOT / "docs" / "isolation.md").read_text().split())
-    assert ISOLATOR_SYMPTOMS == SymptomConfig(variance_share=True, lag_correlation=True)
+    assert ISOLATOR_SYMPTOMS == SymptomConfig(tau_signed=1.5, variance_share=True,
+                                              lag_correlation=True)
     assert f"`w0 = 2(1 − a)²/(2 − a)` = {white_share(ISOLATOR_SYMPTOMS):.3f}" in text
     assert f"between the {SHARE_QUANTILE:g} quantile of the shares of its own" in text
     sh = json.loads((ROOT / "models" / "isolator.json").read_text())["extra"]["reject"][
@@ -185,7 +204,7 @@ def test_doc_prose_on_the_variance_share_is_the_code_and_the_model():
     q, lim = sh["quantile_own"], sh["limit"]
     assert q[2] >= 1 and q[3] >= 1 and lim[2] is None and lim[3] is None
     assert q[0] < 1 and q[1] < 1 and 1 - SHARE_QUANTILE == pytest.approx(0.001)
-    # the lag correlation: "about `−a/2` = −0.020 for white noise"; "halfway between the 0.001
+    # the lag correlation: "about `−a/2` = −0.026 for white noise"; "halfway between the 0.001
     # quantile of the lag correlations of its own samples ... and the white level; a class
     # whose quantile is no higher than the white level has none (f1–f3 ...)"
     white = white_lag_correlation(ISOLATOR_SYMPTOMS)
@@ -218,17 +237,18 @@ def test_doc_prose_on_where_the_accuracy_goes_holds_for_the_bound_figures():
             assert share["under_floor"] > 0.5
         if f == 1:  # "for f1 most of it is evidence already accepted while ... spread"
             assert share["other_class_on_top"] + share["right_under_commit"] > 0.5
-        if f in (2, 3):  # "for f2 and f3 the largest part is the rule's own wait"
+        if f == 2:  # "for f2 the largest part is the rule's own wait"
             assert max(share, key=share.get) == "right_at_commit"
+        if f == 3:  # "for f3 it is evidence whose direction is unlike every class, then the wait"
+            assert sorted(share, key=share.get)[-2:] == ["right_at_commit", "far"]
         # "both oracles meet the goal for f1, f2 and f4, and the oracle at the floor for f3"
         g = res["faults"][str(f)]
         assert g["bound"]["floor"] >= g["goal"]
         assert (g["bound_accepted_right"] >= g["goal"]) == (f != 3)
-    # "a class keeps the window alone where some validation run builds a long confident
-    # streak for it while it is the wrong class: f2 ... and f3"
-    window = json.loads((ROOT / "models" / "isolator.json").read_text())["extra"]["episode"][
-        "chosen"]["window"]
-    assert [k >= 2 * window for k in res["streak"].values()] == [False, True, True, False]
+
+    # "each class's length keeps a margin ...; f3's is the longest of the four"
+    lengths = list(res["streak"].values())
+    assert max(lengths) == lengths[2] and lengths.count(lengths[2]) == 1
     # "the isolator keeps every one UNKNOWN, at every budget" and they "build no f2 streak"
     assert all(b["named"] == 0 and b["longest_streak"]["2"] == 0
                for b in res["budgets"].values())
@@ -289,7 +309,7 @@ def test_doc_prose_on_added_noise_holds_for_the_bench_figures():
     assert ff["unknown_samples"] == ff["detected_samples"] > 0 and ff["runs_ending_named"] == []
     lag = ff["lag_check"]
     assert lag["rejected"] == lag["accepted_without_distance"] > 0
-    assert 0.9 * res["max_distance"] < ff["median_distance"] < res["max_distance"]
+    assert 0.9 * res["max_distance"] < ff["median_distance"] < 1.1 * res["max_distance"]
     # "the area is well under 0.5" / "does not separate them" / "does, fully on these runs:
     # friction's deviation wanders slowly, the meter's noise is white"
     a = ff["against"]["4"]
@@ -298,20 +318,23 @@ def test_doc_prose_on_added_noise_holds_for_the_bench_figures():
     assert a["lag1_autocorrelation"] in (0.0, 1.0)
     noise, friction = a["medians"]["lag1_autocorrelation"]
     assert abs(noise) < 0.2 and friction > 0.5
-    # "the variance share of each detected noise reads about 1"; "rejects the qoc noise
-    # samples the model would otherwise accept as f1 or f2, about half of them; the rest lean
-    # to f3, and the pocc and pccb noise lean to f3 and the ff noise to f4, classes without a
-    # share limit"
+    # "the variance share of each detected noise reads about 1"; "rejects the noise samples
+    # the model would otherwise accept as f1 or f2 ...: about a third of the qoc noise's, a few
+    # of the pccb noise's. Most torque and pressure noise samples lean to f3 and the ff noise
+    # to f4, classes without a share limit"
     assert res["share_limit"][2] is None and res["share_limit"][3] is None
     for c in ("ff", "qoc", "pocc", "pccb"):
         sc = ch[c]["share_check"]
         assert abs(sc["median"] - 1.0) < 0.05
         lean = max(sc["most_probable"], key=sc["most_probable"].get)
         assert lean == {"ff": "4", "qoc": "3", "pocc": "3", "pccb": "3"}[c]
-    q = ch["qoc"]["share_check"]
-    lean = q["most_probable"]
-    assert q["rejected"] == lean.get("1", 0) + lean.get("2", 0)
-    assert 0.35 < q["rejected"] / q["accepted_without_distance"] < 0.65
+    for c in ("ff", "qoc", "pocc", "pccb"):
+        sc = ch[c]["share_check"]
+        lean = sc["most_probable"]
+        assert sc["rejected"] == lean.get("1", 0) + lean.get("2", 0), c
+    q, b = ch["qoc"]["share_check"], ch["pccb"]["share_check"]
+    assert 0.25 < q["rejected"] / q["accepted_without_distance"] < 0.42
+    assert 0 < b["rejected"] < 0.1 * b["accepted_without_distance"]
     assert ch["ff"]["share_check"]["rejected"] == 0  # f4 has no share limit
     # "the f4 direction's ff energy component is near 1, its signed ff component near 0"
     model = load_direction_model(path)[0]
@@ -332,16 +355,31 @@ def test_doc_prose_on_the_parity_channel_holds_for_the_bench_figures():
         assert v["final_right"] == v["detected_runs"] and v["final_wrong"] == 0
         assert v["near_misses"] == 0 and v["stand_in_alarm_named"] == 0
     assert six["worst_suite_accuracy"] > five["worst_suite_accuracy"]
-    # "f2 and f3 gain, f1 and f4 lose a little"
-    gain = {f: six["accuracy"][f]["percent"] - five["accuracy"][f]["percent"]
-            for f in six["accuracy"]}
-    lab = list(gain)
-    assert gain[lab[1]] > 0 and gain[lab[2]] > 0 and -1.0 < gain[lab[0]] < 0
-    assert -1.0 < gain[lab[3]] < 0
+    # "f2 gains most and f1 a little; f3 and f4 lose a little"
+    gain = [six["accuracy"][f]["percent"] - five["accuracy"][f]["percent"]
+            for f in six["accuracy"]]
+    assert max(gain) == gain[1] and 0 < gain[0] < 1.0
+    assert -2.0 < gain[2] < 0 and -2.0 < gain[3] < 0
     # "without the parity channel the detector's false alarms at looser budgets build long
-    # f2 streaks ..., with it none"; "keeps f3 from a streak in both"
+    # f2 streaks ..., with it none, so f2 can be named by a short streak; with it the first
+    # samples of an abrupt f1 lean to f3 for longer, so f3 takes a longer streak"
     assert five["longest_wrong_streak"]["alarms"][1] > 20
     assert six["longest_wrong_streak"]["alarms"][1] == 0
-    for v in (six, five):
-        assert v["episode"]["streak"][2] >= 2 * v["episode"]["window"]
-        assert v["longest_wrong_streak"]["validation"][2] >= 10
+    assert six["episode"]["streak"][1] < six["episode"]["window"]
+    assert (six["longest_wrong_streak"]["validation"][2]
+            > five["longest_wrong_streak"]["validation"][2])
+    assert six["episode"]["streak"][2] > five["episode"]["streak"][2]
+
+
+def test_doc_prose_on_abrupt_faults_holds_for_the_bench_figures():
+    import json
+
+    import abrupt_faults
+
+    res = json.loads(abrupt_faults.RESULT.read_text())
+    # "no run is first named a class that is not one of its faults"
+    assert set(res["by_kind"]) == {"f1", "f3", "f1_f4"}
+    for v in res["by_kind"].values():
+        assert v["runs"] == v["detected"] == 9 and v["named_another_class"] == 0
+    assert res["episode"] == json.loads((ROOT / "models" / "isolator.json").read_text())[
+        "extra"]["episode"]["chosen"]  # the figures are the shipped isolator's

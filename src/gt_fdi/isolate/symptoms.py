@@ -179,7 +179,8 @@ def symptom_names(config: SymptomConfig, outputs: tuple[str, ...] = OUTPUTS) -> 
 def white_share(config: SymptomConfig) -> float:
     """The fault-free mean square about the signed change of a white unit residual,
     ``Var(z - s) = 2 (1 - a)^2 / (2 - a)`` of the signed-change filter gain ``a`` (0.942 at
-    the default 2 s): the signed change follows part of the noise."""
+    the default 2 s, 0.923 at the default isolator's 1.5 s): the signed change follows part
+    of the noise."""
     a = config.alpha_signed
     return 2.0 * (1.0 - a) ** 2 / (2.0 - a)
 
@@ -204,7 +205,7 @@ def variance_share(symptoms: np.ndarray, config: SymptomConfig, n_residuals: int
 def white_lag_correlation(config: SymptomConfig) -> float:
     """The lag-1 correlation about the signed change of a white unit residual: with
     ``d(k) = (1 - a) (z(k) - s(k-1))``, ``E[d(k) d(k-1)] = -(1 - a)^2 a / (2 - a)`` over
-    :func:`white_share`, ``-a/2`` (-0.020 at the default 2 s)."""
+    :func:`white_share`, ``-a/2`` (-0.020 at the default 2 s, -0.026 at 1.5 s)."""
     return -0.5 * config.alpha_signed
 
 

@@ -74,15 +74,16 @@ SAME_SIGNATURE = {"toc_bias": "same sensor and sign as f2 (thermocouple drift)"}
 #: fault-free alarm evidence (weaker directions say little about the kind of fault)
 DISTANCE_NORM_QUANTILE = 0.9
 #: the validation suites (each a folder of ``scenarios/isolation``): the choice is scored on
-#: each and ranked by the worse of them, so it must hold on both
+#: each and ranked by the worst of them, so it must hold on every one
 VALIDATION_DIRS = ("scenarios/isolation/validation", "scenarios/isolation/validation2",
                    "scenarios/isolation/validation3")
 
 
-#: symptom filters of the default isolator: the defaults, and the energies and lag products
-#: about the signed change for the variance-share and lag-correlation checks
-#: (docs/isolation.md)
-ISOLATOR_SYMPTOMS = SymptomConfig(variance_share=True, lag_correlation=True)
+#: symptom filters of the default isolator: the signed change at 1.5 s (the time constants
+#: validation puts first, bench/symptom_filters.py), the energy at the default 5 s, and the
+#: energies and lag products about the signed change for the variance-share and
+#: lag-correlation checks (docs/isolation.md)
+ISOLATOR_SYMPTOMS = SymptomConfig(tau_signed=1.5, variance_share=True, lag_correlation=True)
 #: the quantile of a class's own variance shares its limit starts from (share_limits; its
 #: complement for the lag correlations, corr_limits): a class gives up at most this share's
 #: complement of its own samples with evidence to each check

@@ -1,6 +1,6 @@
 """Per-sample cost of the default isolator's two sample checks on the classifier node's path.
 
-    ./gt run python bench/isolator_checks_cost.py [--rounds 15] [--samples 2000]
+    ./gt run python bench/isolator_checks_cost.py [--rounds 15] [--samples 2000] [--against F]
 
 ``DirectionIsolator.push`` (what ``fdi_classifier_node`` runs per residual message) with the
 shipped model against the same model without the lag-correlation check (its symptom filters
@@ -9,7 +9,10 @@ signed change either), fed the same residuals and detection of one validation f4
 shipped bank and detector, ``scenarios/isolation/validation``). Rounds alternate the three
 variants; the figures are medians over rounds in µs per sample, with each variant's ratio to
 the shipped model. Also checks that the three publish the same classes on this run, on which
-neither check rejects anything.
+neither check rejects anything. ``--against`` times another isolator model file in the same
+rounds, on as many of the run's residual channels as it takes (e.g. a five-channel model of
+an earlier commit: ``git show <commit>:models/isolator.json > /tmp/five.json``), with its
+own episode settings; its classes are not compared.
 """
 
 from __future__ import annotations
@@ -59,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=15)
     ap.add_argument("--samples", type=int, default=2000)
+    ap.add_argument("--against", default=None, help="another isolator model file to time")
     args = ap.parse_args(argv)
     model, meta = load_direction_model(models_dir() / ISOLATOR_FILE)
     cfg = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
@@ -69,15 +73,21 @@ def main(argv: list[str] | None = None) -> int:
     R, ready = run.isolator_input(ISOLATOR_CHANNELS)
     n = min(args.samples, len(R))
     R, ready, det = R[:n], ready[:n], run.detected[:n]
-    models = variants(model)
-    times: dict[str, list[float]] = {k: [] for k in models}
+    runs = {k: (m, cfg, R, ready) for k, m in variants(model).items()}
+    if args.against:
+        other, om = load_direction_model(args.against)
+        Ro, ro = run.isolator_input(other.channels)
+        runs[f"{other.channels}-channel file"] = (
+            other, EpisodeConfig(**om["extra"]["episode"]["chosen"]), Ro[:n], ro[:n])
+    times: dict[str, list[float]] = {k: [] for k in runs}
     classes = {}
     for i in range(args.rounds):
-        order = list(models) if i % 2 == 0 else list(models)[::-1]
+        order = list(runs) if i % 2 == 0 else list(runs)[::-1]
         for k in order:
-            t, classes[k] = one_pass(models[k], cfg, R, det, ready)
+            m, c, Rk, rk = runs[k]
+            t, classes[k] = one_pass(m, c, Rk, det, rk)
             times[k].append(1e6 * t / n)
-    same = all(classes[k] == classes["shipped"] for k in models)
+    same = all(classes[k] == classes["shipped"] for k in variants(model))
     base = statistics.median(times["shipped"])
     print(f"DirectionIsolator.push on {RUN} ({n} samples, {int(det.sum())} detected), "
           f"{args.rounds} rounds, median µs per sample:")

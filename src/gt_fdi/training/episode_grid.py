@@ -428,7 +428,7 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
     alarms ``stand_in``), then the most runs ending right, then the fewest near misses (runs
     where a wrong class came within :data:`NEAR_MISS_MARGIN` of the commit level, or its
     streak to :data:`NEAR_MISS_STREAK` of the streak length, before a name), then the highest
-    accuracy of the worse validation suite (the mean of its per-class accuracies), so that
+    accuracy of the worst validation suite (the mean of its per-class accuracies), so that
     the choice holds on each suite, not on their sum. ``free_norm``: evidence lengths of
     fault-free alarm samples; ``class_weights``: shares of the MLP tried (0 = the signature
     directions alone; a weight above 0 needs ``model.class_model``). For the best row of

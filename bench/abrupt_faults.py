@@ -38,8 +38,9 @@ KINDS = {"f1": ((1,), (1,)), "f3": ((3,), (3,)), "f1_f4": ((1, 4), (1, 4))}
 INCEPTION, DURATION = 400, 1500
 
 
-def abrupt_runs() -> list[tuple[Scenario, tuple[int, ...]]]:
-    """Validation-role abrupt scenarios (in memory) and the classes each may be named."""
+def abrupt_runs() -> list[tuple[Scenario, str, tuple[int, ...]]]:
+    """Validation-role abrupt scenarios (in memory), their kind and the classes each may be
+    named."""
     sys.path.insert(0, str(ROOT / "scenarios"))
     from generate_suites import _profiles  # noqa: PLC0415 - scenarios/ is not a package
 
@@ -54,7 +55,8 @@ def abrupt_runs() -> list[tuple[Scenario, tuple[int, ...]]]:
                     "duration": DURATION, "role": "validation", "suite": "abrupt-faults",
                     "noise": {"enabled": True}, "profile": _profiles(seed, DURATION, 0)[prof],
                     "faults": [{"type": f"f{f}", "size": size if f != 4 else 1.0,
-                                "inception": INCEPTION, "ramp": 0} for f in faults]}), ok))
+                                "inception": INCEPTION, "ramp": 0} for f in faults]}),
+                            kind, ok))
     return out
 
 
@@ -65,16 +67,16 @@ def main(argv: list[str] | None = None) -> int:
     model, meta = load_direction_model(models_dir() / ISOLATOR_FILE)
     cfg = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
     built = abrupt_runs()
-    runs = prepare(gate_scheme(models_dir()), [s for s, _ in built], model.symptom_config)
+    runs = prepare(gate_scheme(models_dir()), [s for s, _, _ in built], model.symptom_config)
     per_run = []
-    for r, p, (_, ok) in zip(runs, published(model, runs, cfg), built, strict=True):
+    for r, p, (_, _, ok) in zip(runs, published(model, runs, cfg), built, strict=True):
         named = p[np.isin(p, model.faults)]
         first = int(named[0]) if named.size else UNKNOWN
         per_run.append({"run": r.run.name, "first": first, "last": int(named[-1]) if
                         named.size else UNKNOWN, "detected": bool(r.detected.any()),
                         "right": first in ok})
-    kinds = {k: [x for x, (sc, _) in zip(per_run, built, strict=True)
-                 if sc.name.removeprefix("val_abrupt_").rsplit("_", 2)[0] == k] for k in KINDS}
+    kinds = {k: [x for x, (_, kind, _) in zip(per_run, built, strict=True) if kind == k]
+             for k in KINDS}
     res = {"command": "python bench/abrupt_faults.py", "episode": meta["extra"]["episode"][
         "chosen"], "runs": per_run,
            "by_kind": {k: {"runs": len(v), "detected": sum(x["detected"] for x in v),

@@ -23,6 +23,7 @@ from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.isolation_eval import load_paper, pair_ok, score
 from gt_fdi.paths import models_dir, project_root
+from gt_fdi.training.episode_grid import streak_words
 from gt_fdi.training.isolator import (
     ISOLATOR_FILE,
     budget_alarms,
@@ -237,17 +238,15 @@ def _per_class(values: list) -> str:
 
 
 def _per_class_words(lengths: list[int], window: int) -> str:
-    """Per-class streak lengths, a length of twice the window or more (which names nothing
-    the window would not) as "off"."""
-    return ", ".join("off" if k >= 2 * window else str(k) for k in lengths)
+    """Per-class streak lengths ("off": the window alone, ``streak_words``)."""
+    return ", ".join(streak_words(lengths, window))
 
 
 def _lengths(streak: int | list[int], window: int) -> str:
     """A streak setting in words: one length, or one per class ("off": the window alone)."""
     if not isinstance(streak, list):
         return f"{streak}"
-    return "(per class) " + _streaks({str(i + 1): "off" if k >= 2 * window else k
-                                      for i, k in enumerate(streak)})
+    return "(per class) " + _per_class(streak_words(streak, window))
 
 
 def _grid_chosen(x: dict) -> dict:

@@ -34,7 +34,7 @@ from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.isolate.symptoms import SymptomConfig
 from gt_fdi.paths import models_dir, project_root
-from gt_fdi.training.episode_grid import rank, score_runs
+from gt_fdi.training.episode_grid import rank, score_runs, streak_words
 from gt_fdi.training.isolator import (
     ISOLATOR_FILE,
     fit_isolator,
@@ -123,7 +123,7 @@ def filters_block(res: dict) -> str:
         mark = " (shipped)" if setting(r) == res["shipped"] else ""
         ep = r["episode"]
         streak = "off" if ep["streak"] is None else (
-            ", ".join("off" if k >= 2 * ep["window"] else str(k) for k in ep["streak"])
+            ", ".join(streak_words(ep["streak"], ep["window"]))
             if isinstance(ep["streak"], list)
             else str(ep["streak"]))
         least = ep["min_samples"] if ep["min_samples"] is not None else "the window"

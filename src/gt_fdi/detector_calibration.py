@@ -90,6 +90,12 @@ def detector_inputs(source: str, R: np.ndarray, ready: np.ndarray, measurements:
     return np.column_stack([R, f["residual"]]), ready & f["ready"]
 
 
+def parity_channel(detector_input: np.ndarray) -> np.ndarray:
+    """The toc parity channel of a detector input built by :func:`detector_inputs` with a
+    parity model (its first column; NaN where the parity residual is not ready)."""
+    return detector_input[:, 0]
+
+
 def fuel_channel(detector_input: np.ndarray) -> np.ndarray:
     """The ``ff`` channel of a detector input built by :func:`detector_inputs` with a
     fuel-path model (its last column)."""

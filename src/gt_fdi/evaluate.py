@@ -264,7 +264,7 @@ def _sequential(models: EvaluationModels, name: str, R: np.ndarray, ready: np.nd
     """Score the calibrated sequential detector of ``name`` at every budget (into ``mr``);
     ``twin_meas``: the fuel-path twin's measurements (the oracle's ``ff`` reference), and
     ``closed_loop_meas`` the fault-free twin's, scored into ``mr.sequential_closed_loop``."""
-    from gt_fdi.detector_calibration import detector_inputs, fuel_channel
+    from gt_fdi.detector_calibration import detector_inputs, fuel_channel, parity_channel
     from gt_fdi.isolate import isolate_run
 
     det_model = models.detectors[name]
@@ -293,9 +293,7 @@ def _sequential(models: EvaluationModels, name: str, R: np.ndarray, ready: np.nd
 
                 model, episode = models.default_isolator
                 ff = fuel_channel(Rd) if models.detector_fuel is not None else None
-                par = (None if models.detector_parity is None
-                       else models.detector_parity.residuals(meas))
-                par = None if par is None else np.where(par["ready"], par["residual"], np.nan)
+                par = parity_channel(Rd) if models.detector_parity is not None else None
                 Ri, ri = isolator_input(model.channels, R, ready, ff, parity_residual=par)
                 mr.default_fault = isolate_episodes(model, Ri, det, ri, episode).fault
                 mr.default = operator_metrics(det, k0, ready, mr.default_fault, fault)

@@ -48,7 +48,6 @@ __all__ = [
     "BANK_FILES",
     "SCHEME_FORMAT",
     "ResidualScheme",
-    "parity_residual",
     "load_scheme",
     "predictor_entries_sha256",
     "residuals_for_run",
@@ -133,10 +132,8 @@ class ResidualScheme:
     @property
     def parity_to_detector(self) -> bool:
         """The sequential detector takes the toc parity residual as its first channel."""
-        from gt_fdi.toc_parity import CHANNEL
-
         return (self.sequential is not None and self.parity is not None
-                and CHANNEL in self.sequential.channels)
+                and _takes_parity(self.sequential.channels))
 
     @property
     def detector(self) -> str:
@@ -394,21 +391,15 @@ def _streaming(scheme: ResidualScheme, m: np.ndarray,
     return out
 
 
-def parity_residual(scheme: ResidualScheme, measurements: np.ndarray) -> np.ndarray:
-    """The toc parity residual of a whole run ``(N, 6)`` (consecutive samples), NaN where
-    not ready: what the steps' ``parity_residual`` holds."""
-    p = scheme.parity.residuals(measurements)
-    return np.where(p["ready"], p["residual"], np.nan)
-
-
 def sequential_detection(scheme: ResidualScheme, R: np.ndarray, ready: np.ndarray,
                          measurements: np.ndarray) -> dict[str, np.ndarray]:
     """The sequential detector's decision on a whole run's bank residuals ``R`` (``ready``
     rows) and ``(N, 6)`` measurements: ``{"detected", "statistic"}`` and, with a fuel-path
-    model, ``"fuel_residual"``. The detection step of :func:`residuals_for_run`, so a
+    model, ``"fuel_residual"``, with a detector that takes the toc parity channel,
+    ``"parity_residual"``. The detection step of :func:`residuals_for_run`, so a
     caller holding the residuals can re-decide at another budget
     (``scheme.with_budget(b)``) without predicting again."""
-    from gt_fdi.detector_calibration import detector_inputs, fuel_channel
+    from gt_fdi.detector_calibration import detector_inputs, fuel_channel, parity_channel
 
     if scheme.sequential is None:
         raise ValueError("the scheme has no sequential detector (detector='paper')")
@@ -418,6 +409,8 @@ def sequential_detection(scheme: ResidualScheme, R: np.ndarray, ready: np.ndarra
     res = {"detected": out["detected"], "statistic": out["statistic"]}
     if scheme.fuel is not None:
         res["fuel_residual"] = fuel_channel(Rd)
+    if scheme.parity_to_detector:
+        res["parity_residual"] = parity_channel(Rd)
     return res
 
 
@@ -475,7 +468,7 @@ def residuals_for_run(scheme: ResidualScheme, run_or_measurements: Any, *,
             stat = np.max(np.abs(R - b.mu) / b.sigma, axis=1)
         if fuel and scheme.fuel is not None:
             extra["fuel_residual"] = scheme.fuel.residuals(m[:, 0], m[:, 1])["residual"]
-    if scheme.parity is not None:
-        extra["parity_residual"] = parity_residual(scheme, m)
+    if scheme.parity is not None and "parity_residual" not in extra:
+        extra["parity_residual"] = scheme.parity.residuals(m)["residual"]
     return {"residual": R, "alarm": alarm, "detected": detected, "ready": ready,
             "statistic": stat, **extra}

@@ -116,11 +116,11 @@ def test_every_step_carries_the_parity_residual(detector: str) -> None:
     """The residual steps (what fdi/residuals publishes) hold the parity residual with either
     detector; the batch, streaming and fleet paths give the same values and readiness."""
     from gt_fdi.fleet.generator import BatchedResidualGenerator
-    from gt_fdi.scheme import load_scheme, parity_residual, residuals_for_run
+    from gt_fdi.scheme import load_scheme, residuals_for_run
 
     sch = load_scheme(detector=detector)
     m = run(9)[:600]
-    want = parity_residual(sch, m)
+    want = sch.parity.residuals(m)["residual"]
     assert np.isnan(want[: sch.parity.lags - 1]).all()
     assert np.isfinite(want[sch.parity.lags - 1:]).all()
     for streaming in (False, True):

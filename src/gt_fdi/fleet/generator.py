@@ -144,9 +144,10 @@ class BatchedResidualGenerator:
             ff_res = np.where(ff_ready, v[:, 1] - ff_hat, np.nan)
             with np.errstate(invalid="ignore"):
                 ff_alarm = ff_ready & ~((self._ff_lo <= ff_res) & (ff_res <= self._ff_hi))
-        par, par_ready = np.full(n, np.nan), np.zeros(n, bool)
         if self.parity is not None:
             par, par_ready = self.parity.push(good, v)  # NaN where not ready
+        else:
+            par, par_ready = np.full(n, np.nan), np.zeros(n, bool)
         if good.any():
             yhat, bready = self.bank.push(good, v[:, :_N_IN], v[:, _N_IN:])
         else:

@@ -71,6 +71,17 @@ NEAR_MISS_STREAK = 0.5
 #: faults lean to some classes and never to others, so one length for all is set by the
 #: class they lean to most (:func:`class_streaks`)
 CLASS_STREAKS = (3, 5, 8, 10, 12, 15, 20)
+
+
+def off_length(window: int) -> int:
+    """The per-class streak length that stands for the streak off (:func:`class_streaks`):
+    twice the window, which names nothing the window would not."""
+    return 2 * window
+
+
+def streak_words(lengths: Sequence[int], window: int) -> list[str]:
+    """Per-class streak lengths in words: a length of :func:`off_length` or more is "off"."""
+    return ["off" if k >= off_length(window) else str(k) for k in lengths]
 #: shares of the class MLP in the class probabilities tried with the episode settings: the
 #: signature directions alone (0), the hybrid's mean of both (0.5), the MLP alone (1)
 CLASS_WEIGHTS = (0.0, 0.5, 1.0)
@@ -354,7 +365,7 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
     class (in ``model.faults`` order) and every setting tried with its figures."""
     lengths = CLASS_STREAKS if lengths is None else tuple(lengths)
     C = len(model.faults)
-    start = ([2 * config.window] * C if config.streak is None
+    start = ([off_length(config.window)] * C if config.streak is None
              else [int(k) for k in config.streaks(C)])
     recs = {name: record_runs(model, runs, EpisodeConfig(window=config.window), e)
             for name, runs, e in (("validation", validation, ev), ("stand_in", stand_in, ef),

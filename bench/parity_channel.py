@@ -28,14 +28,14 @@ from pathlib import Path
 
 import numpy as np
 
-from gt_fdi import FAULT_LABELS, NONE
+from gt_fdi import FAULT_LABELS
 from gt_fdi.isolate.direction import isolator_input
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.isolate.symptoms import compute_symptoms
+from gt_fdi.isolation_eval import score
 from gt_fdi.paths import models_dir, project_root
-from gt_fdi.training.episode_grid import published
+from gt_fdi.training.episode_grid import streak_words
 from gt_fdi.training.isolator import (
-    FAULTS,
     ISOLATOR_CHANNELS,
     ISOLATOR_SYMPTOMS,
     PreparedRun,
@@ -43,7 +43,6 @@ from gt_fdi.training.isolator import (
     gate_scheme,
     prepare,
     residual_stats,
-    stand_in_alarms,
     training_scenarios,
 )
 
@@ -69,32 +68,14 @@ def with_channels(runs: list[PreparedRun], channels: int, mu: np.ndarray,
     return out
 
 
-def accuracy(model, runs: list[PreparedRun], config: EpisodeConfig) -> dict[str, dict]:
-    """Per fault: present-and-detected validation samples published right, of all."""
-    faults = [r for r in runs if r.code in FAULTS]
-    acc: dict[int, list[int]] = {}
-    for r, p in zip(faults, published(model, faults, config), strict=True):
-        k = (r.truth != NONE) & r.detected
-        a = acc.setdefault(r.code, [0, 0])
-        a[0] += int((p[k] == r.code).sum())
-        a[1] += int(k.sum())
-    return {FAULT_LABELS[f]: {"right": a[0], "samples": a[1],
-                              "percent": round(100 * a[0] / a[1], 2)}
-            for f, a in sorted(acc.items())}
-
-
 def fit(scheme, runs: dict[str, list[PreparedRun]], mu, sd) -> dict:
     t = time.perf_counter()
     model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"],
                               runs["left"], stats=(mu, sd))
     ep = rec["episode"]
-    cfg = EpisodeConfig(**ep["chosen"])
-    free = [r for r in runs["val"] if r.code == NONE]
-    stand = stand_in_alarms(scheme, free)
-    named = sum(int(((p != 0) & (p != 255) & r.detected).sum())
-                for r, p in zip(stand, published(model, stand, cfg), strict=True))
     row = next(r for r in ep["class_streaks"]["tried"]
                if r["streak"] == ep["class_streaks"]["chosen"])
+    acc = score("default", runs["val"], model=model, episode=EpisodeConfig(**ep["chosen"]))
     return {"fit_seconds": round(time.perf_counter() - t, 1),
             "per_sample_accuracy": {
                 "directions": rec["comparison"]["nearest_signature_direction"][
@@ -102,12 +83,10 @@ def fit(scheme, runs: dict[str, list[PreparedRun]], mu, sd) -> dict:
                 "mlp": rec["comparison"]["paper_mlp_25_15_2"]["validation_accuracy"]},
             "class_weight": model.class_weight, "min_norm": model.min_norm,
             "max_distance": model.max_distance, "episode": ep["chosen"],
-            "accuracy": accuracy(model, runs["val"], cfg),
-            "final_right": row["final_right"], "final_wrong": row["final_wrong"],
-            "detected_runs": row["detected_runs"], "near_misses": row["near_misses"],
-            "worst_suite_accuracy": row["worst_suite_accuracy"],
-            "stand_in_alarm_samples": sum(int(r.detected.sum()) for r in stand),
-            "stand_in_alarm_named": named,
+            "accuracy": {FAULT_LABELS[int(f[1:])]: a for f, a in acc["accuracy"].items()},
+            **{k: row[k] for k in ("final_right", "final_wrong", "detected_runs", "near_misses",
+                                   "worst_suite_accuracy", "stand_in_alarm_samples",
+                                   "stand_in_alarm_named")},
             "longest_wrong_streak": ep["class_streaks"]["longest_wrong_by"],
             "by_class_weight": ep["class_streaks_by_weight"]}
 
@@ -140,7 +119,7 @@ def parity_block(res: dict) -> str:
             f"{100 * v['per_sample_accuracy']['mlp']:.2f} % | {v['class_weight']:g} | "
             f"window {ep['window']}, commit {ep['commit']:g}, min samples "
             f"{ep['min_samples'] or 'the window'}, streak "
-            f"{', '.join('off' if k >= 2 * ep['window'] else str(k) for k in ep['streak'])} |")
+            f"{', '.join(streak_words(ep['streak'], ep['window']))} |")
     lines += ["", "The longest streak each kind of validation run builds for a class while it "
               "is the wrong one (f1, f2, f3, f4):", ""]
     lines += [f"- {name}: {_streaks(v['longest_wrong_streak'])}"

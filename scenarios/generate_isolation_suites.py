@@ -18,14 +18,18 @@ Three roles, each in its own folder of ``scenarios/isolation/``:
   the ramps evenly spaced, each other suite holds one abrupt run per fault, and an abrupt
   change shows first as a transient whose direction need not be the fault's (early in an
   abrupt f1 episode the evidence can lean to f3); the settings chosen on validation runs
-  must hold on those too.
+  must hold on those too;
+* ``train2/`` (role ``train``, suite ``isolation-train2``): abrupt faults drawn as
+  ``validation3/`` with its own seeds, the training runs the isolator's onset Gaussians are
+  fitted on (the first detected samples of an abrupt fault).
 
 Per fault the sizes (0.3-2x nominal), ramps (0-1500 samples, the first abrupt) and inceptions
 (200-1500) are evenly spaced and shuffled independently with the suite's generator, so every
 suite spans the whole range. A run lasts until 1000 samples after the fault reaches full size
 (1300 in an abrupt suite). Seeds: 61000 + 100 f + i (train), 62000 + ... (validation),
-63000 + ... (test), 64000 + ... (validation2), 65000 + ... (validation3); fault-free
-62900 + i, 63900 + i and 64900 + i. The generator load is the default random schedule.
+63000 + ... (test), 64000 + ... (validation2), 65000 + ... (validation3), 66000 + ...
+(train2); fault-free 62900 + i, 63900 + i and 64900 + i. The generator load is the default
+random schedule.
 """
 
 from __future__ import annotations
@@ -37,14 +41,14 @@ from generate_suites import KINDS, _profiles, _write
 
 HERE = Path(__file__).resolve().parent / "isolation"
 ROLES = {"train": (61000, 3), "validation": (62000, 2), "test": (63000, 2),
-         "validation2": (64000, 2), "validation3": (65000, 2)}
+         "validation2": (64000, 2), "validation3": (65000, 2), "train2": (66000, 2)}
 #: the scenario role of a folder whose name is not a role
-ROLE_OF = {"validation2": "validation", "validation3": "validation"}
+ROLE_OF = {"validation2": "validation", "validation3": "validation", "train2": "train"}
 #: file-name prefix of a folder (``iso_<prefix>_...``)
 PREFIX = {"train": "train", "validation": "valid", "test": "test", "validation2": "valb",
-          "validation3": "valc"}
+          "validation3": "valc", "train2": "trainb"}
 #: folders of abrupt faults only (ramp 0) and no fault-free runs
-ABRUPT = ("validation3",)
+ABRUPT = ("validation3", "train2")
 #: samples at full size of an abrupt suite's runs: every run lasts at least 1500 samples, so
 #: a steps profile has at least one step (its first comes after 150-1499 samples)
 ABRUPT_HOLD = 1300

@@ -43,6 +43,13 @@ The hybrid (``class_model``, ``class_weight`` ``a > 0``): the posterior is
 (:mod:`.hybrid`); acceptance, distance and projections stay the directions', so the MLP
 changes which class the evidence supports, never whether it is rejected.
 
+Onset (``onset_mean``, ``onset_cov``): an abrupt fault shows first as a transient whose
+direction is not the one it settles to (an abrupt turbine efficiency loss lies far from its
+own signature for its first tens of detected samples). A second Gaussian per class, fitted on
+the first detected samples of abrupt training faults, covers it: the class's likelihood is the
+mean of its two densities and its distance the nearer one's. Projections and the size
+estimate keep the class's own (settled) mean direction.
+
 Size estimate (the fault's own unit, e.g. K of drift): the projection of ``v`` on the class's
 mean direction ``m_c / |m_c|`` (sigmas along the signature) times a gain fitted by least squares
 through the origin on training samples at full severity; its uncertainty is the relative RMS
@@ -182,6 +189,10 @@ class DirectionModel:
     share_limit: np.ndarray | None = None
     #: (C,) smallest lag correlation each class accepts (-inf: no limit; None: no check)
     corr_limit: np.ndarray | None = None
+    #: (C, D) and (C, D, D): a second Gaussian per class, the onset of an abrupt fault
+    #: (None: one Gaussian per class)
+    onset_mean: np.ndarray | None = None
+    onset_cov: np.ndarray | None = None
     training: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -192,10 +203,25 @@ class DirectionModel:
         if len(self.faults) != C or self.cov.shape != (C, D, D):
             raise ValueError(f"{len(self.faults)} faults, mean {self.mean.shape} and "
                              f"cov {self.cov.shape} disagree")
-        if not (np.all(np.isfinite(self.mean)) and np.all(np.isfinite(self.cov))):
+        if (self.onset_mean is None) != (self.onset_cov is None):
+            raise ValueError("onset_mean and onset_cov come together")
+        if self.onset_mean is not None:
+            self.onset_mean = np.asarray(self.onset_mean, dtype=np.float64)
+            self.onset_cov = np.asarray(self.onset_cov, dtype=np.float64)
+            if self.onset_mean.shape != (C, D) or self.onset_cov.shape != (C, D, D):
+                raise ValueError(f"onset mean {self.onset_mean.shape} and cov "
+                                 f"{self.onset_cov.shape} must be ({C}, {D}) and "
+                                 f"({C}, {D}, {D})")
+        # the Gaussians: one per class, or the class's and its onset's (component k of class
+        # k % C)
+        self._means = (self.mean if self.onset_mean is None
+                       else np.concatenate([self.mean, self.onset_mean]))
+        self._covs = (self.cov if self.onset_cov is None
+                      else np.concatenate([self.cov, self.onset_cov]))
+        if not (np.all(np.isfinite(self._means)) and np.all(np.isfinite(self._covs))):
             raise ValueError("class means and covariances must be finite")
-        self._inv = np.linalg.inv(self.cov)
-        sign, logdet = np.linalg.slogdet(self.cov)
+        self._inv = np.linalg.inv(self._covs)
+        sign, logdet = np.linalg.slogdet(self._covs)
         if np.any(sign <= 0):
             raise ValueError("class covariances must be positive definite")
         self._logdet = logdet
@@ -243,10 +269,10 @@ class DirectionModel:
         sign, logdet_n = np.linalg.slogdet(N)
         if sign <= 0:
             raise ValueError("noise covariance must be positive definite")
-        pairs = [eigh(c, N) for c in self.cov]
+        pairs = [eigh(c, N) for c in self._covs]
         self.noise_cov = N
-        self._lam = np.array([p[0] for p in pairs])  # (C, D)
-        self._W = np.array([p[1] for p in pairs])  # (C, D, D)
+        self._lam = np.array([p[0] for p in pairs])  # (M, D), M Gaussians
+        self._W = np.array([p[1] for p in pairs])  # (M, D, D)
         self._logdet_n = logdet_n
 
     @property
@@ -271,18 +297,25 @@ class DirectionModel:
 
     def _loglik(self, u: np.ndarray,
                 norm: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Gaussian log-likelihoods ``(N, C)`` and Mahalanobis distances of directions ``u``
-        (widened by the noise at evidence lengths ``norm`` when the model has a noise)."""
-        d = u[:, None, :] - self.mean[None, :, :]  # (N, C, D)
+        """Class log-likelihoods ``(N, C)`` and Mahalanobis distances of directions ``u``
+        (widened by the noise at evidence lengths ``norm`` when the model has a noise). With
+        onset Gaussians a class's likelihood is the mean of its two densities and its
+        distance the nearer of the two."""
+        d = u[:, None, :] - self._means[None, :, :]  # (N, M, D)
         if self.noise_cov is None or norm is None:
             m2 = np.einsum("ncd,cde,nce->nc", d, self._inv, d)
-            return -0.5 * (m2 + self._logdet[None, :]), np.sqrt(np.maximum(m2, 0.0))
-        s = 1.0 / np.maximum(np.asarray(norm, float), EPS) ** 2  # (N,)
-        t = np.einsum("ncd,cde->nce", d, self._W)  # coordinates in the joint basis
-        den = self._lam[None, :, :] + s[:, None, None]  # (N, C, D)
-        m2 = np.sum(t * t / den, axis=2)
-        logdet = self._logdet_n + np.sum(np.log(den), axis=2)
-        return -0.5 * (m2 + logdet), np.sqrt(np.maximum(m2, 0.0))
+            ll = -0.5 * (m2 + self._logdet[None, :])
+        else:
+            s = 1.0 / np.maximum(np.asarray(norm, float), EPS) ** 2  # (N,)
+            t = np.einsum("ncd,cde->nce", d, self._W)  # coordinates in the joint basis
+            den = self._lam[None, :, :] + s[:, None, None]  # (N, M, D)
+            m2 = np.sum(t * t / den, axis=2)
+            ll = -0.5 * (m2 + self._logdet_n + np.sum(np.log(den), axis=2))
+        if self.onset_mean is None:
+            return ll, np.sqrt(np.maximum(m2, 0.0))
+        C = len(self.faults)
+        ll = np.logaddexp(ll[:, :C], ll[:, C:]) - math.log(2.0)
+        return ll, np.sqrt(np.maximum(np.minimum(m2[:, :C], m2[:, C:]), 0.0))
 
     def evaluate(self, symptoms: np.ndarray, temperature: float | None = None) -> Evidence:
         """Posterior, distance, evidence length, acceptance and projections per sample."""
@@ -343,21 +376,35 @@ class DirectionModel:
         return self.size_units[self.index(fault)]
 
 
-def fit_direction_model(X: np.ndarray, y: np.ndarray, faults: tuple[int, ...],
-                        ridge: float = 1e-3, **kwargs: Any) -> DirectionModel:
-    """Class means and ridge-regularised covariances of the unit directions of ``X``."""
+def _gaussians(X: np.ndarray, y: np.ndarray, faults: tuple[int, ...], ridge: float,
+               what: str = "training") -> tuple[np.ndarray, np.ndarray]:
+    """Per class, the mean ``(C, D)`` and ridge-regularised covariance ``(C, D, D)`` of the
+    unit directions of the patterns ``X`` labelled ``y``."""
     u, _ = direction_features(X)
     y = np.asarray(y).reshape(-1)
-    D = u.shape[1]
     means, covs = [], []
     for f in faults:
         U = u[y == f]
         if U.shape[0] < 2:
-            raise ValueError(f"fault {f} has {U.shape[0]} training patterns, need 2 or more")
+            raise ValueError(f"fault {f} has {U.shape[0]} {what} patterns, need 2 or more")
         means.append(U.mean(axis=0))
-        covs.append(np.cov(U, rowvar=False) + ridge * np.eye(D))
-    return DirectionModel(faults=faults, mean=np.array(means), cov=np.array(covs),
-                          training={"ridge": ridge, "patterns": int(len(y))}, **kwargs)
+        covs.append(np.cov(U, rowvar=False) + ridge * np.eye(u.shape[1]))
+    return np.array(means), np.array(covs)
+
+
+def fit_direction_model(X: np.ndarray, y: np.ndarray, faults: tuple[int, ...],
+                        ridge: float = 1e-3,
+                        onset: tuple[np.ndarray, np.ndarray] | None = None,
+                        **kwargs: Any) -> DirectionModel:
+    """Class means and ridge-regularised covariances of the unit directions of ``X``;
+    with ``onset`` (patterns and labels from the start of abrupt faults) a second Gaussian
+    per class fitted on those."""
+    mean, cov = _gaussians(X, y, faults, ridge)
+    training = {"ridge": ridge, "patterns": int(len(X))}
+    if onset is not None:
+        kwargs["onset_mean"], kwargs["onset_cov"] = _gaussians(*onset, faults, ridge, "onset")
+        training["onset_patterns"] = int(len(onset[0]))
+    return DirectionModel(faults=faults, mean=mean, cov=cov, training=training, **kwargs)
 
 
 def noise_covariance(symptoms: np.ndarray) -> np.ndarray:
@@ -438,6 +485,8 @@ def save_direction_model(path: str | Path, model: DirectionModel, *,
         else jsonable(model.share_limit.tolist()),
         "corr_limit": None if model.corr_limit is None
         else jsonable(model.corr_limit.tolist()),
+        "onset": None if model.onset_mean is None else {
+            "mean": model.onset_mean.tolist(), "cov": model.onset_cov.tolist()},
         "class_model": None if model.class_model is None else {
             **mlp_to_dict(model.class_model), "temperature": model.class_temperature,
             "weight": model.class_weight},
@@ -478,6 +527,7 @@ def load_direction_model(path: str | Path) -> tuple[DirectionModel, dict[str, An
     try:
         st = d.get("residual_stats")
         cm = d.get("class_model")  # absent or None: class probabilities from the directions
+        on = d.get("onset")  # absent or None: one Gaussian per class
         model = DirectionModel(
             faults=tuple(d["faults"]), mean=d["mean"], cov=d["cov"],
             temperature=float(d["temperature"]), min_norm=float(d["min_norm"]),
@@ -494,6 +544,8 @@ def load_direction_model(path: str | Path) -> tuple[DirectionModel, dict[str, An
             residual_sigma=None if st is None else st["sigma"],
             share_limit=_limits(d.get("share_limit")),
             corr_limit=_limits(d.get("corr_limit"), -math.inf),
+            onset_mean=None if on is None else on["mean"],
+            onset_cov=None if on is None else on["cov"],
             training=dict(d.get("training") or {}))
     except (KeyError, TypeError, ValueError, AttributeError, np.linalg.LinAlgError) as e:
         raise ModelFileError(p, f"bad isolator content: {e}") from e

@@ -2,8 +2,9 @@
 
     gt-fdi train --isolator-only     # writes models/isolator.json from scenarios/isolation/
 
-Data: ``scenarios/isolation/train`` (patterns, class Gaussians, size gains) and the two
-validation suites ``scenarios/isolation/validation`` and ``validation2`` (temperature, reject
+Data: the training suites ``scenarios/isolation/train`` and ``train2`` (abrupt faults; patterns,
+class Gaussians, onset Gaussians, size gains) and the three validation suites
+``scenarios/isolation/validation``, ``validation2`` and ``validation3`` (temperature, reject
 levels, episode settings, the choice between candidates); test-role runs are refused.
 Residuals come from the shipped MLP bank in its default mode; patterns only from samples
 where the fault is present and detected by :func:`detection`, the one place that says which
@@ -77,6 +78,13 @@ DISTANCE_NORM_QUANTILE = 0.9
 #: each and ranked by the worst of them, so it must hold on every one
 VALIDATION_DIRS = ("scenarios/isolation/validation", "scenarios/isolation/validation2",
                    "scenarios/isolation/validation3")
+#: the training suites: faults over the whole space, and abrupt faults (whose onsets the
+#: onset Gaussians are fitted on)
+TRAIN_DIRS = ("scenarios/isolation/train", "scenarios/isolation/train2")
+#: detected samples from an abrupt training fault's first detection that the onset Gaussians
+#: are fitted on (None: one Gaussian per class). On validation runs an abrupt f3 lies farther
+#: than the maximum distance from its own signature for its first 36-92 detected samples.
+ONSET_SAMPLES: int | None = 100
 
 
 #: symptom filters of the default isolator: the signed change at 1.5 s (the time constants
@@ -228,6 +236,26 @@ def _chance_alarm_symptoms(scheme: ResidualScheme,
             "band-rule alarm (the detector raised too few)")
 
 
+def onset_patterns(runs: Sequence[PreparedRun], n: int
+                   ) -> tuple[np.ndarray, np.ndarray] | None:
+    """The symptoms and truth of the first ``n`` present-and-detected samples (with finite
+    symptoms) of every abrupt single-fault run in ``runs`` (one whose severity is full from
+    its first faulty sample); None unless every class of :data:`FAULTS` has two or more."""
+    X, y = [], []
+    for r in runs:
+        faulty = np.flatnonzero(r.truth != NONE)
+        if (not faulty.size or r.code not in FAULTS or np.any(r.truth[faulty] != r.code)
+                or r.run.fault_size[faulty[0]] < r.run.fault_size[faulty].max()):
+            continue
+        ok = (r.truth != NONE) & r.detected & np.all(np.isfinite(r.symptoms), axis=1)
+        k = np.flatnonzero(ok)[:n]
+        X.append(r.symptoms[k])
+        y.append(r.truth[k])
+    if not X or min(int(np.sum(np.concatenate(y) == f)) for f in FAULTS) < 2:
+        return None
+    return np.concatenate(X), np.concatenate(y)
+
+
 def _present_detected(runs: Sequence[PreparedRun]) -> tuple[np.ndarray, np.ndarray]:
     X, y = [], []
     for r in runs:
@@ -341,16 +369,19 @@ def compare_paper_mlp(X: np.ndarray, y: np.ndarray, Xv: np.ndarray, yv: np.ndarr
             "classifier": clf}
 
 
-def training_scenarios(train_dir: str | Path = "scenarios/isolation/train",
+def training_scenarios(train_dir: str | Path | Sequence[str | Path] = TRAIN_DIRS,
                        validation_dir: str | Path | Sequence[str | Path] = VALIDATION_DIRS,
                        unknown_dir: str | Path | None = "scenarios/unknown"
                        ) -> dict[str, list[Scenario]]:
     """The scenarios the isolator is fitted on: ``train``, ``val`` (f1-f4 and fault-free),
     the validation library faults ``unknown`` (reject calibration) and ``left`` (those of
     :data:`SAME_SIGNATURE`, left out of it). Refuses test-role scenarios."""
-    dirs = [validation_dir] if isinstance(validation_dir, (str, Path)) else validation_dir
+    def folders(d):
+        return [d] if isinstance(d, (str, Path)) else d
+
     lib = load_suite(unknown_dir, role="validation") if unknown_dir else []
-    sc = {"train": load_suite(train_dir), "val": [s for d in dirs for s in load_suite(d)],
+    sc = {"train": [s for d in folders(train_dir) for s in load_suite(d)],
+          "val": [s for d in folders(validation_dir) for s in load_suite(d)],
           "unknown": [s for s in lib if not set(s.fault_labels) & set(SAME_SIGNATURE)],
           "left": [s for s in lib if set(s.fault_labels) & set(SAME_SIGNATURE)]}
     check_not_test({"train": sc["train"], "validation": sc["val"] + lib})
@@ -358,7 +389,7 @@ def training_scenarios(train_dir: str | Path = "scenarios/isolation/train",
 
 
 def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
-                   train_dir: str | Path = "scenarios/isolation/train",
+                   train_dir: str | Path | Sequence[str | Path] = TRAIN_DIRS,
                    validation_dir: str | Path | Sequence[str | Path] = VALIDATION_DIRS,
                    unknown_dir: str | Path | None = "scenarios/unknown",
                    per_class: int = 1500,
@@ -388,6 +419,7 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
                  class_weights: Sequence[float] = CLASS_WEIGHTS,
                  symptom_config: SymptomConfig | None = None,
                  stats: tuple[np.ndarray, np.ndarray] | None = None,
+                 onset_samples: int | None = ONSET_SAMPLES,
                  progress: Callable[[str], None] = lambda s: None
                  ) -> tuple[DirectionModel, dict[str, Any]]:
     """Every fit and choice of :func:`train_isolator` on prepared runs: training runs
@@ -402,7 +434,9 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     ``lag_correlation`` the correlation limits of :func:`corr_limits`. ``stats``: the
     fault-free mean and standard deviation of the runs' residual channels (default
     :func:`residual_stats`, those of :data:`ISOLATOR_CHANNELS`), for runs whose
-    ``isolator_input`` gives other channels."""
+    ``isolator_input`` gives other channels. ``onset_samples``: the onset Gaussians' share of
+    each abrupt training fault (:func:`onset_patterns`; None: none, and none either when
+    ``train`` holds no abrupt fault)."""
     scfg = symptom_config or ISOLATOR_SYMPTOMS
     mu, sd = residual_stats(scheme) if stats is None else stats
     nf = scfg.n_features(mu.size)  # the signature's columns; the rest are the share's
@@ -413,7 +447,9 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     free_runs = [r for r in val if r.code == NONE]
     noise_cov = noise_covariance(np.concatenate(
         [r.symptoms[r.ready, :nf] for r in free_runs])) if noise else None
+    onset = None if onset_samples is None else onset_patterns(train, onset_samples)
     model = fit_direction_model(X, pats.y, FAULTS, symptom_config=scfg,
+                                onset=None if onset is None else (onset[0][:, :nf], onset[1]),
                                 residual_mu=mu, residual_sigma=sd, noise_cov=noise_cov)
     model.temperature = fit_temperature(model, Xv, yv)
     ev = model.evaluate(Sv)

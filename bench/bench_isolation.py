@@ -465,6 +465,13 @@ def _parity_block() -> str:
     return parity_block(json.loads(PARITY.read_text()))
 
 
+def _onset_block() -> str:
+    from onset_components import RESULT as ONSET  # noqa: PLC0415 - bench/ is on sys.path
+    from onset_components import onset_block  # noqa: PLC0415
+
+    return onset_block(json.loads(ONSET.read_text()))
+
+
 RENDER = {"isolation-choices": lambda: choices_block(json.loads(
     (ROOT / "models" / ISOLATOR_FILE).read_text())),
           "isolation-goals": lambda: goals_block(json.loads(RESULT.read_text())),
@@ -472,7 +479,8 @@ RENDER = {"isolation-choices": lambda: choices_block(json.loads(
           "isolation-bound": lambda: bound_block(json.loads(BOUND.read_text())),
           "isolation-filters": _filters_block,
           "isolation-noise": _noise_block,
-          "isolation-parity": _parity_block}
+          "isolation-parity": _parity_block,
+          "isolation-onset": _onset_block}
 
 
 def block(name: str) -> str:

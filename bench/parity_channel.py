@@ -68,10 +68,12 @@ def with_channels(runs: list[PreparedRun], channels: int, mu: np.ndarray,
     return out
 
 
-def fit(scheme, runs: dict[str, list[PreparedRun]], mu, sd) -> dict:
+def fit(scheme, runs: dict[str, list[PreparedRun]], mu, sd, **kwargs) -> dict:
+    """Refit the default isolator on ``runs`` (``fit_isolator``, its keyword arguments
+    ``kwargs``) and return what it chose and its figures on the validation runs."""
     t = time.perf_counter()
     model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"],
-                              runs["left"], stats=(mu, sd))
+                              runs["left"], stats=(mu, sd), **kwargs)
     ep = rec["episode"]
     row = next(r for r in ep["class_streaks"]["tried"]
                if r["streak"] == ep["class_streaks"]["chosen"])
@@ -97,14 +99,13 @@ def _streaks(by: dict[str, list[int]]) -> str:
     return "; ".join(f"{kinds[k]} {', '.join(map(str, v))}" for k, v in by.items())
 
 
-def parity_block(res: dict) -> str:
-    """The docs/isolation.md block of this script's JSON."""
-    n = res["runs"]
-    lines = ["Measured by `python bench/parity_channel.py` on the validation runs only (the "
-             f"{n['train']} training, {n['val']} validation and {n['unknown'] + n['left']} "
-             "validation library-fault runs of `gt-fdi train --isolator-only`, simulated once); "
-             "each row is a whole refit of the default isolator, in the same run:", "",
-             "| residual channels | f1 / f2 / f3 / f4 accuracy | detected runs ending right; "
+def variants_block(res: dict, command: str, first_column: str, what: str) -> str:
+    """A docs/isolation.md block of refits (``res["variants"]``, each :func:`fit`'s figures):
+    ``command`` that measured them on ``what``; ``first_column``: the heading of the
+    variants' names."""
+    lines = [f"Measured by `{command}` {what}; each row is a whole refit of the default "
+             "isolator, in the same run:", "",
+             f"| {first_column} | f1 / f2 / f3 / f4 accuracy | detected runs ending right; "
              "wrong | near misses | chance-alarm samples named | worst-suite accuracy | "
              "per-sample accuracy: directions, MLP | MLP share | chosen episode |",
              "|---|---|---|---|---|---|---|---|---|"]
@@ -127,6 +128,29 @@ def parity_block(res: dict) -> str:
     return "\n".join(lines)
 
 
+def parity_block(res: dict) -> str:
+    """The docs/isolation.md block of this script's JSON."""
+    n = res["runs"]
+    return variants_block(
+        res, "python bench/parity_channel.py", "residual channels",
+        f"on the validation runs only (the {n['train']} training, {n['val']} validation and "
+        f"{n['unknown'] + n['left']} validation library-fault runs of `gt-fdi train "
+        "--isolator-only`, simulated once)")
+
+
+def summary_line(name: str, v: dict) -> str:
+    """One printed line of a refit's figures (:func:`fit`)."""
+    acc = " / ".join(f"{a['percent']:.2f}" for a in v["accuracy"].values())
+    return (f"{name}: f1-f4 accuracy {acc} %; {v['final_right']} of {v['detected_runs']} "
+            f"detected runs end right, {v['final_wrong']} wrong; {v['near_misses']} near "
+            f"misses; chance alarms named {v['stand_in_alarm_named']} of "
+            f"{v['stand_in_alarm_samples']}; worst suite {100 * v['worst_suite_accuracy']:.2f}"
+            f" %; per sample {100 * v['per_sample_accuracy']['directions']:.2f} % "
+            f"(directions), {100 * v['per_sample_accuracy']['mlp']:.2f} % (MLP); MLP share "
+            f"{v['class_weight']:g}, episode {v['episode']}; longest wrong streaks "
+            f"{v['longest_wrong_streak']}; fit {v['fit_seconds']} s")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default=str(RESULT))
@@ -145,15 +169,7 @@ def main(argv: list[str] | None = None) -> int:
         runs = {k: with_channels(v, channels, mu, sd) for k, v in prepared.items()}
         v = fit(scheme, runs, mu, sd)
         res["variants"][name] = {"channels": channels, **v}
-        acc = " / ".join(f"{a['percent']:.2f}" for a in v["accuracy"].values())
-        print(f"{name}: f1-f4 accuracy {acc} %; {v['final_right']} of {v['detected_runs']} "
-              f"detected runs end right, {v['final_wrong']} wrong; {v['near_misses']} near "
-              f"misses; chance alarms named {v['stand_in_alarm_named']} of "
-              f"{v['stand_in_alarm_samples']}; worst suite {100 * v['worst_suite_accuracy']:.2f}"
-              f" %; per sample {100 * v['per_sample_accuracy']['directions']:.2f} % "
-              f"(directions), {100 * v['per_sample_accuracy']['mlp']:.2f} % (MLP); MLP share "
-              f"{v['class_weight']:g}, episode {v['episode']}; longest wrong streaks "
-              f"{v['longest_wrong_streak']}; fit {v['fit_seconds']} s", flush=True)
+        print(summary_line(name, v), flush=True)
     Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
     return 0
 

@@ -151,20 +151,21 @@ def test_doc_prose_on_the_toc_noise_holds_for_the_bench_figures():
             for k in ("default", "streak_off", "share_check_off")}
     ramp = {n: load_scenario(ROOT / "scenarios" / "unknown" / f"{n}.toml").faults[0].ramp
             for n in runs["default"]}
-    # "with that check off every run ends on f2"
+    # "with the check off ... the same run alone ends on f2"
     assert len(runs["share_check_off"]) == 3
-    assert all(r["end"] == 2 for r in runs["share_check_off"].values())
+    assert {n for n, r in runs["share_check_off"].items() if r["end"] == 2} == {
+        n for n, r in runs["default"].items() if r["end"] == 2}
     # "with the streak off every detected sample of the three runs is UNKNOWN"
     assert len(runs["streak_off"]) == 3
     assert all(r["unknown"] == r["detected"] and r["end"] == UNKNOWN
                for r in runs["streak_off"].values())
     # "the runs whose noise comes in at once and over 300 samples stay UNKNOWN, but in the run
-    # where it ramps in over 1000 samples an f2 streak forms after 43 detected samples"
+    # where it ramps in over 1000 samples an f2 streak forms after 45 detected samples"
     by_ramp = {ramp[n]: r for n, r in runs["default"].items()}
     assert set(by_ramp) == {0, 1000, 300}
     for k in (0, 300):
         assert by_ramp[k]["unknown"] == by_ramp[k]["detected"] and by_ramp[k]["end"] == UNKNOWN
-    assert (by_ramp[1000]["unknown"], by_ramp[1000]["end"]) == (43, 2)
+    assert (by_ramp[1000]["unknown"], by_ramp[1000]["end"]) == (45, 2)
 
 
 def test_doc_prose_numbers_are_the_code_constants():
@@ -233,22 +234,26 @@ def test_doc_prose_on_where_the_accuracy_goes_holds_for_the_bound_figures():
         # "no sample is named wrong and none is lost after a run's first name"
         assert v["named_wrong"] == 0 and v["after_first_name"] == 0
         share = {k: v[k] / total for k in cols}
+        rank = sorted(share, key=share.get, reverse=True)
         if f == 4:  # "for f4 most of it is evidence still under the floor"
             assert share["under_floor"] > 0.5
-        if f == 1:  # "for f1 most of it is evidence already accepted while ... spread"
-            assert share["other_class_on_top"] + share["right_under_commit"] > 0.5
-        if f == 2:  # "for f2 the largest part is the rule's own wait"
-            assert max(share, key=share.get) == "right_at_commit"
-        if f == 3:  # "for f3 it is evidence whose direction is unlike every class, then the wait"
-            assert sorted(share, key=share.get)[-2:] == ["right_at_commit", "far"]
-        # "both oracles meet the goal for f1, f2 and f4, and the oracle at the floor for f3"
+        else:  # "for f1, f2 and f3 the largest part is the rule's own wait"
+            assert rank[0] == "right_at_commit"
+        if f == 1:  # "then for f1 accepted evidence with the posterior spread"
+            assert (share["other_class_on_top"] + share["right_under_commit"]
+                    > max(share[k] for k in rank[1:] if k not in ("other_class_on_top",
+                                                                   "right_under_commit")))
+        if f == 2:  # "for f2 evidence whose direction is unlike every class"
+            assert rank[1] == "far"
+        if f == 3:  # "for f3 evidence under the floor"
+            assert rank[1] == "under_floor"
+        # "both oracles meet the goal for every fault"
         g = res["faults"][str(f)]
-        assert g["bound"]["floor"] >= g["goal"]
-        assert (g["bound_accepted_right"] >= g["goal"]) == (f != 3)
+        assert g["bound"]["floor"] >= g["goal"] and g["bound_accepted_right"] >= g["goal"]
 
-    # "each class's length keeps a margin ...; f3's is the longest of the four"
+    # "each class's length keeps a margin ...; with the onset Gaussians f3's is the shortest"
     lengths = list(res["streak"].values())
-    assert max(lengths) == lengths[2] and lengths.count(lengths[2]) == 1
+    assert min(lengths) == lengths[2] and lengths.count(lengths[2]) == 1
     # "the isolator keeps every one UNKNOWN, at every budget" and they "build no f2 streak"
     assert all(b["named"] == 0 and b["longest_streak"]["2"] == 0
                for b in res["budgets"].values())
@@ -308,7 +313,9 @@ def test_doc_prose_on_added_noise_holds_for_the_bench_figures():
     assert off["unknown_share"] < 0.1
     assert ff["unknown_samples"] == ff["detected_samples"] > 0 and ff["runs_ending_named"] == []
     lag = ff["lag_check"]
-    assert lag["rejected"] == lag["accepted_without_distance"] > 0
+    assert lag["rejected"] == lag["most_probable"]["4"] > 0
+    assert set(lag["most_probable"]) <= {"3", "4"} and res["corr_limit"][2] is None
+    assert lag["most_probable"].get("3", 0) < 0.1 * lag["accepted_without_distance"]
     assert 0.9 * res["max_distance"] < ff["median_distance"] < 1.1 * res["max_distance"]
     # "the area is well under 0.5" / "does not separate them" / "does, fully on these runs:
     # friction's deviation wanders slowly, the meter's noise is white"
@@ -319,22 +326,23 @@ def test_doc_prose_on_added_noise_holds_for_the_bench_figures():
     noise, friction = a["medians"]["lag1_autocorrelation"]
     assert abs(noise) < 0.2 and friction > 0.5
     # "the variance share of each detected noise reads about 1"; "rejects the noise samples
-    # the model would otherwise accept as f1 or f2 ...: about a third of the qoc noise's, a few
-    # of the pccb noise's. Most torque and pressure noise samples lean to f3 and the ff noise
-    # to f4, classes without a share limit"
+    # the model would otherwise accept as f1 or f2 ...: nearly all of the qoc noise's, which
+    # lean to f2, and most of the pccb noise's, which lean to f1. The pocc noise samples lean
+    # to f3 and the ff noise to f4, classes without a share limit"
     assert res["share_limit"][2] is None and res["share_limit"][3] is None
     for c in ("ff", "qoc", "pocc", "pccb"):
         sc = ch[c]["share_check"]
         assert abs(sc["median"] - 1.0) < 0.05
         lean = max(sc["most_probable"], key=sc["most_probable"].get)
-        assert lean == {"ff": "4", "qoc": "3", "pocc": "3", "pccb": "3"}[c]
+        assert lean == {"ff": "4", "qoc": "2", "pocc": "3", "pccb": "1"}[c]
     for c in ("ff", "qoc", "pocc", "pccb"):
         sc = ch[c]["share_check"]
         lean = sc["most_probable"]
         assert sc["rejected"] == lean.get("1", 0) + lean.get("2", 0), c
     q, b = ch["qoc"]["share_check"], ch["pccb"]["share_check"]
-    assert 0.25 < q["rejected"] / q["accepted_without_distance"] < 0.42
-    assert 0 < b["rejected"] < 0.1 * b["accepted_without_distance"]
+    assert q["rejected"] > 0.95 * q["accepted_without_distance"]  # "nearly all"
+    assert 0.5 < b["rejected"] / b["accepted_without_distance"] < 0.95  # "most"
+    assert ch["pocc"]["share_check"]["rejected"] == 0
     assert ch["ff"]["share_check"]["rejected"] == 0  # f4 has no share limit
     # "the f4 direction's ff energy component is near 1, its signed ff component near 0"
     model = load_direction_model(path)[0]
@@ -383,3 +391,45 @@ def test_doc_prose_on_abrupt_faults_holds_for_the_bench_figures():
         assert v["runs"] == v["detected"] == 9 and v["named_another_class"] == 0
     assert res["episode"] == json.loads((ROOT / "models" / "isolator.json").read_text())[
         "extra"]["episode"]["chosen"]  # the figures are the shipped isolator's
+
+
+def test_doc_prose_on_the_onset_gaussians_holds_for_the_bench_figures():
+    import json
+
+    from onset_components import RESULT
+
+    from gt_fdi.training.isolator import ONSET_SAMPLES
+
+    text = " ".join((ROOT / "docs" / "isolation.md").read_text().split())
+    assert f"`ONSET_SAMPLES` ({ONSET_SAMPLES}) detected samples" in text
+    v = json.loads(RESULT.read_text())["variants"]
+    before, both, *onsets = v.values()
+    (shipped,) = (x for k, x in v.items() if k.endswith("(shipped)"))
+    # the figures are the shipped isolator's (re-run or relabel the bench after a retrain)
+    assert shipped["onset_samples"] == ONSET_SAMPLES == 50
+    assert shipped["episode"] == json.loads((ROOT / "models" / "isolator.json").read_text())[
+        "extra"]["episode"]["chosen"]
+    # "every fit ends every detected validation run right, with no near miss and no
+    # false-alarm sample named ... it puts the onset Gaussians of 50 samples first"
+    for x in v.values():
+        assert x["final_right"] == x["detected_runs"] and x["final_wrong"] == 0
+        assert x["near_misses"] == 0 and x["stand_in_alarm_named"] == 0
+    worst = [x["worst_suite_accuracy"] for x in v.values()]
+    assert max(worst) == shipped["worst_suite_accuracy"] and worst.count(max(worst)) == 1
+    # "the three onset lengths lie within 0.2 points of each other there"
+    assert {x["onset_samples"] for x in onsets} == {50, 100, 200}
+    ow = [x["worst_suite_accuracy"] for x in onsets]
+    assert max(ow) - min(ow) < 0.002
+    # "the abrupt training runs alone add little; with the onset Gaussians f3 gains most ...,
+    # and f1 gains too"
+    assert abs(both["worst_suite_accuracy"] - before["worst_suite_accuracy"]) < 0.005
+    gain = [shipped["accuracy"][f]["percent"] - before["accuracy"][f]["percent"]
+            for f in shipped["accuracy"]]
+    assert max(gain) == gain[2] and gain[0] > 0
+    # "a validation f3 run ... leans to f1 for up to 21 samples in a row ... so f1 keeps a
+    # streak of 10 where it had 3"
+    assert shipped["longest_wrong_streak"]["validation"][0] == 21
+    assert (shipped["episode"]["streak"][0], before["episode"]["streak"][0]) == (10, 3)
+    # "no validation or test run is" named f1 while f3 is its fault
+    res = json.loads(bench_isolation.RESULT.read_text())
+    assert res["default"]["accuracy"]["f3"]["named_wrong"] == 0

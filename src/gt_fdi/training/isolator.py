@@ -83,8 +83,9 @@ VALIDATION_DIRS = ("scenarios/isolation/validation", "scenarios/isolation/valida
 TRAIN_DIRS = ("scenarios/isolation/train", "scenarios/isolation/train2")
 #: detected samples from an abrupt training fault's first detection that the onset Gaussians
 #: are fitted on (None: one Gaussian per class). On validation runs an abrupt f3 lies farther
-#: than the maximum distance from its own signature for its first 36-92 detected samples.
-ONSET_SAMPLES: int | None = 100
+#: than the maximum distance from its own signature for its first tens of detected samples; of
+#: 50, 100 and 200, validation puts 50 first (bench/onset_components.py)
+ONSET_SAMPLES: int | None = 50
 
 
 #: symptom filters of the default isolator: the signed change at 1.5 s (the time constants

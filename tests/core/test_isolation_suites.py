@@ -363,20 +363,24 @@ def test_doc_prose_on_the_parity_channel_holds_for_the_bench_figures():
         assert v["final_right"] == v["detected_runs"] and v["final_wrong"] == 0
         assert v["near_misses"] == 0 and v["stand_in_alarm_named"] == 0
     assert six["worst_suite_accuracy"] > five["worst_suite_accuracy"]
-    # "f2 gains most and f1 a little; f3 and f4 lose a little"
+    # "f1, f2 and f3 gain several points and f4 loses a little"
     gain = [six["accuracy"][f]["percent"] - five["accuracy"][f]["percent"]
             for f in six["accuracy"]]
-    assert max(gain) == gain[1] and 0 < gain[0] < 1.0
-    assert -2.0 < gain[2] < 0 and -2.0 < gain[3] < 0
+    assert min(gain[:3]) > 2.0 and -2.0 < gain[3] < 0
     # "without the parity channel the detector's false alarms at looser budgets build long
-    # f2 streaks ..., with it none, so f2 can be named by a short streak; with it the first
-    # samples of an abrupt f1 lean to f3 for longer, so f3 takes a longer streak"
+    # f2 streaks ..., with it none, so f2 can be named by a streak shorter than the window;
+    # without it the validation runs also build long wrong streaks for f3, and every class
+    # but f4 goes without a streak of its own. Both fits have the onset Gaussians"
     assert five["longest_wrong_streak"]["alarms"][1] > 20
     assert six["longest_wrong_streak"]["alarms"][1] == 0
     assert six["episode"]["streak"][1] < six["episode"]["window"]
-    assert (six["longest_wrong_streak"]["validation"][2]
-            > five["longest_wrong_streak"]["validation"][2])
-    assert six["episode"]["streak"][2] > five["episode"]["streak"][2]
+    assert five["longest_wrong_streak"]["validation"][2] > 10
+    from gt_fdi.training.episode_grid import off_length
+
+    off = off_length(five["episode"]["window"])
+    assert five["episode"]["streak"][:3] == [off] * 3 and five["episode"]["streak"][3] < off
+    assert six["episode"] == json.loads((ROOT / "models" / "isolator.json").read_text())[
+        "extra"]["episode"]["chosen"]  # the six-channel fit is the shipped isolator
 
 
 def test_doc_prose_on_abrupt_faults_holds_for_the_bench_figures():

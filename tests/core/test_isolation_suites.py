@@ -100,6 +100,8 @@ def test_shipped_symptom_filters_are_the_pair_validation_put_first():
             assert abs(r["direction_sample_accuracy"] - top["direction_sample_accuracy"]) < 0.002
             assert (r["longest_wrong_streak"]["alarms"]["2"]
                     > 2 * top["longest_wrong_streak"]["alarms"]["2"])
+            assert (r["longest_wrong_streak"]["validation"]["2"]
+                    > top["longest_wrong_streak"]["validation"]["2"])
             assert r["episode"]["streak"][1] >= 2 * r["episode"]["window"]
             assert top["episode"]["streak"][1] < top["episode"]["window"]
     # "the pairs separate the four faults about equally" per sample

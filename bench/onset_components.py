@@ -75,12 +75,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def onset_block(res: dict) -> str:
     """The docs/isolation.md block of this script's JSON."""
-    n = res["runs"]
-    return variants_block(
-        res, "python bench/onset_components.py", "isolator",
-        f"on the validation runs only (the {n['train']} training runs of both suites, "
-        f"{n['val']} validation and {n['unknown'] + n['left']} validation library-fault runs "
-        "of `gt-fdi train --isolator-only`, simulated once)")
+    return variants_block(res, "python bench/onset_components.py", "isolator")
 
 
 if __name__ == "__main__":

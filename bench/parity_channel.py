@@ -99,12 +99,15 @@ def _streaks(by: dict[str, list[int]]) -> str:
     return "; ".join(f"{kinds[k]} {', '.join(map(str, v))}" for k, v in by.items())
 
 
-def variants_block(res: dict, command: str, first_column: str, what: str) -> str:
-    """A docs/isolation.md block of refits (``res["variants"]``, each :func:`fit`'s figures):
-    ``command`` that measured them on ``what``; ``first_column``: the heading of the
-    variants' names."""
-    lines = [f"Measured by `{command}` {what}; each row is a whole refit of the default "
-             "isolator, in the same run:", "",
+def variants_block(res: dict, command: str, first_column: str) -> str:
+    """A docs/isolation.md block of refits (``res["variants"]``, each :func:`fit`'s figures,
+    on the runs counted in ``res["runs"]``) that ``command`` measured; ``first_column``: the
+    heading of the variants' names."""
+    n = res["runs"]
+    lines = [f"Measured by `{command}` on the validation runs only (the {n['train']} "
+             f"training, {n['val']} validation and {n['unknown'] + n['left']} validation "
+             "library-fault runs of `gt-fdi train --isolator-only`, simulated once); each row "
+             "is a whole refit of the default isolator, in the same run:", "",
              f"| {first_column} | f1 / f2 / f3 / f4 accuracy | detected runs ending right; "
              "wrong | near misses | chance-alarm samples named | worst-suite accuracy | "
              "per-sample accuracy: directions, MLP | MLP share | chosen episode |",
@@ -130,12 +133,7 @@ def variants_block(res: dict, command: str, first_column: str, what: str) -> str
 
 def parity_block(res: dict) -> str:
     """The docs/isolation.md block of this script's JSON."""
-    n = res["runs"]
-    return variants_block(
-        res, "python bench/parity_channel.py", "residual channels",
-        f"on the validation runs only (the {n['train']} training, {n['val']} validation and "
-        f"{n['unknown'] + n['left']} validation library-fault runs of `gt-fdi train "
-        "--isolator-only`, simulated once)")
+    return variants_block(res, "python bench/parity_channel.py", "residual channels")
 
 
 def summary_line(name: str, v: dict) -> str:

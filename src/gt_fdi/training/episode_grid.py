@@ -71,6 +71,9 @@ NEAR_MISS_STREAK = 0.5
 #: faults lean to some classes and never to others, so one length for all is set by the
 #: class they lean to most (:func:`class_streaks`)
 CLASS_STREAKS = (3, 5, 8, 10, 12, 15, 20)
+#: shares of the class MLP in the class probabilities tried with the episode settings: the
+#: signature directions alone (0), the hybrid's mean of both (0.5), the MLP alone (1)
+CLASS_WEIGHTS = (0.0, 0.5, 1.0)
 
 
 def off_length(window: int) -> int:
@@ -82,9 +85,6 @@ def off_length(window: int) -> int:
 def streak_words(lengths: Sequence[int], window: int) -> list[str]:
     """Per-class streak lengths in words: a length of :func:`off_length` or more is "off"."""
     return ["off" if k >= off_length(window) else str(k) for k in lengths]
-#: shares of the class MLP in the class probabilities tried with the episode settings: the
-#: signature directions alone (0), the hybrid's mean of both (0.5), the MLP alone (1)
-CLASS_WEIGHTS = (0.0, 0.5, 1.0)
 
 
 @dataclass

@@ -248,8 +248,7 @@ def onset_patterns(runs: Sequence[PreparedRun], n: int
         if (not faulty.size or r.code not in FAULTS or np.any(r.truth[faulty] != r.code)
                 or r.run.fault_size[faulty[0]] < r.run.fault_size[faulty].max()):
             continue
-        ok = (r.truth != NONE) & r.detected & np.all(np.isfinite(r.symptoms), axis=1)
-        k = np.flatnonzero(ok)[:n]
+        k = np.flatnonzero(_present_detected_rows(r))[:n]
         X.append(r.symptoms[k])
         y.append(r.truth[k])
     if not X or min(int(np.sum(np.concatenate(y) == f)) for f in FAULTS) < 2:
@@ -257,10 +256,15 @@ def onset_patterns(runs: Sequence[PreparedRun], n: int
     return np.concatenate(X), np.concatenate(y)
 
 
+def _present_detected_rows(r: PreparedRun) -> np.ndarray:
+    """The samples of ``r`` with a fault present and detected and finite symptoms."""
+    return (r.truth != NONE) & r.detected & np.all(np.isfinite(r.symptoms), axis=1)
+
+
 def _present_detected(runs: Sequence[PreparedRun]) -> tuple[np.ndarray, np.ndarray]:
     X, y = [], []
     for r in runs:
-        ok = (r.truth != NONE) & r.detected & np.all(np.isfinite(r.symptoms), axis=1)
+        ok = _present_detected_rows(r)
         X.append(r.symptoms[ok])
         y.append(r.truth[ok])
     return np.concatenate(X), np.concatenate(y)

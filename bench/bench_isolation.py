@@ -472,6 +472,13 @@ def _onset_block() -> str:
     return onset_block(json.loads(ONSET.read_text()))
 
 
+def _levers_block() -> str:
+    from episode_levers import RESULT as LEVERS  # noqa: PLC0415 - bench/ is on sys.path
+    from episode_levers import levers_block  # noqa: PLC0415
+
+    return levers_block(json.loads(LEVERS.read_text()))
+
+
 RENDER = {"isolation-choices": lambda: choices_block(json.loads(
     (ROOT / "models" / ISOLATOR_FILE).read_text())),
           "isolation-goals": lambda: goals_block(json.loads(RESULT.read_text())),
@@ -480,7 +487,8 @@ RENDER = {"isolation-choices": lambda: choices_block(json.loads(
           "isolation-filters": _filters_block,
           "isolation-noise": _noise_block,
           "isolation-parity": _parity_block,
-          "isolation-onset": _onset_block}
+          "isolation-onset": _onset_block,
+          "isolation-levers": _levers_block}
 
 
 def block(name: str) -> str:

@@ -439,3 +439,76 @@ def test_doc_prose_on_the_onset_gaussians_holds_for_the_bench_figures():
     # "no validation or test run is" named f1 while f3 is its fault
     res = json.loads(bench_isolation.RESULT.read_text())
     assert res["default"]["accuracy"]["f3"]["named_wrong"] == 0
+
+
+def test_doc_prose_on_the_episode_levers_holds_for_the_bench_figures():
+    import json
+
+    from episode_levers import RESULT
+
+    from gt_fdi.training.episode_grid import NEAR_MISS_STREAK
+
+    res = json.loads(RESULT.read_text())
+    lv = res["levers"]
+    ship = lv["shipped"]
+    # the figures are the shipped isolator's (re-run the bench after a retrain)
+    chosen = json.loads((ROOT / "models" / "isolator.json").read_text())["extra"]["episode"]
+    assert ship["streak"] == chosen["chosen"]["streak"]
+    assert ship["longest_wrong_streak"] == [
+        max(v) for v in zip(*chosen["class_streaks"]["longest_wrong_by"].values())]
+    assert ship["near_misses"] == 0 and ship["final_right"] == ship["detected_runs"]
+    named = ("false_alarm_named", "stand_in_alarm_named", "budget_alarm_named")
+    # "a streak of 5 for every class would reach the accuracy goals ... for f1, f3 and f4,
+    # and f2 within a few hundredths of a point, naming no false-alarm sample, but three runs
+    # become near misses"
+    five = lv["streak 5 for every class"]
+    a = five["accuracy"]
+    assert a["f1"] >= 0.99 and a["f3"] >= 0.99 and a["f4"] >= 0.97 and 0.9895 <= a["f2"] < 0.99
+    assert all(five[k] == 0 for k in named) and five["near_misses"] == 3
+    # "an f3 run of validation2/ builds an f1 streak of 21 ... 7 in validation/ and 1 in
+    # validation3/"
+    by = res["longest_wrong_streak_by_suite"]
+    assert [by[f"isolation-{s}"][0] for s in ("validation2", "validation", "validation3")] == [
+        21, 7, 1]
+    # "a streak of 3 ends runs on a wrong class and names the detector's false alarms"
+    three = lv["streak 3 for every class"]
+    assert three["final_wrong"] > 0 and three["false_alarm_named"] > 0
+    # "a streak held through rejected samples gains little (a fraction of a point at most),
+    # and a validation library fault (a compressor efficiency loss) then builds an f2 streak
+    # of half its length"
+    f2 = 1
+    for name in ("streak held through 1 rejected sample", "streak held through 2 rejected samples"):
+        v = lv[name]
+        assert all(0 <= v["accuracy"][f] - ship["accuracy"][f] < 0.01 for f in v["accuracy"])
+        assert v["near_miss_runs"] == ["val_compressor_efficiency_loss_random"]
+        assert v["longest_wrong_streak"][f2] >= NEAR_MISS_STREAK * v["streak"][f2]
+    # "a lower floor for f4 alone names the detector's own false alarms on the validation runs
+    # at once, and many more at looser budgets ... (140 of their 161 samples lean to f4)"
+    floors = [v for k, v in lv.items() if k.startswith("f4 floor")]
+    assert len(floors) == 2 and all(v["false_alarm_named"] > 0 for v in floors)
+    assert 0 < floors[0]["budget_alarm_named"] < floors[1]["budget_alarm_named"]
+    bound = json.loads((ROOT / "bench" / "results" / "isolation_bound.json").read_text())
+    det = bound["detector_false_alarm"]
+    assert det["samples"] == ship["false_alarm_samples"]  # the same false alarms
+    text = " ".join((ROOT / "docs" / "isolation.md").read_text().split())
+    assert f"{det['lean']['4']} of their {det['samples']} samples lean to f4" in text
+
+
+def test_episode_levers_held_streak_pauses_on_rejected_samples_only():
+    import numpy as np
+    from episode_levers import held_streak_lengths
+
+    from gt_fdi.training.episode_grid import streak_lengths
+
+    sure = np.array([[1, 1, 0, 1, 1, 0, 0, 1, 0, 1]], bool)
+    pause = np.array([[0, 0, 1, 0, 0, 1, 1, 0, 0, 0]], bool)  # rejected samples
+    top = np.zeros((1, 10), np.int64)
+    # with no gap allowed it is the shipped rule
+    assert (held_streak_lengths(sure, pause, top, 0) == streak_lengths(sure, top)).all()
+    # one rejected sample keeps the count, two in a row end it, so does an unsure sample
+    assert held_streak_lengths(sure, pause, top, 1).tolist() == [
+        [1, 2, 0, 3, 4, 0, 0, 1, 0, 1]]
+    assert held_streak_lengths(sure, pause, top, 2)[0, 7] == 5
+    # a sure sample of another class starts its own count
+    top[0, 3] = 1
+    assert held_streak_lengths(sure, pause, top, 1)[0, :5].tolist() == [1, 2, 0, 1, 1]

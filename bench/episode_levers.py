@@ -1,0 +1,278 @@
+"""What the default isolator's waits protect: each loosened alone, on validation runs only.
+
+    python bench/episode_levers.py [--json bench/results/episode_levers.json]
+
+On the validation runs (with the validation library faults of reject calibration, as
+training scores them) almost all the accuracy the shipped isolator loses is UNKNOWN before
+its name (docs/isolation.md, "How early a name can come"): the streak's own length, streaks
+broken by a rejected sample, and f4's evidence under the floor. Each lever below loosens one
+of them with the shipped model and scores the result with the figures the episode grid ranks
+(``gt_fdi.training.episode_grid.rank``) on the same runs training chose on:
+
+* **shorter streaks**: one length for every class, under the shipped ones;
+* **a streak held through rejected samples**: a detected sample the model rejects (too weak,
+  or unlike every class) pauses the count instead of ending it, up to ``gap`` of them in a
+  row (any other sample that is not sure for the class still ends it);
+* **a lower floor for f4 alone**: the evidence floor of a sample whose most probable class is
+  f4 at a lower quantile of the band rule's chance alarms' ``|v|`` (the shipped floor, the
+  same for every class, is the 0.9 quantile).
+
+Per lever: accuracy per fault and of the worst suite, runs ending right and wrong (a
+validation library fault ending on f1-f4 is wrong), samples named on the validation runs'
+false alarms, on the band rule's chance alarms and on the detector's false alarms at looser
+budgets (``MARGIN_BUDGETS``), near misses, and per class the longest streak a run builds for
+it while it is the wrong class against the shipped length (the margin ``class_streaks``
+keeps); and that longest streak per validation suite. No test run is read and the shipped
+model is not changed; ``results/episode_levers.json`` feeds its block in docs/isolation.md
+(``bench_isolation.py --doc``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from gt_fdi import NONE, UNKNOWN
+from gt_fdi.isolate.direction import load_direction_model, most_probable
+from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.paths import models_dir, project_root
+from gt_fdi.training.episode_grid import (
+    NEAR_MISS_MARGIN,
+    NEAR_MISS_STREAK,
+    Recorded,
+    decide,
+    longest_wrong_streaks,
+    rank,
+    record_runs,
+    score_published,
+)
+from gt_fdi.training.isolator import (
+    ISOLATOR_FILE,
+    MARGIN_BUDGETS,
+    budget_alarms,
+    gate_scheme,
+    prepare,
+    stand_in_alarms,
+    training_scenarios,
+)
+
+ROOT = project_root()
+RESULT = ROOT / "bench" / "results" / "episode_levers.json"
+#: one streak length for every class
+SHORT_STREAKS = (5, 3)
+#: rejected samples in a row a streak may hold through
+GAPS = (1, 2)
+#: quantiles of the chance alarms' |v| tried as f4's floor
+F4_FLOOR_QUANTILES = (0.8, 0.6)
+
+
+def held_streak_lengths(sure: np.ndarray, pause: np.ndarray, top: np.ndarray,
+                        gap: int) -> np.ndarray:
+    """:func:`gt_fdi.training.episode_grid.streak_lengths` with up to ``gap`` ``pause``
+    samples in a row keeping the count (0 on every sample that is not ``sure``)."""
+    n, T = sure.shape
+    out = np.zeros((n, T), np.int64)
+    run, cls, held = np.zeros(n, np.int64), np.full(n, -1, np.int64), np.zeros(n, np.int64)
+    for k in range(T):
+        s, t = sure[:, k], top[:, k]
+        held = np.where(pause[:, k], held + 1, 0)
+        keep = pause[:, k] & (held <= gap)
+        run = np.where(s, np.where(t == cls, run + 1, 1), np.where(keep, run, 0))
+        cls = np.where(s, t, np.where(keep, cls, -1))
+        out[:, k] = np.where(s, run, 0)
+    return out
+
+
+@dataclass
+class HeldRecord(Recorded):
+    """A :class:`Recorded` whose streaks hold through ``gap`` rejected samples."""
+
+    gap: int = 1
+
+    def runs(self, commit: float) -> np.ndarray:
+        if commit not in self._runs:
+            sure = self.evidence & self.accepted & (self.top_p >= commit)
+            self._runs[commit] = held_streak_lengths(sure, self.evidence & ~self.accepted,
+                                                     self.top, self.gap)
+        return self._runs[commit]
+
+
+def held(rec: Recorded, gap: int) -> HeldRecord:
+    return HeldRecord(**{f.name: getattr(rec, f.name) for f in fields(Recorded)
+                         if f.name != "_runs"}, gap=gap)
+
+
+def floored(evidence: list, floors: np.ndarray) -> list:
+    """Evidence accepted only at or over the floor of its most probable class (``evidence``
+    evaluated with no floor)."""
+    out = []
+    for e in evidence:
+        with np.errstate(invalid="ignore"):
+            ok = e.accepted & (e.norm >= floors[most_probable(e.posterior)])
+        out.append(replace(e, accepted=ok))
+    return out
+
+
+def accuracy(runs: list, pub: list, faults: tuple[int, ...]) -> dict[str, float]:
+    """Per fault, the share of present-and-detected samples published as it (all suites)."""
+    n = {f: [0, 0] for f in faults}
+    for r, p in zip(runs, pub, strict=True):
+        if r.code in n:
+            m = (r.truth == r.code) & r.detected & r.ready
+            n[r.code][0] += int((p[m] == r.code).sum())
+            n[r.code][1] += int(m.sum())
+    return {f"f{f}": round(a / b, 4) for f, (a, b) in n.items() if b}
+
+
+def lever(model, ep: EpisodeConfig, sets: dict, gap: int | None = None) -> dict:
+    """The grid's figures of ``ep`` on the three sets of ``(runs, evidence)``, with streaks
+    holding through ``gap`` rejected samples (None: the shipped rule)."""
+    recs = {}
+    for name, (runs, ev) in sets.items():
+        rec = record_runs(model, runs, EpisodeConfig(window=ep.window), ev)
+        recs[name] = rec if gap is None else held(rec, gap)
+    out = {name: (score_published(sets[name][0], *decide(rec, ep, model.faults), ep),
+                  decide(rec, ep, model.faults)[0]) for name, rec in recs.items()}
+    (s, pub), (f, _), (a, _) = out["validation"], out["stand_in"], out["alarms"]
+    longest = np.max([longest_wrong_streaks(r, ep.commit) for r in recs.values()], axis=0)
+    row = {"accuracy": accuracy(sets["validation"][0], pub, model.faults),
+           "worst_suite_accuracy": round(s["worst_suite_accuracy"], 4),
+           "final_right": s["final_right"], "final_wrong": s["final_wrong"],
+           "detected_runs": s["detected_runs"],
+           "false_alarm_named": s["false_alarm_named"],
+           "false_alarm_samples": s["false_alarm_samples"],
+           "stand_in_alarm_named": f["false_alarm_named"],
+           "stand_in_alarm_samples": f["false_alarm_samples"],
+           "budget_alarm_named": a["false_alarm_named"],
+           "budget_alarm_samples": a["false_alarm_samples"],
+           "near_misses": s["near_misses"] + f["near_misses"],
+           "near_miss_runs": [p["run"] for p in s["runs"] + f["runs"]
+                              if p["final"] in (UNKNOWN, p["fault"])
+                              and (p["wrong_streak_share"] >= NEAR_MISS_STREAK
+                                   or p["wrong_score"] >= ep.commit - NEAR_MISS_MARGIN)],
+           "longest_wrong_streak": [int(k) for k in longest],
+           "streak": [int(k) for k in ep.streaks(len(model.faults))]}
+    row["rank"] = list(rank({**row, "worst_suite_accuracy": s["worst_suite_accuracy"]}))
+    return row
+
+
+def wrong_streaks_by_suite(model, ep: EpisodeConfig, runs: list, evidence: list
+                           ) -> dict[str, list[int]]:
+    """Per suite, per class, the longest streak (shipped rule) a run builds for the class
+    while it is the wrong class."""
+    rec = record_runs(model, runs, EpisodeConfig(window=ep.window), evidence)
+    held_wrong = np.where(rec.wrong_top() & rec.valid, rec.runs(ep.commit), 0)
+    out: dict[str, list[int]] = {}
+    for i, r in enumerate(runs):
+        per = [int(np.where(rec.top[i] == c, held_wrong[i], 0).max(initial=0))
+               for c in range(len(model.faults))]
+        s = r.run.scenario.suite
+        out[s] = [max(a, b) for a, b in zip(out.get(s, per), per, strict=True)]
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", default=str(RESULT))
+    args = ap.parse_args(argv)
+    scheme = gate_scheme(models_dir())
+    model, meta = load_direction_model(models_dir() / ISOLATOR_FILE)
+    ep = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
+    sc = training_scenarios()  # the validation runs and library faults training chose on
+    val, unknown = (prepare(scheme, sc[k], model.symptom_config) for k in ("val", "unknown"))
+    free = [r for r in val if r.code == NONE]
+    runs = {"validation": val + unknown, "stand_in": stand_in_alarms(scheme, free),
+            "alarms": [a for b in MARGIN_BUDGETS for a in budget_alarms(scheme, free, b)]}
+    shipped_floor = model.min_norm
+    model.min_norm = 0.0  # raw evidence: each lever applies its own floors
+    raw = {k: [model.evaluate(r.symptoms) for r in v] for k, v in runs.items()}
+    model.min_norm = shipped_floor
+    chance = np.concatenate([e.norm[r.detected & r.ready]
+                             for r, e in zip(runs["stand_in"], raw["stand_in"], strict=True)])
+    C = len(model.faults)
+    shipped = np.full(C, shipped_floor)
+
+    def sets(floors: np.ndarray) -> dict:
+        return {k: (runs[k], floored(raw[k], floors)) for k in runs}
+
+    base = sets(shipped)
+    levers = {"shipped": lever(model, ep, base)}
+    for k in SHORT_STREAKS:
+        levers[f"streak {k} for every class"] = lever(model, replace(ep, streak=(k,) * C),
+                                                      base)
+    for g in GAPS:
+        levers[f"streak held through {g} rejected sample{'s' if g > 1 else ''}"] = lever(
+            model, ep, base, gap=g)
+    f4 = model.faults.index(4)
+    for q in F4_FLOOR_QUANTILES:
+        fl = shipped.copy()
+        fl[f4] = float(np.quantile(chance, q))
+        levers[f"f4 floor at the {q:g} quantile ({fl[f4]:.3f} σ)"] = lever(model, ep, sets(fl))
+    res = {"command": "python bench/episode_levers.py",
+           "validation_runs": len(val), "unknown_runs": len(unknown),
+           "stand_in_runs": len(runs["stand_in"]), "budget_alarm_runs": len(runs["alarms"]),
+           "budgets": list(MARGIN_BUDGETS), "floor": round(shipped_floor, 3),
+           "floor_quantile_of_chance_alarms": round(float(np.mean(chance < shipped_floor)), 3),
+           "commit": ep.commit, "levers": levers,
+           "longest_wrong_streak_by_suite": wrong_streaks_by_suite(
+               model, ep, runs["validation"], base["validation"][1])}
+    for name, v in levers.items():
+        print(f"{name}: {v['accuracy']}, worst suite {v['worst_suite_accuracy']:.2%}, "
+              f"ends right {v['final_right']}/{v['detected_runs']}, wrong {v['final_wrong']}, "
+              f"false alarms named {v['false_alarm_named']}, chance {v['stand_in_alarm_named']}"
+              f", budgets {v['budget_alarm_named']}, near misses {v['near_misses']} "
+              f"{v['near_miss_runs']}, longest wrong {v['longest_wrong_streak']} vs "
+              f"{v['streak']}", flush=True)
+    print(f"longest wrong streak by suite: {res['longest_wrong_streak_by_suite']}")
+    Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
+    return 0
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.2f} %"
+
+
+def _per_class(values: list[int]) -> str:
+    return ", ".join(f"f{i + 1} {k}" for i, k in enumerate(values))
+
+
+def levers_block(res: dict) -> str:
+    """The docs/isolation.md block of this script's JSON."""
+    lv = res["levers"]
+    ship = lv["shipped"]
+    budgets = " / ".join(f"{b:g}" for b in res["budgets"])
+    lines = [f"Measured by `{res['command']}` on the {res['validation_runs']} validation runs "
+             f"and {res['unknown_runs']} validation library-fault runs training chooses on, "
+             f"the band rule's chance alarms on the {res['stand_in_runs']} fault-free ones "
+             f"and the detector's false alarms on them at {budgets} per day (no test run), "
+             f"with the shipped model: evidence floor {res['floor']} σ (the "
+             f"{res['floor_quantile_of_chance_alarms']:g} quantile of the chance alarms' "
+             f"|v|), streak {_per_class(ship['streak'])} at the commit level {res['commit']}.",
+             "",
+             "| lever | f1 / f2 / f3 / f4 accuracy | worst suite | runs ending right (wrong) "
+             "| false-alarm samples named: validation runs / chance alarms / looser budgets "
+             "| near misses | longest wrong-class streak (streak length) |",
+             "|---|---|---|---|---|---|---|"]
+    for name, v in lv.items():
+        acc = " / ".join(_pct(v["accuracy"][f"f{i + 1}"]) for i in range(len(v["streak"])))
+        streaks = ", ".join(f"f{i + 1} {a} ({k})" for i, (a, k) in
+                            enumerate(zip(v["longest_wrong_streak"], v["streak"])))
+        near = str(v["near_misses"]) + (f" ({', '.join(v['near_miss_runs'])})"
+                                        if v["near_miss_runs"] else "")
+        lines.append(f"| {name} | {acc} | {_pct(v['worst_suite_accuracy'])} | "
+                     f"{v['final_right']} of {v['detected_runs']} ({v['final_wrong']}) | "
+                     f"{v['false_alarm_named']} of {v['false_alarm_samples']} / "
+                     f"{v['stand_in_alarm_named']} of {v['stand_in_alarm_samples']} / "
+                     f"{v['budget_alarm_named']} of {v['budget_alarm_samples']} | {near} | "
+                     f"{streaks} |")
+    lines += ["", "The longest wrong-class streak per suite (shipped rule): " + "; ".join(
+        f"{s} {_per_class(v)}" for s, v in res["longest_wrong_streak_by_suite"].items()) + "."]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

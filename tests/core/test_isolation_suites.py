@@ -462,6 +462,18 @@ def test_doc_prose_on_the_episode_levers_holds_for_the_bench_figures():
     # and f2 within a few hundredths of a point, naming no false-alarm sample, but three runs
     # become near misses"
     five = lv["streak 5 for every class"]
+    assert list(lv)[1] == "streak 5 for every class"  # "the second row"
+    # the classifier node's streak:=5 is that setting: the shipped one with 5 for every class
+    from dataclasses import replace
+
+    from gt_fdi.fleet.isolator_model import direction_settings
+    from gt_fdi.isolate.direction import load_direction_model
+    from gt_fdi.isolate.episode import EpisodeConfig
+
+    model, meta = load_direction_model(ROOT / "models" / "isolator.json")
+    _, cfg = direction_settings(model, meta, "default", streak=5)
+    assert cfg.streaks(4).tolist() == five["streak"] == [5] * 4
+    assert cfg == replace(EpisodeConfig(**chosen["chosen"]), streak=5)
     a = five["accuracy"]
     assert a["f1"] >= 0.99 and a["f3"] >= 0.99 and a["f4"] >= 0.97 and 0.9895 <= a["f2"] < 0.99
     assert all(five[k] == 0 for k in named) and five["near_misses"] == 3

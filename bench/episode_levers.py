@@ -102,6 +102,7 @@ class HeldRecord(Recorded):
 
 
 def held(rec: Recorded, gap: int) -> HeldRecord:
+    """``rec``'s recursion, its streaks counted as :class:`HeldRecord`'s."""
     return HeldRecord(**{f.name: getattr(rec, f.name) for f in fields(Recorded)
                          if f.name != "_runs"}, gap=gap)
 
@@ -135,8 +136,10 @@ def lever(model, ep: EpisodeConfig, sets: dict, gap: int | None = None) -> dict:
     for name, (runs, ev) in sets.items():
         rec = record_runs(model, runs, EpisodeConfig(window=ep.window), ev)
         recs[name] = rec if gap is None else held(rec, gap)
-    out = {name: (score_published(sets[name][0], *decide(rec, ep, model.faults), ep),
-                  decide(rec, ep, model.faults)[0]) for name, rec in recs.items()}
+    out = {}
+    for name, rec in recs.items():
+        pub, top, share = decide(rec, ep, model.faults)
+        out[name] = score_published(sets[name][0], pub, top, share, ep), pub
     (s, pub), (f, _), (a, _) = out["validation"], out["stand_in"], out["alarms"]
     longest = np.max([longest_wrong_streaks(r, ep.commit) for r in recs.values()], axis=0)
     row = {"accuracy": accuracy(sets["validation"][0], pub, model.faults),

@@ -10,6 +10,11 @@ samples).
 
     ./gt run python bench/bench_fleet_isolator.py   # N = 1000, both kinds, 1 % and 10 %
     ./gt run python bench/bench_fleet_isolator.py --n 100 1000 --json bench/results/x.json
+    ./gt run python bench/bench_fleet_isolator.py --kind default --against DIR
+
+``--against DIR`` times the batched isolator of ``DIR`` (a models folder, e.g. one holding an
+earlier ``isolator.json``) beside the shipped one instead, rounds alternating the two on the
+same inputs: medians and the ratio shipped / against.
 
 ``isolator_cost()`` is the function other benches call (bench/bench_fleet_core.py).
 """
@@ -115,11 +120,13 @@ def isolator_memory(model, n: int, x: dict) -> float:
 
 
 def isolator_cost(kind: str = "default", n: int = 1000, samples: int = 50,
-                  in_episode: float = 0.01, rounds: int = 5, loop: bool = True) -> dict:
+                  in_episode: float = 0.01, rounds: int = 5, loop: bool = True,
+                  model_dir: str | Path | None = None) -> dict:
     """Medians over ``rounds`` of µs per turbine-sample: batched, the loop over single
     isolators (``loop=False``: batched only) and their ratio; plus the share of
-    turbine-samples that took the per-turbine step and the memory per turbine."""
-    model = load_isolator_model(None, kind)
+    turbine-samples that took the per-turbine step and the memory per turbine
+    (``model_dir``: the models folder, None the shipped one)."""
+    model = load_isolator_model(model_dir, kind)
     x = fleet_inputs(n, samples, in_episode,
                      channels=BANK_CHANNELS if model.direction is None
                      else model.direction.channels)
@@ -152,7 +159,11 @@ def main() -> int:
                     help="fractions of turbines inside an episode")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--json", type=Path, help="write the figures to this file")
+    ap.add_argument("--against", type=Path, help="a models folder whose batched isolator is "
+                    "timed beside the shipped one, rounds alternating")
     a = ap.parse_args()
+    if a.against:
+        return against(a)
     rows = []
     for kind, n, frac in ((k, n, f) for k in a.kind for n in a.n for f in a.in_episode):
         r = isolator_cost(kind, n, a.samples, frac, a.rounds)
@@ -167,6 +178,23 @@ def main() -> int:
     if a.json:
         a.json.parent.mkdir(parents=True, exist_ok=True)
         a.json.write_text(json.dumps({"isolator_cost": rows}, indent=1) + "\n")
+    return 0
+
+
+def against(a: argparse.Namespace) -> int:
+    """The batched isolator of the shipped models and of ``a.against``, alternating rounds
+    (one round each per call of :func:`isolator_cost`, so load drifts hit both)."""
+    for kind, n, frac in ((k, n, f) for k in a.kind for n in a.n for f in a.in_episode):
+        t: dict[str, list[float]] = {"shipped": [], "against": []}
+        for i in range(a.rounds):
+            order = (("shipped", None), ("against", a.against))[::1 if i % 2 == 0 else -1]
+            for name, folder in order:
+                t[name].append(isolator_cost(kind, n, a.samples, frac, 1, loop=False,
+                                             model_dir=folder)["batched_us_per_turbine_sample"])
+        s, o = statistics.median(t["shipped"]), statistics.median(t["against"])
+        print(f"{kind:7s} N={n:5d}, {100 * frac:g} % in episodes: batched shipped {s:.2f} µs, "
+              f"{a.against} {o:.2f} µs per turbine-sample; ratio shipped / against "
+              f"{s / o:.3f} (medians of {a.rounds} alternating rounds of {a.samples} samples)")
     return 0
 
 

@@ -7,7 +7,9 @@ Runs: ``scenarios/isolation/test`` (f1-f4 at 0.3-2x nominal, ramps 0-1500, incep
 faults and the two-fault runs of ``scenarios/unknown/`` (test role only). Both
 isolators see the same residuals and detection of the shipped bank in the same run; the
 figures are defined in ``gt_fdi.isolation_eval`` and docs/isolation.md. A third column is the
-default isolator with its streak off (``EpisodeConfig.streak`` None), the streak's baseline.
+default isolator with its streak off (``EpisodeConfig.streak`` None), the streak's baseline;
+others are the default without one of its sample checks, and with the classifier node's
+``streak:=5`` (an option the grid does not choose on validation, scored here, not chosen).
 """
 
 from __future__ import annotations
@@ -62,10 +64,13 @@ def _unknown_by_fault(v: dict) -> dict[str, list[int]]:
 #: the columns of the goal table: result key and heading (a key absent from the JSON is left
 #: out); ``streak_off`` is the default isolator with its streak off, the baseline of the
 #: streak, and the two ``*_check_off`` columns the default without one of its sample checks,
-#: the baselines of those checks
+#: the baselines of those checks; ``streak_5`` is the default with the classifier node's
+#: ``streak:=5`` (5 for every class), a plant's option that the grid does not choose
+#: (docs/isolation.md, "What the waits protect"), scored here, not chosen
 COLUMNS = (("default", "default"), ("streak_off", "default, streak off"),
            ("share_check_off", "default, variance-share check off"),
            ("lag_check_off", "default, lag-correlation check off"),
+           ("streak_5", "default, streak:=5 (option)"),
            ("paper", "paper preset"))
 #: the model fields each ``*_check_off`` column sets to None (no check)
 CHECKS_OFF = {"share_check_off": "share_limit", "lag_check_off": "corr_limit"}
@@ -529,8 +534,9 @@ def main(argv: list[str] | None = None) -> int:
     known_r, unk_r, pair_r = (prepare(scheme, s, model.symptom_config)
                               for s in (test, unknown, pairs))
     # the default isolator with its streak off, as the baseline of the streak in the same run
-    # and without each of its sample checks, their baselines
+    # and without each of its sample checks, their baselines; and with streak:=5, the option
     episodes = {"default": ep, "streak_off": replace(ep, streak=None),
+                "streak_5": replace(ep, streak=5),
                 **dict.fromkeys(CHECKS_OFF, ep), "paper": ep}
     kinds = {k: "paper" if k == "paper" else "default" for k in episodes}
     models = {k: replace(model, **{CHECKS_OFF[k]: None}) if k in CHECKS_OFF else model

@@ -524,3 +524,22 @@ def test_episode_levers_held_streak_pauses_on_rejected_samples_only():
     # a sure sample of another class starts its own count
     top[0, 3] = 1
     assert held_streak_lengths(sure, pause, top, 1)[0, :5].tolist() == [1, 2, 0, 1, 1]
+
+
+def test_doc_prose_on_the_streak_5_column_holds_for_the_bench_figures():
+    import json
+
+    res = json.loads(bench_isolation.RESULT.read_text())
+    d, five = res["default"], res["streak_5"]
+    assert "(\"streak_5\", \"default, streak:=5 (option)\")" in (
+        ROOT / "bench" / "bench_isolation.py").read_text()
+    assert [k for k, _ in bench_isolation.COLUMNS].index("streak_5") == 4  # "the fifth"
+    # "it names the four faults sooner, none of them wrong, and no false alarm, but it does
+    # not reach the accuracy goals either"
+    goals = {"f1": 99.0, "f2": 99.0, "f3": 99.0, "f4": 97.0}
+    for f, goal in goals.items():
+        a, b = five["accuracy"][f], d["accuracy"][f]
+        assert a["named_wrong"] == 0 and a["percent"] >= b["percent"] and a["percent"] < goal
+        assert five["final_class"][f]["right"] == five["final_class"][f]["of"]
+    assert five["stand_in_false_alarm"]["named"] == 0
+    assert all(v["named"] == 0 for v in five["budget_false_alarm"].values())

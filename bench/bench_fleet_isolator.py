@@ -163,6 +163,8 @@ def main() -> int:
                     "timed beside the shipped one, rounds alternating")
     a = ap.parse_args()
     if a.against:
+        if a.json:
+            ap.error("--against prints its figures and writes no JSON")
         return against(a)
     rows = []
     for kind, n, frac in ((k, n, f) for k in a.kind for n in a.n for f in a.in_episode):

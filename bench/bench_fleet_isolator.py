@@ -120,13 +120,11 @@ def isolator_memory(model, n: int, x: dict) -> float:
 
 
 def isolator_cost(kind: str = "default", n: int = 1000, samples: int = 50,
-                  in_episode: float = 0.01, rounds: int = 5, loop: bool = True,
-                  model_dir: str | Path | None = None) -> dict:
+                  in_episode: float = 0.01, rounds: int = 5, loop: bool = True) -> dict:
     """Medians over ``rounds`` of µs per turbine-sample: batched, the loop over single
     isolators (``loop=False``: batched only) and their ratio; plus the share of
-    turbine-samples that took the per-turbine step and the memory per turbine
-    (``model_dir``: the models folder, None the shipped one)."""
-    model = load_isolator_model(model_dir, kind)
+    turbine-samples that took the per-turbine step and the memory per turbine."""
+    model = load_isolator_model(None, kind)
     x = fleet_inputs(n, samples, in_episode,
                      channels=BANK_CHANNELS if model.direction is None
                      else model.direction.channels)
@@ -184,15 +182,21 @@ def main() -> int:
 
 
 def against(a: argparse.Namespace) -> int:
-    """The batched isolator of the shipped models and of ``a.against``, alternating rounds
-    (one round each per call of :func:`isolator_cost`, so load drifts hit both)."""
+    """The batched isolator of the shipped models and of ``a.against`` on the same inputs,
+    alternating rounds so load drifts hit both."""
     for kind, n, frac in ((k, n, f) for k in a.kind for n in a.n for f in a.in_episode):
+        models = {"shipped": load_isolator_model(None, kind),
+                  "against": load_isolator_model(a.against, kind)}
+        channels = {m.direction.channels for m in models.values() if m.direction is not None}
+        if len(channels) > 1:
+            raise SystemExit(f"the two {kind} isolators take {sorted(channels)} channels: "
+                             "not the same inputs")
+        x = fleet_inputs(n, a.samples, frac, channels=channels.pop() if channels
+                         else BANK_CHANNELS)
         t: dict[str, list[float]] = {"shipped": [], "against": []}
         for i in range(a.rounds):
-            order = (("shipped", None), ("against", a.against))[::1 if i % 2 == 0 else -1]
-            for name, folder in order:
-                t[name].append(isolator_cost(kind, n, a.samples, frac, 1, loop=False,
-                                             model_dir=folder)["batched_us_per_turbine_sample"])
+            for name in ("shipped", "against")[::1 if i % 2 == 0 else -1]:
+                t[name].append(_batched(models[name], x, n, WARMUP)[0] / (n * a.samples) * 1e6)
         s, o = statistics.median(t["shipped"]), statistics.median(t["against"])
         print(f"{kind:7s} N={n:5d}, {100 * frac:g} % in episodes: batched shipped {s:.2f} µs, "
               f"{a.against} {o:.2f} µs per turbine-sample; ratio shipped / against "

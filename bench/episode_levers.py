@@ -36,13 +36,11 @@ from pathlib import Path
 
 import numpy as np
 
-from gt_fdi import NONE, UNKNOWN
+from gt_fdi import NONE
 from gt_fdi.isolate.direction import load_direction_model, most_probable
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.paths import models_dir, project_root
 from gt_fdi.training.episode_grid import (
-    NEAR_MISS_MARGIN,
-    NEAR_MISS_STREAK,
     Recorded,
     decide,
     longest_wrong_streaks,
@@ -153,10 +151,7 @@ def lever(model, ep: EpisodeConfig, sets: dict, gap: int | None = None) -> dict:
            "budget_alarm_named": a["false_alarm_named"],
            "budget_alarm_samples": a["false_alarm_samples"],
            "near_misses": s["near_misses"] + f["near_misses"],
-           "near_miss_runs": [p["run"] for p in s["runs"] + f["runs"]
-                              if p["final"] in (UNKNOWN, p["fault"])
-                              and (p["wrong_streak_share"] >= NEAR_MISS_STREAK
-                                   or p["wrong_score"] >= ep.commit - NEAR_MISS_MARGIN)],
+           "near_miss_runs": s["near_miss_runs"] + f["near_miss_runs"],
            "longest_wrong_streak": [int(k) for k in longest],
            "streak": [int(k) for k in ep.streaks(len(model.faults))]}
     row["rank"] = list(rank({**row, "worst_suite_accuracy": s["worst_suite_accuracy"]}))

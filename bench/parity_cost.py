@@ -35,7 +35,7 @@ def measurements(samples: int) -> np.ndarray:
 def per_sample_us(scheme: ResidualScheme, m: np.ndarray) -> float:
     """Wall time of pushing every row of ``m`` through a fresh generator, µs per sample."""
     gen = scheme.generator()
-    rows = [row for row in m]
+    rows = list(m)
     t0 = time.perf_counter()
     for k, row in enumerate(rows):
         gen.push(k, row)

@@ -293,6 +293,8 @@ def score_published(runs: Sequence[PreparedRun], faults: list[np.ndarray], top: 
                         "wrong_streak_share": round(float(w), 4)})
     faulty = [p for p in per_run if p["fault"] != NONE and p["detected"]]
     suite_acc = {s: float(np.mean([v[0] / v[1] for v in a.values()])) for s, a in acc.items()}
+    near = [p["run"] for p in per_run
+            if p["final"] in (UNKNOWN, p["fault"]) and _near_miss(p, config)]
     return {"runs": per_run,
             "final_right": sum(p["final"] == p["fault"] for p in faulty),
             "final_wrong": sum(p["final"] not in (p["fault"], UNKNOWN) for p in faulty),
@@ -300,8 +302,7 @@ def score_published(runs: Sequence[PreparedRun], faults: list[np.ndarray], top: 
             "named_wrong": sum(p["named_wrong"] for p in faulty),
             "named_right": sum(p["named_right"] for p in faulty),
             "false_alarm_samples": fa_samples, "false_alarm_named": fa_named,
-            "near_misses": sum(p["final"] == UNKNOWN or p["final"] == p["fault"]
-                               for p in per_run if _near_miss(p, config)),
+            "near_misses": len(near), "near_miss_runs": near,
             "suite_accuracy": suite_acc,
             "worst_suite_accuracy": min(suite_acc.values()) if suite_acc else 0.0}
 

@@ -484,6 +484,13 @@ def _levers_block() -> str:
     return levers_block(json.loads(LEVERS.read_text()))
 
 
+def _losses_block() -> str:
+    from isolation_losses import RESULT as LOSSES  # noqa: PLC0415 - bench/ is on sys.path
+    from isolation_losses import losses_block  # noqa: PLC0415
+
+    return losses_block(json.loads(LOSSES.read_text()))
+
+
 RENDER = {"isolation-choices": lambda: choices_block(json.loads(
     (ROOT / "models" / ISOLATOR_FILE).read_text())),
           "isolation-goals": lambda: goals_block(json.loads(RESULT.read_text())),
@@ -493,7 +500,8 @@ RENDER = {"isolation-choices": lambda: choices_block(json.loads(
           "isolation-noise": _noise_block,
           "isolation-parity": _parity_block,
           "isolation-onset": _onset_block,
-          "isolation-levers": _levers_block}
+          "isolation-levers": _levers_block,
+          "isolation-losses": _losses_block}
 
 
 def block(name: str) -> str:

@@ -4,6 +4,7 @@ what bench/bench_isolation.py renders from models/isolator.json and its JSON."""
 
 from __future__ import annotations
 
+import re
 import sys
 
 import pytest
@@ -543,3 +544,47 @@ def test_doc_prose_on_the_streak_5_column_holds_for_the_bench_figures():
         assert five["final_class"][f]["right"] == five["final_class"][f]["of"]
     assert five["stand_in_false_alarm"]["named"] == 0
     assert all(v["named"] == 0 for v in five["budget_false_alarm"].values())
+
+
+def test_doc_prose_on_the_isolation_losses_holds_for_the_bench_figures():
+    import json
+
+    import isolation_losses
+
+    res = json.loads(isolation_losses.RESULT.read_text())
+    val, test = (res["roles"][r]["faults"] for r in ("validation", "test"))
+    goals = json.loads(bench_isolation.RESULT.read_text())["default"]["accuracy"]
+    for role in (val, test):
+        for x in role.values():
+            assert x["not_right"] == sum(x["by"].values())
+            assert x["after_first_name"] == 0  # "no sample is lost after a run's first name"
+    # the test role scores the same samples as the goals table
+    for f, x in test.items():
+        g = goals[f"f{f}"]
+        assert (x["samples"], x["samples"] - x["not_right"]) == (g["of"], g["right"])
+    # "under f2's goal, and over f1's, f3's and f4's by less than a point"
+    assert test["2"]["bound_accepted_right"] < test["2"]["goal"]
+    for f in ("1", "3", "4"):
+        assert 0 < test[f]["bound_accepted_right"] - test[f]["goal"] < 0.01
+    # "the rule's wait ... under 40 % of every fault's loss, ... about half of f1's, f2's and
+    # f3's on the validation runs"
+    for f, x in test.items():
+        assert x["by"]["right_at_commit"] < 0.4 * x["not_right"]
+    for f in ("1", "2", "3"):
+        assert 0.45 < val[f]["by"]["right_at_commit"] / val[f]["not_right"] < 0.55
+    # f1: "most of its loss ... unlike every class, in two runs at a third to a half of
+    # nominal size; on the validation runs f1 loses little that way"
+    assert test["1"]["by"]["far"] > test["1"]["not_right"] / 2
+    assert val["1"]["by"]["far"] < 0.05 * val["1"]["not_right"]
+    for t in test["1"]["top_runs"]:
+        assert t["mostly"] == "far" and re.search(r"x0\.(3|4\d*)\b", t["description"])
+    # f4: "loses most under the floor in both roles. The run that loses the most in each role
+    # is friction at a third of its nominal size on a constant load ... on the test runs that
+    # run alone holds more than half of f4's loss"
+    for role in (val, test):
+        x = role["4"]
+        assert x["by"]["under_floor"] > x["not_right"] / 2
+        top = x["top_runs"][0]
+        assert "x0.3," in top["description"] and "constant profile" in top["description"]
+        assert top["mostly"] == "under_floor"
+    assert test["4"]["top_runs"][0]["lost"] > test["4"]["not_right"] / 2

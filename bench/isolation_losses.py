@@ -1,0 +1,161 @@
+"""Where the default isolator's accuracy goes, run by run: validation and test, scored only.
+
+    python bench/isolation_losses.py [--json bench/results/isolation_losses.json]
+
+The accuracy goals are scored on test runs (``bench/bench_isolation.py``); how early a name
+can come is measured on validation runs only (``bench/isolation_bound.py``). This script puts
+the two roles side by side with the same figures, so a reader can see whether the test runs
+lose the way the validation runs do: per fault, the shipped isolator's accuracy on the
+present-and-detected samples, the two oracle bounds of ``isolation_bound`` (a name at the
+first sample whose evidence reaches the floor, and at the first accepted sample with the true
+class most probable: the best any rule naming on accepted evidence can do with this model),
+every sample not published right by what its evidence was (``isolation_bound.NOT_RIGHT``),
+and the runs that lose the most, with what they are (size, ramp, inception, profile).
+
+It chooses nothing and changes nothing: the test figures only score the shipped model, as
+the goals table does. ``results/isolation_losses.json`` feeds its block in docs/isolation.md
+(``bench_isolation.py --doc``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from gt_fdi import NONE
+from gt_fdi.isolate.direction import load_direction_model
+from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.paths import models_dir, project_root
+from gt_fdi.training.episode_grid import published
+from gt_fdi.training.isolator import (
+    ISOLATOR_FILE,
+    VALIDATION_DIRS,
+    gate_scheme,
+    load_suite,
+    prepare,
+)
+
+sys.path.insert(0, str(Path(__file__).parent))
+from isolation_bound import GOALS, NOT_RIGHT, bound, not_right, reached  # noqa: E402
+
+ROOT = project_root()
+RESULT = ROOT / "bench" / "results" / "isolation_losses.json"
+ROLES = {"validation": VALIDATION_DIRS, "test": ("scenarios/isolation/test",)}
+#: runs listed per fault, the ones losing the most samples
+TOP_RUNS = 2
+
+
+def run_losses(model, runs, evidence, pub, warmup: int, commit: float) -> list[dict]:
+    """Per fault run: its present-and-detected samples, those not published right, and the
+    first :data:`NOT_RIGHT` category most of them fall in."""
+    out = []
+    for r, ev, p in zip(runs, evidence, pub, strict=True):
+        if r.code not in GOALS:
+            continue
+        k = (r.truth != NONE) & r.detected & r.ready
+        by = not_right(model, [r], [ev], [p], warmup, commit)[r.code]
+        lost = sum(by[c] for c in NOT_RIGHT)
+        s = r.run.scenario
+        out.append({"run": s.name, "fault": r.code, "description": s.description,
+                    "detected": int(k.sum()), "lost": lost,
+                    "mostly": max(NOT_RIGHT, key=lambda c: by[c]) if lost else None})
+    return out
+
+
+def role_figures(scheme, model, episode: EpisodeConfig, folders) -> dict:
+    """The figures of one role's runs (see the module docstring)."""
+    scenarios = [s for d in folders for s in load_suite(ROOT / d)]
+    runs = prepare(scheme, scenarios, model.symptom_config)
+    evidence = [model.evaluate(r.symptoms) for r in runs]
+    pub = published(model, runs, episode, evidence)
+    warmup = episode.warmup_samples(model.symptom_config)
+    norm, right = reached(model, runs, evidence)
+    lost = not_right(model, runs, evidence, pub, warmup, episode.commit)
+    per_run = run_losses(model, runs, evidence, pub, warmup, episode.commit)
+    faults = {}
+    for f in GOALS:
+        mine = [x for x in per_run if x["fault"] == f]
+        n, gone = sum(x["detected"] for x in mine), sum(x["lost"] for x in mine)
+        faults[str(f)] = {
+            "goal": GOALS[f], "runs": len(mine), "samples": n, "not_right": gone,
+            "shipped": round(1 - gone / n, 4),
+            "bound_floor": round(bound(norm[f], model.min_norm), 4),
+            "bound_accepted_right": round(bound(right[f], 1.0), 4),
+            "by": {c: lost[f][c] for c in NOT_RIGHT},
+            "after_first_name": lost[f]["after_first_name"],
+            "top_runs": sorted(mine, key=lambda x: -x["lost"])[:TOP_RUNS]}
+    return {"folders": list(folders), "runs": len(runs), "faults": faults}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", default=str(RESULT))
+    args = ap.parse_args(argv)
+    scheme = gate_scheme(models_dir())
+    model, meta = load_direction_model(models_dir() / ISOLATOR_FILE)
+    episode = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
+    res = {"command": "python bench/isolation_losses.py", "floor": round(model.min_norm, 3),
+           "roles": {role: role_figures(scheme, model, episode, folders)
+                     for role, folders in ROLES.items()}}
+    for role, v in res["roles"].items():
+        for f, x in v["faults"].items():
+            print(f"{role} f{f}: {x['samples']} samples ({x['runs']} runs), shipped "
+                  f"{x['shipped']:.2%}, bounds floor {x['bound_floor']:.2%} accepted-right "
+                  f"{x['bound_accepted_right']:.2%}; lost {x['not_right']}: {x['by']}; most "
+                  + "; ".join(f"{t['run']} {t['lost']} of {t['detected']} ({t['mostly']})"
+                              for t in x["top_runs"]), flush=True)
+    Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
+    return 0
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.2f} %"
+
+
+LOSS_WORDS = {"settling": "filters settling", "under_floor": "under the floor",
+              "far": "unlike every class", "sample_check": "a sample check",
+              "other_class_on_top": "another class on top",
+              "right_under_commit": "right class under the commit level",
+              "right_at_commit": "right class at it (the rule waiting)",
+              "named_wrong": "named wrong"}
+
+
+def losses_block(res: dict) -> str:
+    """The doc block of ``results/isolation_losses.json``."""
+    roles = res["roles"]
+    head = ["fault", "goal", "role", "samples (runs)", "shipped", "bound: floor",
+            "bound: first accepted and right", "not right"] + [LOSS_WORDS[c] for c in NOT_RIGHT]
+    lines = [
+        "Measured by `python bench/isolation_losses.py` with the shipped model (evidence floor "
+        f"{res['floor']} σ): the validation runs of {', '.join(roles['validation']['folders'])}"
+        f" and the test runs of {', '.join(roles['test']['folders'])}, the same figures for "
+        "both; nothing is chosen on them. The bounds are those of \"How early a name can "
+        "come\": a name at the first detected sample whose evidence reaches the floor, and at "
+        "the first accepted sample with the true class most probable. The samples not "
+        "published right are counted by what their evidence was, each in the first column "
+        "that holds.", "",
+        "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for f in map(str, GOALS):
+        for role in ROLES:
+            x = roles[role]["faults"][f]
+            lines.append(
+                f"| f{f} | {100 * x['goal']:g} % | {role} | {x['samples']} ({x['runs']}) | "
+                f"{_pct(x['shipped'])} | {_pct(x['bound_floor'])} | "
+                f"{_pct(x['bound_accepted_right'])} | {x['not_right']} | "
+                + " | ".join(str(x["by"][c]) for c in NOT_RIGHT) + " |")
+    lines += ["", "The runs that lose the most samples, per fault and role (lost of its "
+              "present-and-detected samples, and where most of them go):", ""]
+    for f in map(str, GOALS):
+        for role in ROLES:
+            x = roles[role]["faults"][f]
+            lines.append(f"- f{f}, {role}: " + "; ".join(
+                f"`{t['run']}` ({t['description']}) {t['lost']} of {t['detected']}"
+                + (f", mostly {LOSS_WORDS[t['mostly']]}" if t["mostly"] else "")
+                for t in x["top_runs"]) + f"; of the fault's {x['not_right']}")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -22,8 +22,12 @@ validation library fault ending on f1-f4 is wrong), samples named on the validat
 false alarms, on the band rule's chance alarms and on the detector's false alarms at looser
 budgets (``MARGIN_BUDGETS``), near misses, and per class the longest streak a run builds for
 it while it is the wrong class against the shipped length (the margin ``class_streaks``
-keeps); and that longest streak per validation suite. No test run is read and the shipped
-model is not changed; ``results/episode_levers.json`` feeds its block in docs/isolation.md
+keeps); and that longest streak per validation suite. Then what a lower floor for f4
+would have to tell apart (``friction_figures``): friction's samples under the floor against
+the detector's false alarms, by the fuel-path residual's dynamic energy ``e_ff``: its course
+over each false-alarm episode, and per level the longest stretch at or over it in every kind
+of false alarm and in each f4 run's samples under the floor. No test run is read and the
+shipped model is not changed; ``results/episode_levers.json`` feeds its block in docs/isolation.md
 (``bench_isolation.py --doc``).
 """
 
@@ -37,8 +41,9 @@ from pathlib import Path
 import numpy as np
 
 from gt_fdi import NONE
-from gt_fdi.isolate.direction import load_direction_model, most_probable
+from gt_fdi.isolate.direction import BANK_CHANNELS, load_direction_model, most_probable
 from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.metrics import episodes
 from gt_fdi.paths import models_dir, project_root
 from gt_fdi.training.episode_grid import (
     Recorded,
@@ -47,6 +52,7 @@ from gt_fdi.training.episode_grid import (
     rank,
     record_runs,
     score_published,
+    streak_lengths,
 )
 from gt_fdi.training.isolator import (
     ISOLATOR_FILE,
@@ -66,6 +72,8 @@ SHORT_STREAKS = (5, 3)
 GAPS = (1, 2)
 #: quantiles of the chance alarms' |v| tried as f4's floor
 F4_FLOOR_QUANTILES = (0.8, 0.6)
+#: levels of the fuel-path residual's dynamic energy ``e_ff`` (σ) of the friction figures
+FUEL_ENERGY_LEVELS = (0.8, 1.0, 1.1)
 
 
 def held_streak_lengths(sure: np.ndarray, pause: np.ndarray, top: np.ndarray,
@@ -173,6 +181,67 @@ def wrong_streaks_by_suite(model, ep: EpisodeConfig, runs: list, evidence: list
     return out
 
 
+def fuel_energy(model, runs: list) -> list[np.ndarray]:
+    """Per run, the fuel-path residual's dynamic energy ``e_ff`` (σ, NaN as 0): the symptom
+    column after the signed changes of the model's channels."""
+    return [np.nan_to_num(r.symptoms[:, model.channels + BANK_CHANNELS]) for r in runs]
+
+
+def longest_true(mask: np.ndarray) -> int:
+    """The longest run of True in ``mask``."""
+    return int(streak_lengths(mask[None], np.zeros((1, mask.size), np.int64))[0].max(
+        initial=0))
+
+
+def ff_episodes(model, runs: list) -> list[dict]:
+    """Every detection episode of ``runs``: its length and ``e_ff`` at its first sample,
+    its peak (and where, in samples from the first) and its last sample."""
+    out = []
+    for r, e in zip(runs, fuel_energy(model, runs), strict=True):
+        d = r.detected & r.ready
+        for a, b in episodes(d).reshape(-1, 2).tolist() if d.any() else []:
+            out.append({"run": r.run.scenario.name, "samples": b - a,
+                        "first": round(float(e[a]), 2), "peak": round(float(e[a:b].max()), 2),
+                        "peak_at": int(np.argmax(e[a:b])), "last": round(float(e[b - 1]), 2)})
+    return out
+
+
+def friction_figures(model, runs: dict, raw: dict) -> dict:
+    """What a lower f4 floor would face: the detector's false alarms on the validation runs
+    (:func:`ff_episodes`), those at looser budgets whose ``e_ff`` reaches 1 σ (how many, in
+    which runs, and the latest sample of an episode their peak comes at), and per level of
+    ``e_ff`` the longest stretch of detected samples at or over it in every kind of false
+    alarm, beside the share of f4's present-and-detected samples under the floor that
+    reach it and, per f4 run with such samples, their longest stretch at or over it."""
+    val = runs["validation"]
+    free = [r for r in val if r.code == NONE]
+    looser = [x for x in ff_episodes(model, runs["alarms"]) if x["peak"] >= 1.0]
+    under, stretch = [], []  # f4's under-floor samples: e_ff, and each run's own mask
+    for r, ev, e in zip(val, raw["validation"], fuel_energy(model, val), strict=True):
+        if r.code == 4:
+            with np.errstate(invalid="ignore"):
+                m = (r.truth == 4) & r.detected & r.ready & ~(ev.norm >= model.min_norm)
+            under.append(e[m])
+            stretch.append((m, e))
+    under = np.concatenate(under)
+    kinds = {"validation": free, "stand_in": runs["stand_in"], "alarms": runs["alarms"]}
+    levels = {}
+    for L in FUEL_ENERGY_LEVELS:
+        levels[f"{L:g}"] = {
+            **{k: max(longest_true(r.detected & r.ready & (e >= L))
+                      for r, e in zip(rs, fuel_energy(model, rs), strict=True))
+               for k, rs in kinds.items()},
+            "f4_under_floor_share": round(float(np.mean(under >= L)), 3),
+            "f4_under_floor_longest": sorted((longest_true(m & (e >= L)) for m, e in stretch
+                                              if m.any()), reverse=True)}
+    return {"detector_false_alarms": ff_episodes(model, free),
+            "looser_budgets_reaching_1": {"episodes": len(looser),
+                                          "runs": sorted({x["run"] for x in looser}),
+                                          "latest_peak_at": max(x["peak_at"] for x in looser)},
+            "f4_under_floor_samples": int(under.size),
+            "f4_under_floor_median": round(float(np.median(under)), 2), "levels": levels}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default=str(RESULT))
@@ -217,7 +286,8 @@ def main(argv: list[str] | None = None) -> int:
            "floor_quantile_of_chance_alarms": round(float(np.mean(chance < shipped_floor)), 3),
            "commit": ep.commit, "levers": levers,
            "longest_wrong_streak_by_suite": wrong_streaks_by_suite(
-               model, ep, runs["validation"], base["validation"][1])}
+               model, ep, runs["validation"], base["validation"][1]),
+           "friction": friction_figures(model, runs, raw)}
     for name, v in levers.items():
         print(f"{name}: {v['accuracy']}, worst suite {v['worst_suite_accuracy']:.2%}, "
               f"ends right {v['final_right']}/{v['detected_runs']}, wrong {v['final_wrong']}, "
@@ -226,6 +296,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{v['near_miss_runs']}, longest wrong {v['longest_wrong_streak']} vs "
               f"{v['streak']}", flush=True)
     print(f"longest wrong streak by suite: {res['longest_wrong_streak_by_suite']}")
+    print(f"friction under the floor against the false alarms: {res['friction']}")
     Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
     return 0
 
@@ -269,7 +340,31 @@ def levers_block(res: dict) -> str:
                      f"{streaks} |")
     lines += ["", "The longest wrong-class streak per suite (shipped rule): " + "; ".join(
         f"{s} {_per_class(v)}" for s, v in res["longest_wrong_streak_by_suite"].items()) + "."]
-    return "\n".join(lines)
+    return "\n".join(lines + friction_lines(res["friction"]))
+
+
+def friction_lines(fr: dict) -> list[str]:
+    """The block's part on f4 under the floor against the false alarms' ``e_ff``."""
+    fa = "; ".join(f"`{x['run']}`, {x['samples']} samples, e_ff {x['first']} σ at its first, "
+                   f"{x['peak']} σ at its peak ({x['peak_at']} samples in) and {x['last']} σ "
+                   f"at its last" for x in fr["detector_false_alarms"])
+    lo = fr["looser_budgets_reaching_1"]
+    lines = ["", "Friction under the floor against the false alarms, by the fuel-path "
+             "residual's dynamic energy e_ff: f4's present-and-detected samples under the "
+             f"floor ({fr['f4_under_floor_samples']}, whether published right or not; e_ff "
+             f"median {fr['f4_under_floor_median']} σ); the detector's false alarm on the "
+             f"validation runs ({fa}); at looser budgets {lo['episodes']} false-alarm "
+             f"episodes reach 1 σ (in {', '.join(f'`{r}`' for r in lo['runs'])}), each at "
+             f"its peak by sample {lo['latest_peak_at']} of the episode.", "",
+             "| e_ff at or over | share of f4's samples under the floor | longest stretch "
+             "of them per f4 run | longest stretch in the detector's false alarms: "
+             "validation runs / looser budgets | in the chance alarms |",
+             "|---|---|---|---|---|"]
+    for L, v in fr["levels"].items():
+        lines.append(f"| {L} σ | {_pct(v['f4_under_floor_share'])} | "
+                     f"{', '.join(map(str, v['f4_under_floor_longest']))} | "
+                     f"{v['validation']} / {v['alarms']} | {v['stand_in']} |")
+    return lines
 
 
 if __name__ == "__main__":

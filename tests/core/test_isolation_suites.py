@@ -505,6 +505,20 @@ def test_doc_prose_on_the_episode_levers_holds_for_the_bench_figures():
     assert det["samples"] == ship["false_alarm_samples"]  # the same false alarms
     text = " ".join((ROOT / "docs" / "isolation.md").read_text().split())
     assert f"{det['lean']['4']} of their {det['samples']} samples lean to f4" in text
+    # "each of the detector's false alarms is a burst that peaks in its first samples and
+    # decays. Yet the bursts stay at 1 σ or more for up to 29 samples in a row, and at every
+    # level at most two of the twelve f4 runs ... hold e_ff for more than twice the false
+    # alarms' longest stretch"; "holds the fuel-path energy at about 1 σ"
+    fr = res["friction"]
+    assert fr["f4_under_floor_median"] == 1.0
+    for x in fr["detector_false_alarms"]:
+        assert x["peak_at"] <= 6 and x["last"] < x["first"] / 2
+    assert fr["looser_budgets_reaching_1"]["latest_peak_at"] <= 6
+    assert max(fr["levels"]["1"]["validation"], fr["levels"]["1"]["alarms"]) == 29
+    for v in fr["levels"].values():
+        longest = max(v["validation"], v["alarms"])
+        assert len(v["f4_under_floor_longest"]) == 12
+        assert sum(k > 2 * longest for k in v["f4_under_floor_longest"]) <= 2
 
 
 def test_episode_levers_held_streak_pauses_on_rejected_samples_only():

@@ -519,6 +519,12 @@ def test_doc_prose_on_the_episode_levers_holds_for_the_bench_figures():
         longest = max(v["validation"], v["alarms"])
         assert len(v["f4_under_floor_longest"]) == 12
         assert sum(k > 2 * longest for k in v["f4_under_floor_longest"]) <= 2
+    # "at the energy filter's time constant (5 s, 62 samples) that takes longer than f4's goal
+    # lets a run wait for its name (a median of 38 samples, the bound's block)"
+    sym = json.loads((ROOT / "models" / "isolator.json").read_text())["symptoms"]
+    tau = sym["tau_energy"] / sym["sample_time"]
+    assert (sym["tau_energy"], int(tau)) == (5.0, 62)
+    assert bound["faults"]["4"]["unknown_allowed_median"] == 38 < tau
 
 
 def test_episode_levers_held_streak_pauses_on_rejected_samples_only():

@@ -16,6 +16,10 @@ of them with the shipped model and scores the result with the figures the episod
 * **a lower floor for f4 alone**: the evidence floor of a sample whose most probable class is
   f4 at a lower quantile of the band rule's chance alarms' ``|v|`` (the shipped floor, the
   same for every class, is the 0.9 quantile).
+* **weak evidence at any distance**: a sample whose evidence is under :data:`WEAK_FACTOR`
+  times the floor is not rejected for a direction unlike every class (the distance limit,
+  set on validation library faults, still rejects stronger evidence). Most samples of the
+  four faults that the distance rejects are weak, most of the library faults' strong.
 
 Per lever: accuracy per fault and of the worst suite, runs ending right and wrong (a
 validation library fault ending on f1-f4 is wrong), samples named on the validation runs'
@@ -35,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
@@ -72,6 +77,8 @@ SHORT_STREAKS = (5, 3)
 GAPS = (1, 2)
 #: quantiles of the chance alarms' |v| tried as f4's floor
 F4_FLOOR_QUANTILES = (0.8, 0.6)
+#: weak evidence, under this many times the floor, is accepted at any distance in that lever
+WEAK_FACTOR = 2.0
 #: levels of the fuel-path residual's dynamic energy ``e_ff`` (σ) of the friction figures
 FUEL_ENERGY_LEVELS = (0.8, 1.0, 1.1)
 
@@ -120,6 +127,19 @@ def floored(evidence: list, floors: np.ndarray) -> list:
     for e in evidence:
         with np.errstate(invalid="ignore"):
             ok = e.accepted & (e.norm >= floors[most_probable(e.posterior)])
+        out.append(replace(e, accepted=ok))
+    return out
+
+
+def near_enough(evidence: list, open_evidence: list, max_distance: float, weak: float
+                ) -> list:
+    """``open_evidence`` (evaluated with no distance limit) accepted where the shipped
+    limit accepts it or where its evidence is weaker than ``weak``; the acceptance of
+    ``evidence`` elsewhere (no floor: each lever applies its own)."""
+    out = []
+    for e, o in zip(evidence, open_evidence, strict=True):
+        with np.errstate(invalid="ignore"):
+            ok = o.accepted & ((o.distance <= max_distance) | (o.norm < weak))
         out.append(replace(e, accepted=ok))
     return out
 
@@ -257,7 +277,9 @@ def main(argv: list[str] | None = None) -> int:
     shipped_floor = model.min_norm
     model.min_norm = 0.0  # raw evidence: each lever applies its own floors
     raw = {k: [model.evaluate(r.symptoms) for r in v] for k, v in runs.items()}
-    model.min_norm = shipped_floor
+    shipped_distance, model.max_distance = model.max_distance, math.inf
+    open_raw = {k: [model.evaluate(r.symptoms) for r in v] for k, v in runs.items()}
+    model.min_norm, model.max_distance = shipped_floor, shipped_distance
     chance = np.concatenate([e.norm[r.detected & r.ready]
                              for r, e in zip(runs["stand_in"], raw["stand_in"], strict=True)])
     C = len(model.faults)
@@ -279,6 +301,10 @@ def main(argv: list[str] | None = None) -> int:
         fl = shipped.copy()
         fl[f4] = float(np.quantile(chance, q))
         levers[f"f4 floor at the {q:g} quantile ({fl[f4]:.3f} σ)"] = lever(model, ep, sets(fl))
+    weak = WEAK_FACTOR * shipped_floor
+    levers[f"evidence under {weak:.3f} σ accepted at any distance"] = lever(model, ep, {
+        k: (runs[k], floored(near_enough(raw[k], open_raw[k], shipped_distance, weak),
+                             shipped)) for k in runs})
     res = {"command": "python bench/episode_levers.py",
            "validation_runs": len(val), "unknown_runs": len(unknown),
            "stand_in_runs": len(runs["stand_in"]), "budget_alarm_runs": len(runs["alarms"]),

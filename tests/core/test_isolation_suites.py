@@ -505,6 +505,14 @@ def test_doc_prose_on_the_episode_levers_holds_for_the_bench_figures():
     assert det["samples"] == ship["false_alarm_samples"]  # the same false alarms
     text = " ".join((ROOT / "docs" / "isolation.md").read_text().split())
     assert f"{det['lean']['4']} of their {det['samples']} samples lean to f4" in text
+    # "weak evidence accepted at any distance gains f2 and f4 about half a point, but the
+    # chance alarms and the detector's false alarms at looser budgets are then named, and
+    # runs end on a wrong class"
+    (weak,) = [v for k, v in lv.items() if k.endswith("accepted at any distance")]
+    for f in ("f2", "f4"):
+        assert 0.003 <= weak["accuracy"][f] - ship["accuracy"][f] <= 0.007
+    assert weak["stand_in_alarm_named"] > 0 and weak["budget_alarm_named"] > 0
+    assert weak["final_wrong"] > 0
     # "each of the detector's false alarms is a burst that peaks in its first samples and
     # decays. Yet the bursts stay at 1 σ or more for up to 29 samples in a row, and at every
     # level at most two of the twelve f4 runs ... hold e_ff for more than twice the false

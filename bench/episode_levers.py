@@ -18,8 +18,9 @@ of them with the shipped model and scores the result with the figures the episod
   same for every class, is the 0.9 quantile).
 * **weak evidence at any distance**: a sample whose evidence is under :data:`WEAK_FACTOR`
   times the floor is not rejected for a direction unlike every class (the distance limit,
-  set on validation library faults, still rejects stronger evidence). Most samples of the
-  four faults that the distance rejects are weak, most of the library faults' strong.
+  set on validation library faults, still rejects stronger evidence); with it, how many of
+  the samples the distance rejects are that weak, of the four faults and of the library
+  faults.
 
 Per lever: accuracy per fault and of the worst suite, runs ending right and wrong (a
 validation library fault ending on f1-f4 is wrong), samples named on the validation runs'
@@ -141,6 +142,23 @@ def near_enough(evidence: list, open_evidence: list, max_distance: float, weak: 
         with np.errstate(invalid="ignore"):
             ok = o.accepted & ((o.distance <= max_distance) | (o.norm < weak))
         out.append(replace(e, accepted=ok))
+    return out
+
+
+def far_rejected_weak(model, runs: list, open_evidence: list, max_distance: float,
+                      weak: float) -> dict[str, dict[str, int]]:
+    """Of the present-and-detected samples over the floor that the distance limit rejects,
+    how many are weaker than ``weak``: for the four faults' runs and the library faults'."""
+    out = {k: {"rejected": 0, "weak": 0} for k in ("faults", "library")}
+    for r, o in zip(runs, open_evidence, strict=True):
+        if r.code == NONE:
+            continue
+        with np.errstate(invalid="ignore"):
+            far = ((r.truth != NONE) & r.detected & r.ready & o.accepted
+                   & (o.norm >= model.min_norm) & ~(o.distance <= max_distance))
+        x = out["faults" if r.code in model.faults else "library"]
+        x["rejected"] += int(far.sum())
+        x["weak"] += int((far & (o.norm < weak)).sum())
     return out
 
 
@@ -302,9 +320,12 @@ def main(argv: list[str] | None = None) -> int:
         fl[f4] = float(np.quantile(chance, q))
         levers[f"f4 floor at the {q:g} quantile ({fl[f4]:.3f} σ)"] = lever(model, ep, sets(fl))
     weak = WEAK_FACTOR * shipped_floor
-    levers[f"evidence under {weak:.3f} σ accepted at any distance"] = lever(model, ep, {
+    name = f"evidence under {weak:.3f} σ accepted at any distance"
+    levers[name] = lever(model, ep, {
         k: (runs[k], floored(near_enough(raw[k], open_raw[k], shipped_distance, weak),
                              shipped)) for k in runs})
+    levers[name]["far_rejected_weak"] = far_rejected_weak(
+        model, runs["validation"], open_raw["validation"], shipped_distance, weak)
     res = {"command": "python bench/episode_levers.py",
            "validation_runs": len(val), "unknown_runs": len(unknown),
            "stand_in_runs": len(runs["stand_in"]), "budget_alarm_runs": len(runs["alarms"]),
@@ -366,6 +387,15 @@ def levers_block(res: dict) -> str:
                      f"{streaks} |")
     lines += ["", "The longest wrong-class streak per suite (shipped rule): " + "; ".join(
         f"{s} {_per_class(v)}" for s, v in res["longest_wrong_streak_by_suite"].items()) + "."]
+    for name, v in lv.items():
+        if "far_rejected_weak" in v:
+            w = v["far_rejected_weak"]
+            lines.append("")
+            lines.append(f"Of the present-and-detected samples over the floor that the distance "
+                         f"limit rejects, those the row \"{name}\" accepts: "
+                         f"{w['faults']['weak']} of {w['faults']['rejected']} on the four "
+                         f"faults' runs, {w['library']['weak']} of {w['library']['rejected']} "
+                         "on the library faults'.")
     return "\n".join(lines + friction_lines(res["friction"]))
 
 

@@ -513,6 +513,11 @@ def test_doc_prose_on_the_episode_levers_holds_for_the_bench_figures():
         assert 0.003 <= weak["accuracy"][f] - ship["accuracy"][f] <= 0.007
     assert weak["stand_in_alarm_named"] > 0 and weak["budget_alarm_named"] > 0
     assert weak["final_wrong"] > 0
+    # "most of the four faults' samples that the distance limit rejects are weak, and few of
+    # the library faults' are"
+    w = weak["far_rejected_weak"]
+    assert w["faults"]["weak"] > 0.5 * w["faults"]["rejected"]
+    assert w["library"]["weak"] < 0.1 * w["library"]["rejected"]
     # "each of the detector's false alarms is a burst that peaks in its first samples and
     # decays. Yet the bursts stay at 1 σ or more for up to 29 samples in a row, and at every
     # level at most two of the twelve f4 runs ... hold e_ff for more than twice the false

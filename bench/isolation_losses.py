@@ -9,7 +9,8 @@ lose the way the validation runs do: per fault, the shipped isolator's accuracy 
 present-and-detected samples, the two oracle bounds of ``isolation_bound`` (a name at the
 first sample whose evidence reaches the floor, and at the first accepted sample with the true
 class most probable: the best any rule naming on accepted evidence can do with this model),
-every sample not published right by what its evidence was (``isolation_bound.NOT_RIGHT``),
+the accuracy's interval over the runs drawn with replacement (:func:`run_interval`), every
+sample not published right by what its evidence was (``isolation_bound.NOT_RIGHT``),
 and the runs that lose the most, with what they are (size, ramp, inception, profile).
 
 It chooses nothing and changes nothing: the test figures only score the shipped model, as
@@ -23,6 +24,8 @@ import argparse
 import json
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from gt_fdi import NONE
 from gt_fdi.isolate.direction import load_direction_model
@@ -45,6 +48,8 @@ RESULT = ROOT / "bench" / "results" / "isolation_losses.json"
 ROLES = {"validation": VALIDATION_DIRS, "test": ("scenarios/isolation/test",)}
 #: runs listed per fault, the ones losing the most samples
 TOP_RUNS = 2
+#: resamples of the runs for the accuracy's interval, its level, and the generator's seed
+RESAMPLES, LEVEL, SEED = 4000, 0.95, 0
 
 
 def run_losses(model, runs, evidence, pub, warmup: int, commit: float) -> list[dict]:
@@ -64,6 +69,18 @@ def run_losses(model, runs, evidence, pub, warmup: int, commit: float) -> list[d
     return out
 
 
+def run_interval(detected: list[int], lost: list[int], rng: np.random.Generator
+                 ) -> list[float]:
+    """The :data:`LEVEL` interval of the accuracy over runs drawn with replacement from these
+    runs (each run's samples together: the losses are heavy-tailed per run, so the samples
+    of one run are not independent draws)."""
+    n, k = np.asarray(detected, float), np.asarray(lost, float)
+    i = rng.integers(0, n.size, (RESAMPLES, n.size))
+    acc = 1.0 - k[i].sum(axis=1) / n[i].sum(axis=1)
+    lo, hi = np.quantile(acc, [(1 - LEVEL) / 2, (1 + LEVEL) / 2])
+    return [round(float(lo), 4), round(float(hi), 4)]
+
+
 def role_figures(scheme, model, episode: EpisodeConfig, folders) -> dict:
     """The figures of one role's runs (see the module docstring)."""
     scenarios = [s for d in folders for s in load_suite(ROOT / d)]
@@ -75,12 +92,15 @@ def role_figures(scheme, model, episode: EpisodeConfig, folders) -> dict:
     lost = not_right(model, runs, evidence, pub, warmup, episode.commit)
     per_run = run_losses(model, runs, evidence, pub, warmup, episode.commit)
     faults = {}
+    rng = np.random.default_rng(SEED)
     for f in GOALS:
         mine = [x for x in per_run if x["fault"] == f]
         n, gone = sum(x["detected"] for x in mine), sum(x["lost"] for x in mine)
         faults[str(f)] = {
             "goal": GOALS[f], "runs": len(mine), "samples": n, "not_right": gone,
             "shipped": round(1 - gone / n, 4),
+            "shipped_interval": run_interval([x["detected"] for x in mine],
+                                             [x["lost"] for x in mine], rng),
             "bound_floor": round(bound(norm[f], model.min_norm), 4),
             "bound_accepted_right": round(bound(right[f], 1.0), 4),
             "by": {c: lost[f][c] for c in NOT_RIGHT},
@@ -125,7 +145,8 @@ LOSS_WORDS = {"settling": "filters settling", "under_floor": "under the floor",
 def losses_block(res: dict) -> str:
     """The doc block of ``results/isolation_losses.json``."""
     roles = res["roles"]
-    head = ["fault", "goal", "role", "samples (runs)", "shipped", "bound: floor",
+    head = ["fault", "goal", "role", "samples (runs)", "shipped",
+            f"its {100 * LEVEL:g} % interval over runs", "bound: floor",
             "bound: first accepted and right", "not right"] + [LOSS_WORDS[c] for c in NOT_RIGHT]
     lines = [
         "Measured by `python bench/isolation_losses.py` with the shipped model (evidence floor "
@@ -133,7 +154,9 @@ def losses_block(res: dict) -> str:
         f" and the test runs of {', '.join(roles['test']['folders'])}, the same figures for "
         "both; nothing is chosen on them. The bounds are those of \"How early a name can "
         "come\": a name at the first detected sample whose evidence reaches the floor, and at "
-        "the first accepted sample with the true class most probable. The samples not "
+        "the first accepted sample with the true class most probable. The interval is that "
+        f"of the accuracy over {RESAMPLES} draws of the fault's runs with replacement (each "
+        "run's samples together). The samples not "
         "published right are counted by what their evidence was, each in the first column "
         "that holds.", "",
         "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -142,7 +165,8 @@ def losses_block(res: dict) -> str:
             x = roles[role]["faults"][f]
             lines.append(
                 f"| f{f} | {100 * x['goal']:g} % | {role} | {x['samples']} ({x['runs']}) | "
-                f"{_pct(x['shipped'])} | {_pct(x['bound_floor'])} | "
+                f"{_pct(x['shipped'])} | {_pct(x['shipped_interval'][0])} to "
+                f"{_pct(x['shipped_interval'][1])} | {_pct(x['bound_floor'])} | "
                 f"{_pct(x['bound_accepted_right'])} | {x['not_right']} | "
                 + " | ".join(str(x["by"][c]) for c in NOT_RIGHT) + " |")
     lines += ["", "The runs that lose the most samples, per fault and role (lost of its "

@@ -595,6 +595,17 @@ def test_doc_prose_on_the_isolation_losses_holds_for_the_bench_figures():
     for f, x in test.items():
         g = goals[f"f{f}"]
         assert (x["samples"], x["samples"] - x["not_right"]) == (g["of"], g["right"])
+    # "its interval over the runs spans from 1.5 points (f2) to 8.5 (f4) ... Each fault's
+    # validation interval overlaps its test interval ... The test intervals of f2 and f3 lie
+    # wholly under their goal; those of f1 and f4 reach over it."
+    span = {f: x["shipped_interval"][1] - x["shipped_interval"][0] for f, x in test.items()}
+    assert min(span, key=span.get) == "2" and round(100 * span["2"], 1) == 1.5
+    assert max(span, key=span.get) == "4" and round(100 * span["4"], 1) == 8.5
+    for f, x in test.items():
+        (a, b), (c, d) = x["shipped_interval"], val[f]["shipped_interval"]
+        assert a <= x["shipped"] <= b and c <= val[f]["shipped"] <= d
+        assert a <= d and c <= b
+        assert (b < x["goal"]) == (f in ("2", "3"))
     # "under f2's goal, and over f1's, f3's and f4's by less than a point"
     assert test["2"]["bound_accepted_right"] < test["2"]["goal"]
     for f in ("1", "3", "4"):
@@ -621,3 +632,16 @@ def test_doc_prose_on_the_isolation_losses_holds_for_the_bench_figures():
         assert "x0.3," in top["description"] and "constant profile" in top["description"]
         assert top["mostly"] == "under_floor"
     assert test["4"]["top_runs"][0]["lost"] > test["4"]["not_right"] / 2
+
+
+def test_isolation_losses_interval_resamples_whole_runs():
+    import numpy as np
+
+    import isolation_losses
+
+    rng = np.random.default_rng(0)
+    assert isolation_losses.run_interval([100] * 10, [2] * 10, rng) == [0.98, 0.98]
+    # one run holding all the loss: the interval reaches 1 (draws without it) and well
+    # under the pooled accuracy of 0.95
+    lo, hi = isolation_losses.run_interval([100] * 10, [0] * 9 + [50], rng)
+    assert hi == 1.0 and lo < 0.9

@@ -9,6 +9,10 @@ Three roles, each in its own folder of ``scenarios/isolation/``:
 * ``validation/`` (role ``validation``, suite ``isolation-validation``): 10 runs per fault, two
   per profile kind, and 10 fault-free runs of 4000 samples (two per kind);
 * ``test/`` (role ``test``, suite ``isolation-test``): as validation, other seeds;
+* ``test2/`` (role ``test``, suite ``isolation-test2``): a second test suite drawn the same
+  way with its own seeds and 20 runs per fault (four per profile kind), and 10 fault-free
+  runs, so that the goals are scored on 30 runs per fault, as many as the validation suites
+  hold (docs/isolation.md, "Where the test runs lose");
 * ``validation2/`` (role ``validation``, suite ``isolation-validation2``): a second
   validation suite drawn the same way with its own seeds, so that the settings chosen on
   validation runs rest on twice as many runs;
@@ -28,8 +32,8 @@ Per fault the sizes (0.3-2x nominal), ramps (0-1500 samples, the first abrupt) a
 suite spans the whole range. A run lasts until 1000 samples after the fault reaches full size
 (1300 in an abrupt suite). Seeds: 61000 + 100 f + i (train), 62000 + ... (validation),
 63000 + ... (test), 64000 + ... (validation2), 65000 + ... (validation3), 66000 + ...
-(train2); fault-free 62900 + i, 63900 + i and 64900 + i. The generator load is the default
-random schedule.
+(train2), 67000 + ... (test2); fault-free 62900 + i, 63900 + i, 64900 + i and 67900 + i.
+The generator load is the default random schedule.
 """
 
 from __future__ import annotations
@@ -41,12 +45,14 @@ from generate_suites import KINDS, _profiles, _write
 
 HERE = Path(__file__).resolve().parent / "isolation"
 ROLES = {"train": (61000, 3), "validation": (62000, 2), "test": (63000, 2),
-         "validation2": (64000, 2), "validation3": (65000, 2), "train2": (66000, 2)}
+         "validation2": (64000, 2), "validation3": (65000, 2), "train2": (66000, 2),
+         "test2": (67000, 4)}
 #: the scenario role of a folder whose name is not a role
-ROLE_OF = {"validation2": "validation", "validation3": "validation", "train2": "train"}
+ROLE_OF = {"validation2": "validation", "validation3": "validation", "train2": "train",
+           "test2": "test"}
 #: file-name prefix of a folder (``iso_<prefix>_...``)
 PREFIX = {"train": "train", "validation": "valid", "test": "test", "validation2": "valb",
-          "validation3": "valc", "train2": "trainb"}
+          "validation3": "valc", "train2": "trainb", "test2": "testb"}
 #: folders of abrupt faults only (ramp 0) and no fault-free runs
 ABRUPT = ("validation3", "train2")
 #: samples at full size of an abrupt suite's runs: every run lasts at least 1500 samples, so

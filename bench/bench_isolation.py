@@ -2,14 +2,16 @@
 
     python bench/bench_isolation.py [--json bench/results/isolation.json] [--max-runs N]
 
-Runs: ``scenarios/isolation/test`` (f1-f4 at 0.3-2x nominal, ramps 0-1500, inceptions
-200-1500, every profile kind, and fault-free runs), plus, when present, the held-out library
+Runs: ``scenarios/isolation/test`` and ``test2`` (:data:`TEST_DIRS`: f1-f4 at 0.3-2x
+nominal, ramps 0-1500, inceptions 200-1500, every profile kind, 30 runs per fault, and
+fault-free runs), plus, when present, the held-out library
 faults and the two-fault runs of ``scenarios/unknown/`` (test role only). Both
 isolators see the same residuals and detection of the shipped bank in the same run; the
 figures are defined in ``gt_fdi.isolation_eval`` and docs/isolation.md. A third column is the
 default isolator with its streak off (``EpisodeConfig.streak`` None), the streak's baseline;
 others are the default without one of its sample checks, and with the classifier node's
-``streak:=5`` (an option the grid does not choose on validation, scored here, not chosen).
+``streak:=5`` (a shorter streak the grid does not choose on validation, scored here, not
+chosen).
 """
 
 from __future__ import annotations
@@ -36,8 +38,10 @@ from gt_fdi.training.isolator import (
 )
 
 ROOT = project_root()
+#: the test suites of the known faults (scenarios/generate_isolation_suites.py)
+TEST_DIRS = ("scenarios/isolation/test", "scenarios/isolation/test2")
 #: looser false-alarm budgets of the sequential detector (episodes per day) whose false alarms
-#: on the fault-free test runs are scored too: the default budget raises (almost) none there
+#: on the fault-free test runs are scored too: the default budget raises few there
 LOOSER_BUDGETS = (10.0, 100.0, 1000.0)
 
 
@@ -70,7 +74,7 @@ def _unknown_by_fault(v: dict) -> dict[str, list[int]]:
 COLUMNS = (("default", "default"), ("streak_off", "default, streak off"),
            ("share_check_off", "default, variance-share check off"),
            ("lag_check_off", "default, lag-correlation check off"),
-           ("streak_5", "default, streak:=5 (option)"),
+           ("streak_5", "default, streak:=5 (not chosen)"),
            ("paper", "paper preset"))
 #: the model fields each ``*_check_off`` column sets to None (no check)
 CHECKS_OFF = {"share_check_off": "share_limit", "lag_check_off": "corr_limit"}
@@ -336,7 +340,8 @@ def goals_block(res: dict) -> str:
     r = res["runs"]
     return "\n".join([
         f"Measured by `python bench/bench_isolation.py` on {r['test']} test-role runs "
-        f"(`scenarios/isolation/test`), {r['unknown']} unknown-fault runs and {r['pairs']} "
+        f"({', '.join(f'`{d}`' for d in r.get('test_dirs', TEST_DIRS))}), {r['unknown']} "
+        f"unknown-fault runs and {r['pairs']} "
         f"two-fault runs; every column on the same residuals and detection:", "",
         table(res)])
 
@@ -535,7 +540,7 @@ def main(argv: list[str] | None = None) -> int:
     model, meta = load_direction_model(Path(args.model_dir) / ISOLATOR_FILE)
     ep = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
     paper = load_paper(args.model_dir)
-    test = load_suite(ROOT / "scenarios" / "isolation" / "test")[: args.max_runs]
+    test = [s for d in TEST_DIRS for s in load_suite(ROOT / d)][: args.max_runs]
     lib = [s for s in _optional(ROOT / "scenarios" / "unknown") if s.role == "test"]
     unknown = [s for s in lib if len(s.fault_labels) == 1]
     pairs = [s for s in lib if len(s.fault_labels) > 1]
@@ -551,7 +556,7 @@ def main(argv: list[str] | None = None) -> int:
               for k in episodes}
     res = {key: score(kinds[key], known_r, unk_r, pair_r, model=models[key],
                       episode=episodes[key], paper=paper) for key in episodes}
-    # the calibrated detector raises (almost) no false alarm on the test runs: the band rule's
+    # the calibrated detector raises few false alarms on the test runs: the band rule's
     # chance alarms on the same fault-free residuals stand in for them
     stand_in = stand_in_alarms(scheme, known_r)
     # and the detector's own kind of false alarm: the same detector at looser budgets
@@ -565,9 +570,10 @@ def main(argv: list[str] | None = None) -> int:
             b: score(kind, runs, model=m, episode=e, paper=paper)["false_alarm"]
             for b, runs in looser.items()}
     res["budget"] = scheme.budget
-    res["runs"] = {"test": len(test), "unknown": len(unknown), "pairs": len(pairs)}
+    res["runs"] = {"test": len(test), "test_dirs": list(TEST_DIRS), "unknown": len(unknown),
+                   "pairs": len(pairs)}
     res["episode"] = meta["extra"]["episode"]["chosen"]
-    print(f"test runs: {len(test)} (scenarios/isolation/test), unknown-fault runs: "
+    print(f"test runs: {len(test)} ({', '.join(TEST_DIRS)}), unknown-fault runs: "
           f"{len(unknown)}, two-fault runs: {len(pairs)}; episode {res['episode']}")
     print(table(res))
     Path(args.json).write_text(json.dumps(res, indent=1) + "\n")

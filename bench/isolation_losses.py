@@ -41,11 +41,12 @@ from gt_fdi.training.isolator import (
 )
 
 sys.path.insert(0, str(Path(__file__).parent))
+from bench_isolation import TEST_DIRS  # noqa: E402
 from isolation_bound import GOALS, NOT_RIGHT, bound, not_right, reached  # noqa: E402
 
 ROOT = project_root()
 RESULT = ROOT / "bench" / "results" / "isolation_losses.json"
-ROLES = {"validation": VALIDATION_DIRS, "test": ("scenarios/isolation/test",)}
+ROLES = {"validation": VALIDATION_DIRS, "test": TEST_DIRS}
 #: runs listed per fault, the ones losing the most samples
 TOP_RUNS = 2
 #: resamples of the runs for the accuracy's interval, its level, and the generator's seed

@@ -28,7 +28,7 @@ def _load(folder: str) -> list:
 
 
 @pytest.mark.parametrize("folder", ["train", "validation", "test", "validation2",
-                                    "validation3"])
+                                    "validation3", "test2"])
 def test_each_role_spans_the_space(folder):
     sc = _load(folder)
     role = gen.ROLE_OF.get(folder, folder)
@@ -565,18 +565,18 @@ def test_doc_prose_on_the_streak_5_column_holds_for_the_bench_figures():
 
     res = json.loads(bench_isolation.RESULT.read_text())
     d, five = res["default"], res["streak_5"]
-    assert "(\"streak_5\", \"default, streak:=5 (option)\")" in (
+    assert "(\"streak_5\", \"default, streak:=5 (not chosen)\")" in (
         ROOT / "bench" / "bench_isolation.py").read_text()
     assert [k for k, _ in bench_isolation.COLUMNS].index("streak_5") == 4  # "the fifth"
-    # "it names the four faults sooner, none of them wrong, and no false alarm, but it does
-    # not reach the accuracy goals either"
-    goals = {"f1": 99.0, "f2": 99.0, "f3": 99.0, "f4": 97.0}
-    for f, goal in goals.items():
-        a, b = five["accuracy"][f], d["accuracy"][f]
-        assert a["named_wrong"] == 0 and a["percent"] >= b["percent"] and a["percent"] < goal
-        assert five["final_class"][f]["right"] == five["final_class"][f]["of"]
-    assert five["stand_in_false_alarm"]["named"] == 0
-    assert all(v["named"] == 0 for v in five["budget_false_alarm"].values())
+    # "it names f2, f3 and f4 sooner, but it ends f1 runs on a wrong class and names samples
+    # of the detector's false alarms at looser budgets"
+    for f in ("f2", "f3", "f4"):
+        assert five["accuracy"][f]["percent"] > d["accuracy"][f]["percent"]
+    assert five["final_class"]["f1"]["right"] < five["final_class"]["f1"]["of"]
+    assert five["accuracy"]["f1"]["named_wrong"] > 0
+    assert d["final_class"]["f1"]["right"] == d["final_class"]["f1"]["of"]
+    assert any(v["named"] > 0 for v in five["budget_false_alarm"].values())
+    assert all(v["named"] == 0 for v in d["budget_false_alarm"].values())
 
 
 def test_doc_prose_on_the_isolation_losses_holds_for_the_bench_figures():
@@ -595,49 +595,52 @@ def test_doc_prose_on_the_isolation_losses_holds_for_the_bench_figures():
     for f, x in test.items():
         g = goals[f"f{f}"]
         assert (x["samples"], x["samples"] - x["not_right"]) == (g["of"], g["right"])
-    # "its interval over the runs spans from 1.5 points (f2) to 8.5 (f4) ... Each fault's
-    # validation interval overlaps its test interval ... The test intervals of f2 and f3 lie
-    # wholly under their goal; those of f1 and f4 reach over it."
+    assert res["roles"]["test"]["folders"] == list(bench_isolation.TEST_DIRS)
+    assert all(x["runs"] == 30 for role in (val, test) for x in role.values())
+    # "its interval over the runs spans from 0.7 points (f2) to 3.7 (f4) ... Each fault's
+    # validation interval overlaps its test interval. The test intervals of f1, f2 and f3
+    # lie wholly under their goal; f4's reaches over it."
     span = {f: x["shipped_interval"][1] - x["shipped_interval"][0] for f, x in test.items()}
-    assert min(span, key=span.get) == "2" and round(100 * span["2"], 1) == 1.5
-    assert max(span, key=span.get) == "4" and round(100 * span["4"], 1) == 8.5
+    assert min(span, key=span.get) == "2" and round(100 * span["2"], 1) == 0.7
+    assert max(span, key=span.get) == "4" and round(100 * span["4"], 1) == 3.7
     for f, x in test.items():
         (a, b), (c, d) = x["shipped_interval"], val[f]["shipped_interval"]
         assert a <= x["shipped"] <= b and c <= val[f]["shipped"] <= d
         assert a <= d and c <= b
-        assert (b < x["goal"]) == (f in ("2", "3"))
-    # "under f2's goal, and over f1's, f3's and f4's by less than a point"
-    assert test["2"]["bound_accepted_right"] < test["2"]["goal"]
-    for f in ("1", "3", "4"):
-        assert 0 < test[f]["bound_accepted_right"] - test[f]["goal"] < 0.01
-    # "the rule's wait ... under 40 % of every fault's loss, ... about half of f1's, f2's and
-    # f3's on the validation runs"
+        assert (b < x["goal"]) == (f in ("1", "2", "3"))
+    # "it meets every goal in both roles"
+    for role in (val, test):
+        assert all(x["bound_accepted_right"] >= x["goal"] for x in role.values())
+
+    def share(x: dict, what: str) -> float:
+        return x["by"][what] / x["not_right"]
+
+    # "the rule's wait on sure evidence ... a smaller share of every fault's loss than on the
+    # validation runs, and evidence unlike every class a larger share of f1's, f2's and f3's"
     for f, x in test.items():
-        assert x["by"]["right_at_commit"] < 0.4 * x["not_right"]
+        assert share(x, "right_at_commit") < share(val[f], "right_at_commit")
     for f in ("1", "2", "3"):
-        assert 0.45 < val[f]["by"]["right_at_commit"] / val[f]["not_right"] < 0.55
-    # f1: "most of its loss ... unlike every class, in two runs at a third to a half of
-    # nominal size; on the validation runs f1 loses little that way"
-    assert test["1"]["by"]["far"] > test["1"]["not_right"] / 2
-    assert val["1"]["by"]["far"] < 0.05 * val["1"]["not_right"]
+        assert share(test[f], "far") > share(val[f], "far")
+    # f1: "the largest part of its loss is early evidence ... unlike every class ..., and the
+    # two runs that lose the most, at a third to a half of nominal size, lose mostly that
+    # way; on the validation runs f1 loses little that way"
+    by = test["1"]["by"]
+    assert max(by, key=by.get) == "far" and share(val["1"], "far") < 0.05
     for t in test["1"]["top_runs"]:
-        assert t["mostly"] == "far" and re.search(r"x0\.(3|4\d*)\b", t["description"])
-    # f4: "loses most under the floor in both roles. The run that loses the most in each role
-    # is friction at a third of its nominal size on a constant load ... on the test runs that
-    # run alone holds more than half of f4's loss"
+        assert t["mostly"] == "far" and re.search(r"x0\.(3|4\d*),", t["description"])
+    # f4: "loses most under the floor in both roles. In each role the two runs that lose the
+    # most are friction at a third of its nominal size, the worst of them on a constant load"
     for role in (val, test):
         x = role["4"]
-        assert x["by"]["under_floor"] > x["not_right"] / 2
-        top = x["top_runs"][0]
-        assert "x0.3," in top["description"] and "constant profile" in top["description"]
-        assert top["mostly"] == "under_floor"
-    assert test["4"]["top_runs"][0]["lost"] > test["4"]["not_right"] / 2
+        assert share(x, "under_floor") > 0.5
+        assert all("f4 x0.3," in t["description"] and t["mostly"] == "under_floor"
+                   for t in x["top_runs"])
+        assert "constant profile" in x["top_runs"][0]["description"]
 
 
 def test_isolation_losses_interval_resamples_whole_runs():
-    import numpy as np
-
     import isolation_losses
+    import numpy as np
 
     rng = np.random.default_rng(0)
     assert isolation_losses.run_interval([100] * 10, [2] * 10, rng) == [0.98, 0.98]

@@ -47,7 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from gt_fdi import NONE
-from gt_fdi.isolate.direction import BANK_CHANNELS, load_direction_model, most_probable
+from gt_fdi.isolate.direction import BANK_CHANNELS, most_probable
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.metrics import episodes
 from gt_fdi.paths import models_dir, project_root
@@ -61,11 +61,10 @@ from gt_fdi.training.episode_grid import (
     streak_lengths,
 )
 from gt_fdi.training.isolator import (
-    ISOLATOR_FILE,
     MARGIN_BUDGETS,
     budget_alarms,
-    gate_scheme,
     prepare,
+    shipped_isolator,
     stand_in_alarms,
     training_scenarios,
 )
@@ -284,9 +283,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default=str(RESULT))
     args = ap.parse_args(argv)
-    scheme = gate_scheme(models_dir())
-    model, meta = load_direction_model(models_dir() / ISOLATOR_FILE)
-    ep = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
+    scheme, model, _, ep = shipped_isolator(models_dir())
     sc = training_scenarios()  # the validation runs and library faults training chose on
     val, unknown = (prepare(scheme, sc[k], model.symptom_config) for k in ("val", "unknown"))
     free = [r for r in val if r.code == NONE]

@@ -28,17 +28,10 @@ from pathlib import Path
 import numpy as np
 
 from gt_fdi import NONE
-from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.paths import models_dir, project_root
 from gt_fdi.training.episode_grid import published
-from gt_fdi.training.isolator import (
-    ISOLATOR_FILE,
-    VALIDATION_DIRS,
-    gate_scheme,
-    load_suite,
-    prepare,
-)
+from gt_fdi.training.isolator import VALIDATION_DIRS, load_suite, prepare, shipped_isolator
 
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_isolation import TEST_DIRS  # noqa: E402
@@ -114,9 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default=str(RESULT))
     args = ap.parse_args(argv)
-    scheme = gate_scheme(models_dir())
-    model, meta = load_direction_model(models_dir() / ISOLATOR_FILE)
-    episode = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
+    scheme, model, _, episode = shipped_isolator(models_dir())
     res = {"command": "python bench/isolation_losses.py", "floor": round(model.min_norm, 3),
            "roles": {role: role_figures(scheme, model, episode, folders)
                      for role, folders in ROLES.items()}}

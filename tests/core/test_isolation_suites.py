@@ -648,3 +648,13 @@ def test_isolation_losses_interval_resamples_whole_runs():
     # under the pooled accuracy of 0.95
     lo, hi = isolation_losses.run_interval([100] * 10, [0] * 9 + [50], rng)
     assert hi == 1.0 and lo < 0.9
+
+
+def test_benches_score_the_episode_settings_the_classifier_node_runs():
+    from gt_fdi.fleet.isolator_model import direction_settings
+    from gt_fdi.paths import models_dir
+    from gt_fdi.training.isolator import shipped_isolator
+
+    _, model, meta, episode = shipped_isolator(models_dir())
+    assert direction_settings(model, meta, "default")[1] == episode
+    assert episode.streak == tuple(meta["extra"]["episode"]["chosen"]["streak"])

@@ -37,6 +37,7 @@ from gt_fdi.isolate.direction import (
     fit_size_gains,
     fit_temperature,
     isolator_input,
+    load_direction_model,
     noise_covariance,
     run_input,
     save_direction_model,
@@ -115,6 +116,16 @@ GATE_DETECTOR = "sequential"
 def gate_scheme(model_dir: str | Path) -> ResidualScheme:
     """The shipped bank with the gating detector (:data:`GATE_DETECTOR`)."""
     return load_scheme(model_dir, detector=GATE_DETECTOR)
+
+
+def shipped_isolator(model_dir: str | Path
+                     ) -> tuple[ResidualScheme, DirectionModel, dict[str, Any], EpisodeConfig]:
+    """The gating scheme of ``model_dir``, its default isolator (``isolator.json``), that
+    file's metadata and the episode settings chosen on validation, as the benches score
+    them."""
+    model, meta = load_direction_model(Path(model_dir) / ISOLATOR_FILE)
+    return (gate_scheme(model_dir), model, meta,
+            EpisodeConfig(**meta["extra"]["episode"]["chosen"]))
 
 
 def detection(scheme: ResidualScheme, run: RunData) -> dict[str, np.ndarray]:

@@ -47,8 +47,9 @@ RESAMPLES, LEVEL, SEED = 4000, 0.95, 0
 
 
 def run_losses(model, runs, evidence, pub, warmup: int, commit: float) -> list[dict]:
-    """Per fault run: its present-and-detected samples, those not published right, and the
-    first :data:`NOT_RIGHT` category most of them fall in."""
+    """Per fault run: its present-and-detected samples, those not published right (``lost``)
+    and by :data:`NOT_RIGHT` category (``by``, with ``after_first_name``), and the category
+    most of them fall in."""
     out = []
     for r, ev, p in zip(runs, evidence, pub, strict=True):
         if r.code not in GOALS:
@@ -58,7 +59,7 @@ def run_losses(model, runs, evidence, pub, warmup: int, commit: float) -> list[d
         lost = sum(by[c] for c in NOT_RIGHT)
         s = r.run.scenario
         out.append({"run": s.name, "fault": r.code, "description": s.description,
-                    "detected": int(k.sum()), "lost": lost,
+                    "detected": int(k.sum()), "lost": lost, "by": by,
                     "mostly": max(NOT_RIGHT, key=lambda c: by[c]) if lost else None})
     return out
 
@@ -83,7 +84,6 @@ def role_figures(scheme, model, episode: EpisodeConfig, folders) -> dict:
     pub = published(model, runs, episode, evidence)
     warmup = episode.warmup_samples(model.symptom_config)
     norm, right = reached(model, runs, evidence)
-    lost = not_right(model, runs, evidence, pub, warmup, episode.commit)
     per_run = run_losses(model, runs, evidence, pub, warmup, episode.commit)
     faults = {}
     rng = np.random.default_rng(SEED)
@@ -97,8 +97,8 @@ def role_figures(scheme, model, episode: EpisodeConfig, folders) -> dict:
                                              [x["lost"] for x in mine], rng),
             "bound_floor": round(bound(norm[f], model.min_norm), 4),
             "bound_accepted_right": round(bound(right[f], 1.0), 4),
-            "by": {c: lost[f][c] for c in NOT_RIGHT},
-            "after_first_name": lost[f]["after_first_name"],
+            "by": {c: sum(x["by"][c] for x in mine) for c in NOT_RIGHT},
+            "after_first_name": sum(x["by"]["after_first_name"] for x in mine),
             "top_runs": sorted(mine, key=lambda x: -x["lost"])[:TOP_RUNS]}
     return {"folders": list(folders), "runs": len(runs), "faults": faults}
 
@@ -114,7 +114,9 @@ def main(argv: list[str] | None = None) -> int:
     for role, v in res["roles"].items():
         for f, x in v["faults"].items():
             print(f"{role} f{f}: {x['samples']} samples ({x['runs']} runs), shipped "
-                  f"{x['shipped']:.2%}, bounds floor {x['bound_floor']:.2%} accepted-right "
+                  f"{x['shipped']:.2%} ({x['shipped_interval'][0]:.2%} to "
+                  f"{x['shipped_interval'][1]:.2%}), bounds floor {x['bound_floor']:.2%} "
+                  "accepted-right "
                   f"{x['bound_accepted_right']:.2%}; lost {x['not_right']}: {x['by']}; most "
                   + "; ".join(f"{t['run']} {t['lost']} of {t['detected']} ({t['mostly']})"
                               for t in x["top_runs"]), flush=True)

@@ -17,23 +17,22 @@ chosen).
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import re
 from dataclasses import replace
 from pathlib import Path
 
 from gt_fdi import UNKNOWN
-from gt_fdi.isolate.direction import load_direction_model
-from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.isolation_eval import load_paper, pair_ok, score
 from gt_fdi.paths import models_dir, project_root
 from gt_fdi.training.episode_grid import streak_words
 from gt_fdi.training.isolator import (
     ISOLATOR_FILE,
     budget_alarms,
-    gate_scheme,
     load_suite,
     prepare,
+    shipped_isolator,
     stand_in_alarms,
 )
 
@@ -347,7 +346,6 @@ def goals_block(res: dict) -> str:
 
 
 LEAKS = ROOT / "bench" / "results" / "leaks_vs_f3.json"
-FILTERS = ROOT / "bench" / "results" / "symptom_filters.json"
 
 
 def leaks_block(res: dict) -> str:
@@ -455,45 +453,13 @@ def bound_block(res: dict) -> str:
     return "\n".join(lines)
 
 
-def _filters_block() -> str:
-    from symptom_filters import filters_block  # noqa: PLC0415 - bench/ is on sys.path
-
-    return filters_block(json.loads(FILTERS.read_text()))
-
-
-def _noise_block() -> str:
-    from noise_faults import RESULT as NOISE  # noqa: PLC0415 - bench/ is on sys.path
-    from noise_faults import noise_block  # noqa: PLC0415
-
-    return noise_block(json.loads(NOISE.read_text()))
-
-
-def _parity_block() -> str:
-    from parity_channel import RESULT as PARITY  # noqa: PLC0415 - bench/ is on sys.path
-    from parity_channel import parity_block  # noqa: PLC0415
-
-    return parity_block(json.loads(PARITY.read_text()))
-
-
-def _onset_block() -> str:
-    from onset_components import RESULT as ONSET  # noqa: PLC0415 - bench/ is on sys.path
-    from onset_components import onset_block  # noqa: PLC0415
-
-    return onset_block(json.loads(ONSET.read_text()))
-
-
-def _levers_block() -> str:
-    from episode_levers import RESULT as LEVERS  # noqa: PLC0415 - bench/ is on sys.path
-    from episode_levers import levers_block  # noqa: PLC0415
-
-    return levers_block(json.loads(LEVERS.read_text()))
-
-
-def _losses_block() -> str:
-    from isolation_losses import RESULT as LOSSES  # noqa: PLC0415 - bench/ is on sys.path
-    from isolation_losses import losses_block  # noqa: PLC0415
-
-    return losses_block(json.loads(LOSSES.read_text()))
+def _from_bench(module: str, render: str):
+    """The block that bench script ``module`` (on ``sys.path``: bench/) renders from its own
+    ``RESULT`` with its function ``render``."""
+    def block() -> str:
+        m = importlib.import_module(module)
+        return getattr(m, render)(json.loads(m.RESULT.read_text()))
+    return block
 
 
 RENDER = {"isolation-choices": lambda: choices_block(json.loads(
@@ -501,12 +467,12 @@ RENDER = {"isolation-choices": lambda: choices_block(json.loads(
           "isolation-goals": lambda: goals_block(json.loads(RESULT.read_text())),
           "isolation-leaks": lambda: leaks_block(json.loads(LEAKS.read_text())),
           "isolation-bound": lambda: bound_block(json.loads(BOUND.read_text())),
-          "isolation-filters": _filters_block,
-          "isolation-noise": _noise_block,
-          "isolation-parity": _parity_block,
-          "isolation-onset": _onset_block,
-          "isolation-levers": _levers_block,
-          "isolation-losses": _losses_block}
+          "isolation-filters": _from_bench("symptom_filters", "filters_block"),
+          "isolation-noise": _from_bench("noise_faults", "noise_block"),
+          "isolation-parity": _from_bench("parity_channel", "parity_block"),
+          "isolation-onset": _from_bench("onset_components", "onset_block"),
+          "isolation-levers": _from_bench("episode_levers", "levers_block"),
+          "isolation-losses": _from_bench("isolation_losses", "losses_block")}
 
 
 def block(name: str) -> str:
@@ -536,9 +502,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.doc:
         update_doc()
         return 0
-    scheme = gate_scheme(args.model_dir)
-    model, meta = load_direction_model(Path(args.model_dir) / ISOLATOR_FILE)
-    ep = EpisodeConfig(**meta["extra"]["episode"]["chosen"])
+    scheme, model, meta, ep = shipped_isolator(args.model_dir)
     paper = load_paper(args.model_dir)
     test = [s for d in TEST_DIRS for s in load_suite(ROOT / d)][: args.max_runs]
     lib = [s for s in _optional(ROOT / "scenarios" / "unknown") if s.role == "test"]

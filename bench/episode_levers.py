@@ -131,16 +131,15 @@ def floored(evidence: list, floors: np.ndarray) -> list:
     return out
 
 
-def near_enough(evidence: list, open_evidence: list, max_distance: float, weak: float
-                ) -> list:
-    """``open_evidence`` (evaluated with no distance limit) accepted where the shipped
-    limit accepts it or where its evidence is weaker than ``weak``; the acceptance of
-    ``evidence`` elsewhere (no floor: each lever applies its own)."""
+def within(open_evidence: list, max_distance: float, weak: float = 0.0) -> list:
+    """``open_evidence`` (evaluated with no floor and no distance limit) accepted where it is
+    within ``max_distance`` of a class or weaker than ``weak`` (0: the distance limit alone,
+    the acceptance an evaluation at ``max_distance`` gives)."""
     out = []
-    for e, o in zip(evidence, open_evidence, strict=True):
+    for o in open_evidence:
         with np.errstate(invalid="ignore"):
             ok = o.accepted & ((o.distance <= max_distance) | (o.norm < weak))
-        out.append(replace(e, accepted=ok))
+        out.append(replace(o, accepted=ok))
     return out
 
 
@@ -262,12 +261,13 @@ def friction_figures(model, runs: dict, raw: dict) -> dict:
             stretch.append((m, e))
     under = np.concatenate(under)
     kinds = {"validation": free, "stand_in": runs["stand_in"], "alarms": runs["alarms"]}
+    # per kind of false alarm, each run's detected samples and e_ff
+    alarms = {k: [(r.detected & r.ready, e) for r, e in
+                  zip(rs, fuel_energy(model, rs), strict=True)] for k, rs in kinds.items()}
     levels = {}
     for L in FUEL_ENERGY_LEVELS:
         levels[f"{L:g}"] = {
-            **{k: max(longest_true(r.detected & r.ready & (e >= L))
-                      for r, e in zip(rs, fuel_energy(model, rs), strict=True))
-               for k, rs in kinds.items()},
+            **{k: max(longest_true(d & (e >= L)) for d, e in v) for k, v in alarms.items()},
             "f4_under_floor_share": round(float(np.mean(under >= L)), 3),
             "f4_under_floor_longest": sorted((longest_true(m & (e >= L)) for m, e in stretch
                                               if m.any()), reverse=True)}
@@ -289,12 +289,12 @@ def main(argv: list[str] | None = None) -> int:
     free = [r for r in val if r.code == NONE]
     runs = {"validation": val + unknown, "stand_in": stand_in_alarms(scheme, free),
             "alarms": [a for b in MARGIN_BUDGETS for a in budget_alarms(scheme, free, b)]}
-    shipped_floor = model.min_norm
-    model.min_norm = 0.0  # raw evidence: each lever applies its own floors
-    raw = {k: [model.evaluate(r.symptoms) for r in v] for k, v in runs.items()}
-    shipped_distance, model.max_distance = model.max_distance, math.inf
+    # open evidence: no floor and no distance limit, which each lever applies its own way
+    shipped_floor, shipped_distance = model.min_norm, model.max_distance
+    model.min_norm, model.max_distance = 0.0, math.inf
     open_raw = {k: [model.evaluate(r.symptoms) for r in v] for k, v in runs.items()}
     model.min_norm, model.max_distance = shipped_floor, shipped_distance
+    raw = {k: within(v, shipped_distance) for k, v in open_raw.items()}  # the shipped limit
     chance = np.concatenate([e.norm[r.detected & r.ready]
                              for r, e in zip(runs["stand_in"], raw["stand_in"], strict=True)])
     C = len(model.faults)
@@ -319,8 +319,8 @@ def main(argv: list[str] | None = None) -> int:
     weak = WEAK_FACTOR * shipped_floor
     name = f"evidence under {weak:.3f} σ accepted at any distance"
     levers[name] = lever(model, ep, {
-        k: (runs[k], floored(near_enough(raw[k], open_raw[k], shipped_distance, weak),
-                             shipped)) for k in runs})
+        k: (runs[k], floored(within(open_raw[k], shipped_distance, weak), shipped))
+        for k in runs})
     levers[name]["far_rejected_weak"] = far_rejected_weak(
         model, runs["validation"], open_raw["validation"], shipped_distance, weak)
     res = {"command": "python bench/episode_levers.py",

@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import sys
 import time
 import tracemalloc
 from dataclasses import replace
@@ -37,6 +38,9 @@ from gt_fdi.isolate.direction import BANK_CHANNELS, isolator_input
 from gt_fdi.plant import simulate
 from gt_fdi.scenario import FaultSpec, builtin_dir, load_scenario
 from gt_fdi.scheme import load_scheme, residuals_for_run
+
+sys.path.insert(0, str(Path(__file__).parent))
+from alternate import alternating  # noqa: E402
 
 WARMUP = 150  # untimed samples before the timed ones (filters settle, episodes start)
 
@@ -184,23 +188,23 @@ def main() -> int:
 def against(a: argparse.Namespace) -> int:
     """The batched isolator of the shipped models and of ``a.against`` on the same inputs,
     alternating rounds so load drifts hit both."""
-    for kind, n, frac in ((k, n, f) for k in a.kind for n in a.n for f in a.in_episode):
+    for kind in a.kind:
         models = {"shipped": load_isolator_model(None, kind),
                   "against": load_isolator_model(a.against, kind)}
         channels = {m.direction.channels for m in models.values() if m.direction is not None}
         if len(channels) > 1:
             raise SystemExit(f"the two {kind} isolators take {sorted(channels)} channels: "
                              "not the same inputs")
-        x = fleet_inputs(n, a.samples, frac, channels=channels.pop() if channels
-                         else BANK_CHANNELS)
-        t: dict[str, list[float]] = {"shipped": [], "against": []}
-        for i in range(a.rounds):
-            for name in ("shipped", "against")[::1 if i % 2 == 0 else -1]:
-                t[name].append(_batched(models[name], x, n, WARMUP)[0] / (n * a.samples) * 1e6)
-        s, o = statistics.median(t["shipped"]), statistics.median(t["against"])
-        print(f"{kind:7s} N={n:5d}, {100 * frac:g} % in episodes: batched shipped {s:.2f} µs, "
-              f"{a.against} {o:.2f} µs per turbine-sample; ratio shipped / against "
-              f"{s / o:.3f} (medians of {a.rounds} alternating rounds of {a.samples} samples)")
+        width = channels.pop() if channels else BANK_CHANNELS
+        for n, frac in ((n, f) for n in a.n for f in a.in_episode):
+            x = fleet_inputs(n, a.samples, frac, channels=width)
+            t = alternating({name: lambda m=m: _batched(m, x, n, WARMUP)[0]
+                             / (n * a.samples) * 1e6 for name, m in models.items()}, a.rounds)
+            s, o = statistics.median(t["shipped"]), statistics.median(t["against"])
+            print(f"{kind:7s} N={n:5d}, {100 * frac:g} % in episodes: batched shipped "
+                  f"{s:.2f} µs, {a.against} {o:.2f} µs per turbine-sample; ratio shipped / "
+                  f"against {s / o:.3f} (medians of {a.rounds} alternating rounds of "
+                  f"{a.samples} samples)")
     return 0
 
 

@@ -19,8 +19,10 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -34,6 +36,9 @@ from gt_fdi.training.isolator import (
     load_suite,
     prepare,
 )
+
+sys.path.insert(0, str(Path(__file__).parent))
+from alternate import alternating  # noqa: E402
 
 RUN = "iso_valid_f4_steps_01"
 
@@ -79,14 +84,14 @@ def main(argv: list[str] | None = None) -> int:
         Ro, ro = run.isolator_input(other.channels)
         runs[f"{other.channels}-channel file"] = (
             other, EpisodeConfig(**om["extra"]["episode"]["chosen"]), Ro[:n], ro[:n])
-    times: dict[str, list[float]] = {k: [] for k in runs}
     classes = {}
-    for i in range(args.rounds):
-        order = list(runs) if i % 2 == 0 else list(runs)[::-1]
-        for k in order:
-            m, c, Rk, rk = runs[k]
-            t, classes[k] = one_pass(m, c, Rk, det, rk)
-            times[k].append(1e6 * t / n)
+
+    def timed(k: str) -> float:
+        m, c, Rk, rk = runs[k]
+        t, classes[k] = one_pass(m, c, Rk, det, rk)
+        return 1e6 * t / n
+
+    times = alternating({k: lambda k=k: timed(k) for k in runs}, args.rounds)
     same = all(classes[k] == classes["shipped"] for k in variants(model))
     base = statistics.median(times["shipped"])
     print(f"DirectionIsolator.push on {RUN} ({n} samples, {int(det.sum())} detected), "

@@ -16,14 +16,19 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
 from gt_fdi.plant import simulate
 from gt_fdi.scenario import builtin_dir, load_scenario
 from gt_fdi.scheme import ResidualScheme, load_scheme
+
+sys.path.insert(0, str(Path(__file__).parent))
+from alternate import alternating  # noqa: E402
 
 
 def measurements(samples: int) -> np.ndarray:
@@ -56,11 +61,9 @@ def main() -> None:
     m = measurements(a.samples)
     per_sample_us(shipped, m[:200])  # warm caches and the bank's first-call set-up
     per_sample_us(without, m[:200])
-    t_with, t_without = [], []
-    for i in range(a.rounds):
-        first, second = ((shipped, t_with), (without, t_without))[::1 if i % 2 == 0 else -1]
-        first[1].append(per_sample_us(first[0], m))
-        second[1].append(per_sample_us(second[0], m))
+    t = alternating({"with": lambda: per_sample_us(shipped, m),
+                     "without": lambda: per_sample_us(without, m)}, a.rounds)
+    t_with, t_without = t["with"], t["without"]
     w, wo = statistics.median(t_with), statistics.median(t_without)
     print(f"residual generator, detector paper, {a.samples} samples x {a.rounds} alternating "
           "rounds (medians):")

@@ -160,14 +160,14 @@ def far_rejected_weak(model, runs: list, open_evidence: list, max_distance: floa
     return out
 
 
-def accuracy(runs: list, pub: list, faults: tuple[int, ...]) -> dict[str, float]:
-    """Per fault, the share of present-and-detected samples published as it (all suites)."""
+def accuracy(scored: dict, faults: tuple[int, ...]) -> dict[str, float]:
+    """Per fault, the share of present-and-detected samples published as it (all suites),
+    from the per-run record of :func:`score_published`."""
     n = {f: [0, 0] for f in faults}
-    for r, p in zip(runs, pub, strict=True):
-        if r.code in n:
-            m = (r.truth == r.code) & r.detected & r.ready
-            n[r.code][0] += int((p[m] == r.code).sum())
-            n[r.code][1] += int(m.sum())
+    for p in scored["runs"]:
+        if p["fault"] in n:
+            n[p["fault"]][0] += p["named_right"]
+            n[p["fault"]][1] += p["present_detected"]
     return {f"f{f}": round(a / b, 4) for f, (a, b) in n.items() if b}
 
 
@@ -181,10 +181,10 @@ def lever(model, ep: EpisodeConfig, sets: dict, gap: int | None = None) -> dict:
     out = {}
     for name, rec in recs.items():
         pub, top, share = decide(rec, ep, model.faults)
-        out[name] = score_published(sets[name][0], pub, top, share, ep), pub
-    (s, pub), (f, _), (a, _) = out["validation"], out["stand_in"], out["alarms"]
+        out[name] = score_published(sets[name][0], pub, top, share, ep)
+    s, f, a = out["validation"], out["stand_in"], out["alarms"]
     longest = np.max([longest_wrong_streaks(r, ep.commit) for r in recs.values()], axis=0)
-    row = {"accuracy": accuracy(sets["validation"][0], pub, model.faults),
+    row = {"accuracy": accuracy(s, model.faults),
            "worst_suite_accuracy": round(s["worst_suite_accuracy"], 4),
            "final_right": s["final_right"], "final_wrong": s["final_wrong"],
            "detected_runs": s["detected_runs"],

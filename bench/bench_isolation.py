@@ -20,13 +20,13 @@ import argparse
 import importlib
 import json
 import re
+import sys
 from dataclasses import replace
 from pathlib import Path
 
 from gt_fdi import UNKNOWN
 from gt_fdi.isolation_eval import load_paper, pair_ok, score
 from gt_fdi.paths import models_dir, project_root
-from gt_fdi.training.episode_grid import streak_words
 from gt_fdi.training.isolator import (
     ISOLATOR_FILE,
     budget_alarms,
@@ -35,6 +35,9 @@ from gt_fdi.training.isolator import (
     shipped_isolator,
     stand_in_alarms,
 )
+
+sys.path.insert(0, str(Path(__file__).parent))
+from isolation_choices import choices_block, streaks_text  # noqa: E402
 
 ROOT = project_root()
 #: the test suites of the known faults (scenarios/generate_isolation_suites.py)
@@ -158,182 +161,6 @@ DOC = ROOT / "docs" / "isolation.md"
 RESULT = ROOT / "bench" / "results" / "isolation.json"
 
 
-def _limits_text(what: str, sh: dict | None, faults: list[int]) -> str:
-    """The limits of one sample check in the model record (``variance_share`` or
-    ``lag_correlation``), as a clause of the calibration line."""
-    if sh is None:
-        return ""
-    per = [f"f{f} {'none' if lim is None else f'{lim:.3f}'} (its quantile {q:.3f})"
-           for f, lim, q in zip(faults, sh["limit"], sh["quantile_own"], strict=True)]
-    return (f"; {what} limits {', '.join(per)}, from {sh['samples']} validation "
-            f"samples ({sh['rule']})")
-
-
-def choices_block(meta: dict) -> str:
-    """What training chose on validation runs, from models/isolator.json."""
-    x = meta["extra"]
-    c, rj, ep = x["comparison"], x["reject"], x["episode"]["chosen"]
-    size = x["sizes"]
-    units = meta["size_units"]
-    lines = [
-        f"Candidates on {c['validation_samples']} present-and-detected validation samples "
-        f"({len(x['validation_scenarios'])} validation runs), per-sample accuracy: nearest "
-        f"signature direction {100 * c['nearest_signature_direction']['validation_accuracy']:.2f}"
-        f" %, the paper's 25-15-2 coded MLP trained on the same {meta['training']['patterns']} "
-        f"patterns {100 * c['paper_mlp_25_15_2']['validation_accuracy']:.2f} % (more "
-        f"accurate: {c['more_accurate'].replace('_', ' ')}). Per sample is not what is "
-        "published: the candidates for the default are the shares of that MLP in the class "
-        "probabilities of the episode decision (0: the signature directions alone; "
-        "rejection, episode and size estimate are the direction model's for every share), "
-        "each with its best episode setting of the grid, then that setting with one streak "
-        "length per class (`class_streaks`, below):", "",
-        "| MLP share | wrong final classes | false-alarm samples named | detected runs not "
-        "ending right | near misses | worst-suite accuracy | per-class streaks f1, f2, f3, f4 "
-        "| their wrong final classes, false-alarm samples named, near misses | their "
-        "worst-suite accuracy |", "|---|---|---|---|---|---|---|---|---|",
-        *[f"| {a} | {b['final_wrong']} | {b['false_alarm_named'] + b['stand_in_alarm_named']}"
-          f" | {b['detected_runs'] - b['final_right']} of {b['detected_runs']} | "
-          f"{b['near_misses']} | {100 * b['worst_suite_accuracy']:.2f} % | "
-          f"{_per_class_words(r['chosen'], b['window'])} | {r['final_wrong']}, "
-          f"{r['false_alarm_named'] + r['stand_in_alarm_named']}, {r['near_misses']} | "
-          f"{100 * r['worst_suite_accuracy']:.2f} % |"
-          for a, b in x["episode"]["best_per_class_weight"].items()
-          for r in [x["episode"]["class_streaks_by_weight"][a]]], "",
-        f"Default: {c['default'].replace('_', ' ')} (MLP share {c['class_weight']:g}), the "
-        "first by the episode rule (`choose_episode`) with its per-class streaks.", "",
-        f"Calibration: temperature {meta['temperature']:.3g} (directions)"
-        + (f", {meta['class_model']['temperature']:.3g} (class MLP)"
-           if meta.get("class_model") else "") + "; minimum evidence |v| "
-        + (f"{rj['min_norm']:.3g} σ (the {rj['min_norm_quantile']:g} {rj['min_norm_rule']})"
-           if rj["min_norm_quantile"] > 0 else
-           f"none (of the candidate floors, quantiles {_quantiles(x)} of |v| on "
-           f"{rj['min_norm_rule'].removeprefix('quantile of |v| on ')}, no floor)")
-        + "; maximum distance "
-        f"{rj['max_distance']:.3g} ({rj['max_distance_rule']}"
-        + (f": {', '.join(rj['unknown_runs'])}" if rj.get("unknown_runs") else "") + ")"
-        + _limits_text("variance-share", rj.get("variance_share"), meta["faults"])
-        + _limits_text("lag-correlation", rj.get("lag_correlation"), meta["faults"]) + ".", "",
-        f"Episode: window {ep['window']} detected samples, commit {ep['commit']:g}, a class "
-        "named after at least "
-        + (f"{ep['window']} (the full window)" if ep.get("min_samples") is None
-           else f"{ep['min_samples']}")
-        + " detected samples"
-        + ("" if ep.get("streak") is None else
-           f" or by a streak of {_lengths(ep['streak'], ep['window'])} detected samples in a "
-           f"row accepted for it at {ep['commit']:g} or more")
-        + f" (grid {len(x['episode']['grid'])} settings, rule in "
-        f"`choose_episode`; on the validation runs: {_chosen_row(x)}). Noise widening of the "
-        "class covariances: "
-        + ("on (fault-free validation symptoms)" if meta.get("noise_cov") is not None
-           else "off") + ".", "",
-        *_streak_rows(x), *_class_streak_rows(x),
-        "| class | size gain | validation relative RMS error | unit |", "|---|---|---|---|"]
-    for i, f in enumerate(meta["faults"]):
-        e = size["validation_relative_rms"][i]
-        lines.append(f"| f{f} | {size['gain'][i]:.4g} per σ | "
-                     f"{'—' if e is None else f'{100 * e:.1f} %'} | {units[i]} |")
-    return "\n".join(lines)
-
-
-def _quantiles(x: dict) -> str:
-    qs = sorted({g["min_norm_quantile"] for g in x["episode"]["grid"]})
-    return ", ".join(f"{q:g}" for q in qs)
-
-
-def _per_class(values: list) -> str:
-    """Values listed in the classes' order (f1 first), in words."""
-    return _streaks({str(i + 1): v for i, v in enumerate(values)})
-
-
-def _per_class_words(lengths: list[int], window: int) -> str:
-    """Per-class streak lengths ("off": the window alone, ``streak_words``)."""
-    return ", ".join(streak_words(lengths, window))
-
-
-def _lengths(streak: int | list[int], window: int) -> str:
-    """A streak setting in words: one length, or one per class ("off": the window alone)."""
-    if not isinstance(streak, list):
-        return f"{streak}"
-    return "(per class) " + _per_class(streak_words(streak, window))
-
-
-def _grid_chosen(x: dict) -> dict:
-    """The chosen setting as the grid tried it: with the grid's one streak length (or
-    none), before the per-class lengths (``class_streaks``) refined it."""
-    ep = x["episode"]
-    ch = dict(ep["chosen"])
-    ch["streak"] = ep["best_per_class_weight"][f"{ep['class_weight']:g}"]["streak"]
-    return ch
-
-
-def _class_streak_rows(x: dict) -> list[str]:
-    """Every per-class streak setting tried from the grid's choice, from the record."""
-    per = x["episode"].get("class_streaks")
-    if not per:
-        return []
-    longest = _per_class(per["longest_wrong"])
-    allowed = "; ".join(f"f{i + 1} {', '.join(map(str, a))}"
-                        for i, a in enumerate(per["allowed"]))
-    start = _grid_chosen(x)["streak"]
-    start = (f"the grid's {start}" if start is not None else
-             f"{per['start'][0]}, twice the window, since the grid's choice has the streak "
-             "off and a streak that long names nothing the window would not")
-    return [f"Then the streak length of each class in turn, the others held, from {start} "
-            f"(rule in `class_streaks`). A class may take a shorter length "
-            f"of {', '.join(map(str, per['lengths']))} only if it is more than twice the "
-            "longest streak the validation runs build for that class as the wrong class "
-            "(fault runs, unknown faults, chance alarms and the detector's false alarms at "
-            f"looser budgets: {longest}), which allows {allowed}; among those the grid's "
-            "order of settings, a tie keeping the current length. Every setting tried, on "
-            "the same validation runs:", "",
-            "| streak f1, f2, f3, f4 | wrong final classes | false-alarm samples named | "
-            "near misses | worst-suite accuracy |", "|---|---|---|---|---|",
-            *[f"| {_per_class_words(g['streak'], x['episode']['chosen']['window'])}"
-              + (" (chosen)" if g["streak"] == per["chosen"] else "")
-              + f" | {g['final_wrong']} | {g['false_alarm_named'] + g['stand_in_alarm_named']} "
-              f"| {g['near_misses']} | {100 * g['worst_suite_accuracy']:.2f} % |"
-              for g in per["tried"]], ""]
-
-
-def _streak_rows(x: dict) -> list[str]:
-    """Each streak of the grid with the other chosen settings, from the grid record."""
-    ch, rj = _grid_chosen(x), x["reject"]
-    rows = [g for g in x["episode"]["grid"] if g["min_norm"] == rj["min_norm"]
-            and g.get("class_weight", 0.0) == x["episode"].get("class_weight", 0.0)
-            and all(g.get(k) == ch.get(k) for k in ("window", "commit", "min_samples"))
-            and "streak" in g]
-    if len(rows) < 2:
-        return []
-    return ["Each streak with the other chosen settings, on the same validation runs:", "",
-            "| streak | wrong final classes | false-alarm samples named | near misses | "
-            "worst-suite accuracy |", "|---|---|---|---|---|",
-            *[f"| {'off' if g['streak'] is None else g['streak']} | {g['final_wrong']} | "
-              f"{g['false_alarm_named'] + g['stand_in_alarm_named']} | {g['near_misses']} | "
-              f"{100 * g['worst_suite_accuracy']:.2f} % |"
-              for g in sorted(rows, key=lambda g: g["streak"] or 0)], ""]
-
-
-def _chosen_row(x: dict) -> str:
-    """What the chosen setting did on the validation runs, from the grid record (or the
-    per-class streak record)."""
-    ch, rj, per = x["episode"]["chosen"], x["reject"], x["episode"].get("class_streaks")
-    if per:
-        g = next(g for g in per["tried"] if g["streak"] == per["chosen"])
-    else:
-        g = next(g for g in x["episode"]["grid"] if g["min_norm"] == rj["min_norm"]
-                 and g.get("class_weight", 0.0) == x["episode"].get("class_weight", 0.0)
-                 and all(g.get(k) == ch.get(k) for k in ("window", "commit", "min_samples",
-                                                         "streak")))
-    acc = ", ".join(f"{s.removeprefix('isolation-')} {100 * a:.1f} %"
-                    for s, a in sorted(g["suite_accuracy"].items()))
-    return (f"{g['final_right']} of {g['detected_runs']} detected runs end on the right class "
-            f"(unknown-fault runs right when UNKNOWN), {g['final_wrong']} on a wrong one; "
-            f"{g['false_alarm_named'] + g['stand_in_alarm_named']} false-alarm samples named, "
-            f"of {g['stand_in_alarm_samples']} band-rule chance alarms on the fault-free runs "
-            f"and the detector's own; {g['near_misses']} near misses; mean "
-            f"per-class accuracy {acc}")
-
-
 def goals_block(res: dict) -> str:
     """The goal table, from bench/results/isolation.json."""
     r = res["runs"]
@@ -383,11 +210,7 @@ def _alarms(d: dict, what: str) -> str:
     return (f"{what}: {d['samples']} samples in {d['episodes']} {stretches} (longest "
             f"{d['longest_episode']} samples), |v| median {d['norm']['0.5']}, 0.9 quantile "
             f"{d['norm']['0.9']}, largest {d['norm']['1']} σ; the class their direction leans "
-            f"to: {lean}; longest streak: {_streaks(d['longest_streak'])}")
-
-
-def _streaks(longest: dict[str, int]) -> str:
-    return ", ".join(f"f{f} {n}" for f, n in longest.items())
+            f"to: {lean}; longest streak: {streaks_text(d['longest_streak'])}")
 
 
 def bound_block(res: dict) -> str:
@@ -398,7 +221,7 @@ def bound_block(res: dict) -> str:
         f"{res['validation_runs']} validation runs of the three suites (no test run), with the "
         f"shipped bank, detector and isolator (evidence floor {res['floor']} σ"
         + ("" if res.get("streak") is None else
-           f"; streak {_streaks(res['streak'])} at the commit level {res['commit']:g}; a "
+           f"; streak {streaks_text(res['streak'])} at the commit level {res['commit']:g}; a "
            "false alarm's longest streak counts, per class, the samples in a row it holds "
            "accepted with the class most probable at that level or more, at most what the "
            "rule would count")
@@ -449,7 +272,7 @@ def bound_block(res: dict) -> str:
     for b, v in res["budgets"].items():
         ends = ", ".join(f"{run} (f{f})" for run, f in v["runs_ending_named"]) or "none"
         lines.append(f"| {b} | {v['samples']} ({v['episodes']}) | {v['named']} | {ends} | "
-                     f"{_streaks(v['longest_streak'])} |")
+                     f"{streaks_text(v['longest_streak'])} |")
     return "\n".join(lines)
 
 

@@ -358,6 +358,51 @@ def test_a_per_class_streak_names_each_class_after_its_own_length(model):
         assert got == [UNKNOWN] * (length - 1) + [FAULTS[cls]] * (9 - length), cls
 
 
+def test_a_strong_streak_names_surer_evidence_after_a_shorter_run(model):
+    """At the strong level a run of 3 names the class; evidence at the commit level but under
+    the strong one needs the streak's 10, and a sample under the strong level starts the
+    strong run again without breaking the streak."""
+    from gt_fdi.isolate.episode import EpisodeState
+
+    cfg = EpisodeConfig(window=50, commit=0.9, streak=10, strong=0.99, strong_streak=3)
+    proj = np.zeros(4)
+    sure = np.array([0.02, 0.95, 0.02, 0.01])
+    surer = np.array([0.002, 0.995, 0.002, 0.001])
+
+    def names(seq):
+        st = EpisodeState(cfg, model, warmup=0)
+        got = [st.step(True, 100, p, True, proj)[0] for p in seq]
+        return got.index(FAULTS[1]) + 1 if FAULTS[1] in got else None
+
+    assert names([surer] * 5) == 3
+    assert names([sure] * 12) == 10
+    assert names([surer, surer, sure, surer, surer, sure] + [sure] * 6) == 10
+    assert names([surer, surer, sure, surer, surer, surer]) == 6
+    st = EpisodeState(cfg, model, warmup=0)
+    for p in (surer, surer):
+        st.step(True, 100, p, True, proj)
+    st.step(True, 100, surer, False, proj)  # a rejected sample ends both runs
+    assert (st.run, st.strong_run) == (0, 0)
+
+
+@pytest.mark.parametrize("kw, message", [
+    ({"strong": 0.99}, "strong and strong_streak go together"),
+    ({"strong_streak": 3}, "strong and strong_streak go together"),
+    ({"strong": 0.9, "strong_streak": 3}, r"strong must be in \(commit, 1\] = \(0.9, 1\]"),
+    ({"strong": 1.5, "strong_streak": 3}, r"strong must be in \(commit, 1\]"),
+    ({"strong": 0.99, "strong_streak": 0}, "strong_streak must be an integer >= 1"),
+    ({"strong": 0.99, "strong_streak": (3, -1, 3, 3)}, "strong_streak must be an integer")])
+def test_strong_streak_settings_are_checked(kw, message):
+    with pytest.raises(ValueError, match=message):
+        EpisodeConfig(commit=0.9, **kw)
+
+
+def test_a_per_class_strong_streak_must_have_one_length_per_class(model):
+    with pytest.raises(ValueError, match="strong_streak has 2 per-class lengths, the model "
+                                         "has 4"):
+        DirectionIsolator(model, EpisodeConfig(strong=0.99, strong_streak=[3, 3]))
+
+
 @pytest.mark.parametrize("streak, message", [
     (0, "streak must be an integer >= 1"), ((5, 0, 5, 5), "streak must be an integer >= 1"),
     ((), "streak must be an integer >= 1"), (2.5, "streak must be an integer >= 1"),

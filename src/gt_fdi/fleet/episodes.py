@@ -1,11 +1,12 @@
 """The one-decision-per-episode recursion for N turbines in numpy.
 
 :class:`EpisodeArrays` is :class:`gt_fdi.isolate.episode.EpisodeState` with one row per
-turbine: the same rules (release, warm-up, evidence window, commit, streak, size estimate) and
-the same floating-point operations in the same order, so every turbine's answers equal the
-single class's bit for bit. The evidence windows live in a pool of ring buffers that only the
-turbines inside an episode hold (a slot is taken at the first evidence and given back when the
-episode ends), so a long window costs memory for the turbines in episodes only.
+turbine: the same rules (release, warm-up, evidence window, commit, streak, strong streak,
+size estimate) and the same floating-point operations in the same order, so every turbine's
+answers equal the single class's bit for bit. The evidence windows live in a pool of ring
+buffers that only the turbines inside an episode hold (a slot is taken at the first evidence
+and given back when the episode ends), so a long window costs memory for the turbines in
+episodes only.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ class EpisodeArrays:
         self.W = int(config.window)
         self.faults = np.asarray(model.faults, np.int64)
         self.streaks = config.streaks(C)  #: streak length per class (None: off)
+        self.strong = config.strong_streaks(C)  #: strong streak length per class (None: off)
         self.gain = None if model.size_gain is None else np.asarray(model.size_gain, float)
         self.rel_sd = None if model.size_rel_sd is None else np.asarray(model.size_rel_sd,
                                                                         float)
@@ -36,6 +38,8 @@ class EpisodeArrays:
         self.undetected = np.zeros(n, np.int64)
         self.run = np.zeros(n, np.int64)  #: detected samples in a row accepted for run_class
         self.run_class = np.full(n, -1, np.int64)
+        self.strong_run = np.zeros(n, np.int64)  #: the same at probability config.strong
+        self.strong_class = np.full(n, -1, np.int64)
         self.named = np.full(n, -1, np.int64)  #: index of the named class, -1 = none yet
         self.count = np.zeros(n, np.int64)  #: samples of evidence in the window
         self.head = np.zeros(n, np.int64)  #: ring position of the oldest evidence
@@ -60,6 +64,7 @@ class EpisodeArrays:
         self.named[idx] = -1
         self.undetected[idx] = 0
         self.run[idx], self.run_class[idx] = 0, -1
+        self.strong_run[idx], self.strong_class[idx] = 0, -1
         self.active[idx] = False
         self.count[idx] = 0
         self.head[idx] = 0
@@ -95,6 +100,7 @@ class EpisodeArrays:
         if q.size:
             self.undetected[q] += 1
             self.run[q], self.run_class[q] = 0, -1
+            self.strong_run[q], self.strong_class[q] = 0, -1
             end = q[self.undetected[q] >= self.config.release]
             if end.size:
                 self.clear(end)
@@ -131,16 +137,24 @@ class EpisodeArrays:
         unnamed = self.named[J] < 0
         commit = unnamed & (n >= self.config.commit_after) & (lead >= self.config.commit)
         self.named[J[commit]] = best[commit]
-        if self.streaks is not None:
+        if self.streaks is not None or self.strong is not None:
             post = posterior[rows]
             top = most_probable(post)
-            sure = accepted[rows] & (post[r, top] >= self.config.commit)
-            self.run[J], self.run_class[J] = advance_streaks(self.run[J], self.run_class[J],
-                                                             sure, top)
+            p_top = np.where(accepted[rows], post[r, top], -1.0)
+            self.run[J], self.run_class[J] = advance_streaks(
+                self.run[J], self.run_class[J], p_top >= self.config.commit, top)
             # a run of 0 has class -1: every length is >= 1, so no class is named then
-            run = unnamed & ~commit & (self.run[J] >= self.streaks[self.run_class[J]])
-            self.named[J[run]] = self.run_class[J[run]]
-            commit = commit | run
+            if self.streaks is not None:
+                run = unnamed & ~commit & (self.run[J] >= self.streaks[self.run_class[J]])
+                self.named[J[run]] = self.run_class[J[run]]
+                commit = commit | run
+            if self.strong is not None:
+                self.strong_run[J], self.strong_class[J] = advance_streaks(
+                    self.strong_run[J], self.strong_class[J], p_top >= self.config.strong, top)
+                run = unnamed & ~commit & (self.strong_run[J]
+                                           >= self.strong[self.strong_class[J]])
+                self.named[J[run]] = self.strong_class[J[run]]
+                commit = commit | run
         self.changes[J[commit]] += 1
         k = self.named[J]
         out = np.flatnonzero(rows)

@@ -21,7 +21,13 @@ once, from UNKNOWN to a fault:
   lean to can be named after a shorter run than one they do lean to). Consistent strong
   evidence names the fault without waiting for the window to forget its early zeros; a
   false alarm's sporadic, flat evidence rarely builds such a run (the streak length is
-  chosen on validation runs against that, docs/isolation.md).
+  chosen on validation runs against that, docs/isolation.md);
+* with ``strong`` and ``strong_streak`` set, a **strong streak** names a class the same way
+  after ``strong_streak`` samples in a row each accepted with that class most probable at
+  probability ``strong`` (above ``commit``) or more: a shorter run of stronger evidence. The
+  wrong-class leans of other faults and of false alarms seldom reach that level, so the
+  margin the lengths keep over them allows shorter runs (one length per class, or one for
+  all; a class whose strong length is not shorter than its ``streak`` gains nothing).
 
 So a false alarm (weak, direction-less evidence) or a fault outside the known four (rejected
 evidence) stays UNKNOWN, and a named class is never replaced by another within the episode.
@@ -76,6 +82,11 @@ class EpisodeConfig:
             ``commit`` or more, that name that class at once: one length for every class, or
             a tuple (or list, made a tuple) of one length per class in the model's class
             order (``None``: only the window).
+        strong: the probability level of the strong streak, above ``commit`` (``None``: no
+            strong streak).
+        strong_streak: detected samples in a row, each accepted for the same class at
+            probability ``strong`` or more, that name that class at once: one length or one
+            per class, like ``streak`` (``None``: no strong streak).
     """
 
     window: int = 50
@@ -84,6 +95,8 @@ class EpisodeConfig:
     warmup: int | None = None
     min_samples: int | None = None
     streak: int | tuple[int, ...] | None = None
+    strong: float | None = None
+    strong_streak: int | tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.window < 1 or self.release < 1:
@@ -95,14 +108,22 @@ class EpisodeConfig:
             raise ValueError(f"commit must be in (0, 1], got {self.commit}")
         if self.warmup is not None and self.warmup < 0:
             raise ValueError("warmup must be >= 0")
-        if isinstance(self.streak, list):  # per-class lengths as stored in a JSON file
-            object.__setattr__(self, "streak", tuple(self.streak))
-        if self.streak is not None:
-            lengths = self.streak if isinstance(self.streak, tuple) else (self.streak,)
-            if not lengths or any(isinstance(k, bool) or not isinstance(k, (int, np.integer))
-                                  or k < 1 for k in lengths):
-                raise ValueError("streak must be an integer >= 1, a tuple of them (one per "
-                                 f"class) or None (off), got {self.streak!r}")
+        for name in ("streak", "strong_streak"):
+            value = getattr(self, name)
+            if isinstance(value, list):  # per-class lengths as stored in a JSON file
+                object.__setattr__(self, name, value := tuple(value))
+            if value is not None:
+                lengths = value if isinstance(value, tuple) else (value,)
+                if not lengths or any(isinstance(k, bool) or not isinstance(k, (int, np.integer))
+                                      or k < 1 for k in lengths):
+                    raise ValueError(f"{name} must be an integer >= 1, a tuple of them (one "
+                                     f"per class) or None (off), got {value!r}")
+        if (self.strong is None) != (self.strong_streak is None):
+            raise ValueError("strong and strong_streak go together: set both or neither, got "
+                             f"strong={self.strong!r}, strong_streak={self.strong_streak!r}")
+        if self.strong is not None and not self.commit < self.strong <= 1.0:
+            raise ValueError(f"strong must be in (commit, 1] = ({self.commit}, 1], "
+                             f"got {self.strong}")
 
     def streaks(self, classes: int) -> np.ndarray | None:
         """The streak length of each of ``classes`` classes (``None``: streak off).
@@ -110,14 +131,15 @@ class EpisodeConfig:
         Raises:
             ValueError: a per-class ``streak`` of another number of classes.
         """
-        if self.streak is None:
-            return None
-        if isinstance(self.streak, tuple):
-            if len(self.streak) != classes:
-                raise ValueError(f"streak has {len(self.streak)} per-class lengths, the model "
-                                 f"has {classes} classes")
-            return np.asarray(self.streak, np.int64)
-        return np.full(classes, int(self.streak), np.int64)
+        return _per_class(self.streak, classes, "streak")
+
+    def strong_streaks(self, classes: int) -> np.ndarray | None:
+        """The strong streak length of each of ``classes`` classes (``None``: off).
+
+        Raises:
+            ValueError: a per-class ``strong_streak`` of another number of classes.
+        """
+        return _per_class(self.strong_streak, classes, "strong_streak")
 
     @property
     def commit_after(self) -> int:
@@ -130,6 +152,18 @@ class EpisodeConfig:
         return int(round(symptoms.tau_signed / symptoms.sample_time))
 
 
+def _per_class(lengths: int | tuple[int, ...] | None, classes: int,
+               name: str) -> np.ndarray | None:
+    if lengths is None:
+        return None
+    if isinstance(lengths, tuple):
+        if len(lengths) != classes:
+            raise ValueError(f"{name} has {len(lengths)} per-class lengths, the model has "
+                             f"{classes} classes")
+        return np.asarray(lengths, np.int64)
+    return np.full(classes, int(lengths), np.int64)
+
+
 class EpisodeState:
     """The per-sample decision recursion shared by the streaming and batch forms."""
 
@@ -140,6 +174,8 @@ class EpisodeState:
         C = len(model.faults)
         lengths = config.streaks(C)  # plain ints: the scalar step compares with them
         self._streaks = None if lengths is None else lengths.tolist()
+        strong = config.strong_streaks(C)
+        self._strong = None if strong is None else strong.tolist()
         self._zero = np.zeros(C)
         self.evidence: deque[np.ndarray] = deque()
         self.projection: deque[np.ndarray] = deque()
@@ -149,6 +185,8 @@ class EpisodeState:
         self.undetected = 0
         self.run = 0  #: detected samples in a row accepted for ``run_class`` (streak on)
         self.run_class = -1
+        self.strong_run = 0  #: the same at probability ``strong`` (strong streak on)
+        self.strong_class = -1
         self.active = False  #: inside an episode
         self.episodes = 0  #: episodes started
         self.changes = 0  #: classes named (at most one per episode)
@@ -162,6 +200,7 @@ class EpisodeState:
         self.named = None
         self.undetected = 0
         self.run, self.run_class = 0, -1
+        self.strong_run, self.strong_class = 0, -1
         self.active = False
 
     def step(self, detected: bool, n_valid: int, posterior: np.ndarray, accepted: bool,
@@ -170,6 +209,7 @@ class EpisodeState:
         if not detected:
             self.undetected += 1
             self.run, self.run_class = 0, -1
+            self.strong_run, self.strong_class = 0, -1
             if self.undetected >= self.config.release:
                 self.clear()
             return NONE, 0.0, math.nan, math.nan
@@ -190,13 +230,14 @@ class EpisodeState:
             self._proj = self._proj - self.projection.popleft()
         n = len(self.evidence)
         score = self._sum / n
-        if self._streaks is not None:
+        if self._streaks is not None or self._strong is not None:
             top = int(most_probable(posterior))
-            if accepted and posterior[top] >= self.config.commit:
-                self.run = self.run + 1 if top == self.run_class else 1
-                self.run_class = top
-            else:
-                self.run, self.run_class = 0, -1
+            p_top = posterior[top] if accepted else -1.0
+            self.run, self.run_class = _advance(self.run, self.run_class, top,
+                                                p_top >= self.config.commit)
+            if self._strong is not None:
+                self.strong_run, self.strong_class = _advance(
+                    self.strong_run, self.strong_class, top, p_top >= self.config.strong)
         if self.named is None:
             best = int(np.argmax(score))
             if n >= self.config.commit_after and score[best] >= self.config.commit:
@@ -206,12 +247,23 @@ class EpisodeState:
             elif self._streaks is not None and self.run >= self._streaks[self.run_class]:
                 self.named = self.model.faults[self.run_class]
                 self.changes += 1
+            elif (self._strong is not None
+                  and self.strong_run >= self._strong[self.strong_class]):
+                self.named = self.model.faults[self.strong_class]
+                self.changes += 1
             else:
                 return UNKNOWN, float(score[best]), math.nan, math.nan
         i = self.model.index(self.named)
         proj = float(self._proj[i] / n)
         size, sd = self.model.size(self.named, proj)
         return self.named, float(score[i]), size, sd
+
+
+def _advance(run: int, cls: int, top: int, sure: bool) -> tuple[int, int]:
+    """One sample of a streak (the scalar :func:`advance_streaks`)."""
+    if not sure:
+        return 0, -1
+    return (run + 1 if top == cls else 1), top
 
 
 def _decision(fault: int, conf: float, size: float, sd: float, model: DirectionModel,

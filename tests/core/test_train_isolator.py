@@ -201,7 +201,9 @@ def test_batched_scoring_equals_the_episode_isolator_run_by_run():
     for cfg in (EpisodeConfig(window=25, commit=0.8, min_samples=5),
                 EpisodeConfig(window=100, commit=0.95),
                 EpisodeConfig(window=100, commit=0.9, min_samples=40, streak=5),
-                EpisodeConfig(window=100, commit=0.9, min_samples=40, streak=(3, 20, 8, 40))):
+                EpisodeConfig(window=100, commit=0.9, min_samples=40, streak=(3, 20, 8, 40)),
+                EpisodeConfig(window=100, commit=0.9, streak=(10, 10, 8, 10), strong=0.99,
+                              strong_streak=(3, 10, 2, 4))):
         got = published(model, runs, cfg)
         for r, f in zip(runs, got, strict=True):
             R, ready = r.isolator_input(model.channels)
@@ -212,9 +214,12 @@ def test_batched_scoring_equals_the_episode_isolator_run_by_run():
     # from it: each setting equals its own recursion, and the settings do differ
     rec = record_runs(model, runs, EpisodeConfig(window=50))
     seen = set()
-    for m, c, k in ((5, 0.8, None), (20, 0.9, None), (None, 0.95, None), (None, 0.9, 3),
-                    (20, 0.8, 10), (None, 0.9, (2, 30, 4, 30))):
-        cfg = EpisodeConfig(window=50, commit=c, min_samples=m, streak=k)
+    for m, c, k, s in ((5, 0.8, None, None), (20, 0.9, None, None), (None, 0.95, None, None),
+                       (None, 0.9, 3, None), (20, 0.8, 10, None),
+                       (None, 0.9, (2, 30, 4, 30), None), (None, 0.9, (10, 30, 8, 30), 2),
+                       (None, 0.8, None, (3, 2, 5, 5))):
+        cfg = EpisodeConfig(window=50, commit=c, min_samples=m, streak=k,
+                            strong=None if s is None else 0.995, strong_streak=s)
         got, _, _ = decide(rec, cfg, model.faults)
         for r, f in zip(runs, got, strict=True):
             R, ready = r.isolator_input(model.channels)
@@ -318,3 +323,52 @@ def test_longest_wrong_streaks_count_runs_of_a_class_where_it_is_not_the_truth()
     # class 1 (wrong): 3 in a row, then after class 0's run an unsure sample, then 1 more
     # class 0: 4 in a row, but it is the truth there
     assert longest_wrong_streaks(rec, 0.9).tolist() == [0, 3, 0, 0]
+
+
+def test_the_strong_streak_keeps_the_margin_at_its_level_and_only_names_sooner():
+    """choose_strong on a few validation runs: at every level the lengths allowed keep more
+    than twice the longest wrong-class streak at that level (measured here independently),
+    the chosen lengths are among them, and with the chosen strong streak no run is named
+    later than without it."""
+    from dataclasses import replace
+
+    from gt_fdi.isolate.episode import EpisodeConfig
+    from gt_fdi.training.episode_grid import (
+        NEAR_MISS_STREAK,
+        longest_wrong_streaks,
+        published,
+        record_runs,
+    )
+    from gt_fdi.training.isolator import gate_scheme, load_suite, prepare, stand_in_alarms
+    from gt_fdi.training.strong_streak import choose_strong
+
+    model, meta = load_direction_model(project_root() / "models" / "isolator.json")
+    sc = [s for s in load_suite(SUITES / "validation2") if s.name.endswith(
+        ("f1_steps_01", "f2_table_04", "f3_steps_06", "f4_random_08", "ff_table_04"))]
+    sc += [s for s in load_suite(SUITES / "validation3") if "_f1_" in s.name][:3]
+    scheme = gate_scheme(project_root() / "models")
+    runs = prepare(scheme, sc)
+    chance = stand_in_alarms(scheme, [r for r in runs if r.code == 0])
+    chosen = meta["extra"]["episode"]["chosen"]
+    cfg = EpisodeConfig(**{k: chosen[k] for k in ("window", "commit", "min_samples", "streak")})
+    got = choose_strong(model, runs, chance, [], cfg, levels=(0.998, 0.99))
+    start = list(cfg.streaks(len(model.faults)))
+    ev = [model.evaluate(r.symptoms) for r in runs]
+    rec = record_runs(model, runs, EpisodeConfig(window=cfg.window), ev)
+    for level, per in got["levels"].items():
+        longest = longest_wrong_streaks(rec, float(level))
+        assert per["longest_wrong"] == longest.tolist()
+        for c, allowed in enumerate(per["allowed"]):
+            assert start[c] in allowed and per["chosen"][c] in allowed
+            assert all(longest[c] < NEAR_MISS_STREAK * k for k in allowed if k != start[c])
+    strong = got["chosen"]
+    if strong["strong"] is None:  # every level kept the streak's lengths
+        assert all(p["chosen"] == start for p in got["levels"].values())
+        return
+    on = published(model, runs, replace(cfg, **strong), ev)
+    off = published(model, runs, cfg, ev)
+    for a, b in zip(on, off, strict=True):
+        first = [int(np.argmax(np.isin(x, (1, 2, 3, 4)))) if np.isin(x, (1, 2, 3, 4)).any()
+                 else len(x) for x in (a, b)]
+        assert first[0] <= first[1]
+    assert any(not np.array_equal(a, b) for a, b in zip(on, off, strict=True))

@@ -128,7 +128,9 @@ def _record_arrays(model: DirectionModel, config: EpisodeConfig, warmup: int,
     (n, T, C)) and record its state; ``min_samples`` and ``commit`` play no part."""
     n, T = valid.shape
     C = len(model.faults)
-    st = EpisodeArrays(replace(config, commit=1.0, min_samples=None), model, warmup, n)
+    # the window alone: no class is named (commit 1.0 and no streak: only the sums matter)
+    st = EpisodeArrays(replace(config, commit=1.0, min_samples=None, streak=None, strong=None,
+                               strong_streak=None), model, warmup, n)
     evidence = np.zeros((n, T), bool)
     episode = np.zeros((n, T), np.int64)
     count = np.zeros((n, T), np.int64)
@@ -174,7 +176,7 @@ def decide(rec: Recorded, config: EpisodeConfig, faults: tuple[int, ...]
     and warm-up made ``rec``), and per run the highest window score of a wrong class while
     no class was named and the window held ``min_samples`` (0 if never) and the longest
     streak of a wrong class while no class was named, as a share of that class's streak
-    length (0 if never, or ``streak`` off)."""
+    length (the larger of the streak's and the strong streak's; 0 if never, or both off)."""
     if _recursion(config) != rec.recursion:
         raise ValueError("the record is of window, release, warm-up "
                          f"{rec.recursion}; config has {_recursion(config)}")
@@ -186,13 +188,15 @@ def decide(rec: Recorded, config: EpisodeConfig, faults: tuple[int, ...]
     best = rec.score.argmax(axis=2)
     enough = rec.count >= config.commit_after
     by_window = rec.evidence & enough & (lead >= config.commit)
-    lengths = config.streaks(C)
-    if lengths is not None:
-        run = rec.runs(config.commit)
-        need = lengths[rec.top]  # the length for the class the sample's streak is of
-        by_run = run >= need
-    else:
-        by_run = np.zeros((n, T), bool)
+    by_run = np.zeros((n, T), bool)
+    shares = []  # per streak kind, each sample's streak as a share of its class's length
+    for level, lengths in ((config.commit, config.streaks(C)),
+                           (config.strong, config.strong_streaks(C))):
+        if lengths is not None:
+            need = lengths[rec.top]  # the length for the class the sample's streak is of
+            share = rec.runs(level) / need
+            by_run |= share >= 1.0
+            shares.append(share)
     cand = np.flatnonzero(by_window | by_run)
     cls = np.where(by_window, best, rec.top)  # the window's class first on the same sample
     first = np.full(int(E.max()) + 1, n * T)  # flat index of each episode's name, n*T = none
@@ -208,9 +212,9 @@ def decide(rec: Recorded, config: EpisodeConfig, faults: tuple[int, ...]
     sc = np.where(rec.wrong & pending[:, :, None], rec.score, 0.0).max(axis=2)
     top = np.maximum(sc.max(axis=1), 0.0)
     wrong_share = np.zeros(n)
-    if lengths is not None:
-        wrong_share = np.where(rec.valid & ~after & rec.wrong_top(), run / need,
-                               0.0).max(axis=1)
+    for share in shares:
+        wrong_share = np.maximum(wrong_share, np.where(
+            rec.valid & ~after & rec.wrong_top(), share, 0.0).max(axis=1))
     return [out[i, :m] for i, m in enumerate(rec.lengths)], top, wrong_share
 
 
@@ -312,8 +316,9 @@ def _near_miss(run: dict[str, Any], config: EpisodeConfig) -> bool:
     """A wrong class came close to being named: its window score within
     :data:`NEAR_MISS_MARGIN` of the commit level, or its streak at :data:`NEAR_MISS_STREAK` of
     its streak length."""
+    streaks = config.streak is not None or config.strong is not None
     return (run["wrong_score"] >= config.commit - NEAR_MISS_MARGIN
-            or (config.streak is not None and run["wrong_streak_share"] >= NEAR_MISS_STREAK))
+            or (streaks and run["wrong_streak_share"] >= NEAR_MISS_STREAK))
 
 
 def _row(s: dict[str, Any], fa: dict[str, Any]) -> dict[str, Any]:
@@ -346,8 +351,10 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
                   stand_in: Sequence[PreparedRun], ev: Sequence[Evidence],
                   ef: Sequence[Evidence], config: EpisodeConfig,
                   alarms: Sequence[PreparedRun] = (), ea: Sequence[Evidence] = (),
-                  lengths: Sequence[int] | None = None, passes: int = 4) -> dict[str, Any]:
-    """One streak length per class, from ``config``'s single length, on validation runs.
+                  lengths: Sequence[int] | None = None, passes: int = 4,
+                  strong: float | None = None) -> dict[str, Any]:
+    """One streak length per class, from ``config``'s single length, on validation runs
+    (with ``strong``, the strong streak's at that level: below).
 
     With the streak off in ``config`` every class starts from twice the window's length,
     which names nothing the window would not (a streak as long as the window fills it with
@@ -363,15 +370,21 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
     alarms are not ranked, only the margin uses them), over the classes again until a pass
     changes nothing (at most ``passes``); a tie keeps the current length. Returns the
     longest wrong streaks (over all and by kind of run), the lengths allowed and chosen per
-    class (in ``model.faults`` order) and every setting tried with its figures."""
+    class (in ``model.faults`` order) and every setting tried with its figures.
+
+    With ``strong`` (a probability level above ``config.commit``) the same is done for the
+    strong streak at that level, ``config``'s streak held: every class starts from its
+    streak's length (a strong streak no shorter never names first, since every strong
+    streak is a streak too) and the margin is over the wrong-class streaks at ``strong``."""
     lengths = CLASS_STREAKS if lengths is None else tuple(lengths)
     C = len(model.faults)
     start = ([off_length(config.window)] * C if config.streak is None
              else [int(k) for k in config.streaks(C)])
+    level, key = (config.commit, "streak") if strong is None else (strong, "strong_streak")
     recs = {name: record_runs(model, runs, EpisodeConfig(window=config.window), e)
             for name, runs, e in (("validation", validation, ev), ("stand_in", stand_in, ef),
                                   ("alarms", alarms, ea)) if runs}
-    by = {name: longest_wrong_streaks(r, config.commit) for name, r in recs.items()}
+    by = {name: longest_wrong_streaks(r, level) for name, r in recs.items()}
     longest = np.max(list(by.values()), axis=0)
     allowed = [sorted({start[c]} | {k for k in lengths if longest[c] < NEAR_MISS_STREAK * k
                                     and k < start[c]}) for c in range(C)]
@@ -379,8 +392,9 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
 
     def score(ks: tuple[int, ...]) -> dict[str, Any]:
         if ks not in seen:
-            cfg = replace(config, streak=ks)
-            seen[ks] = {"streak": list(ks), **_row(
+            cfg = (replace(config, streak=ks) if strong is None
+                   else replace(config, strong=strong, strong_streak=ks))
+            seen[ks] = {key: list(ks), **_row(
                 score_published(validation, *decide(recs["validation"], cfg, model.faults),
                                 cfg),
                 score_published(stand_in, *decide(recs["stand_in"], cfg, model.faults), cfg))}

@@ -1,0 +1,64 @@
+"""The strong streak's level and per-class lengths, chosen on validation runs.
+
+The streak (:func:`gt_fdi.training.episode_grid.class_streaks`) names a class after a run of
+samples accepted for it at the commit level; its length keeps a margin over the longest such
+run any validation run builds for the class while it is the wrong class. Those wrong-class
+leans are mostly of middling confidence, while a fault's own evidence is soon far surer, so
+at a higher level the same margin allows a shorter run: the strong streak
+(:class:`gt_fdi.isolate.episode.EpisodeConfig`, ``strong`` and ``strong_streak``).
+
+:func:`choose_strong` tries each level of :data:`STRONG_LEVELS` with the chosen episode
+settings held: ``class_streaks`` at that level sets one strong length per class (the same
+margin, now over the wrong-class streaks at that level, of the validation runs, the band
+rule's chance alarms and the detector's false alarms at looser budgets), and the level whose
+lengths :func:`gt_fdi.training.episode_grid.rank` puts first is kept (a tie keeps the higher
+level). A class whose strong length is its streak's gains nothing from the strong streak;
+when that is every class at every level, the strong streak stays off.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+from gt_fdi.isolate.direction import DirectionModel
+from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.training.episode_grid import class_streaks, off_length, rank
+
+if TYPE_CHECKING:
+    from gt_fdi.training.isolator import PreparedRun
+
+__all__ = ["STRONG_LEVELS", "choose_strong"]
+
+#: probability levels of the strong streak tried, highest first (a tie keeps the higher)
+STRONG_LEVELS = (0.998, 0.995, 0.99)
+
+
+def choose_strong(model: DirectionModel, validation: Sequence[PreparedRun],
+                  stand_in: Sequence[PreparedRun], alarms: Sequence[PreparedRun],
+                  config: EpisodeConfig, levels: Sequence[float] = STRONG_LEVELS
+                  ) -> dict[str, Any]:
+    """The strong streak for ``config`` (the episode settings chosen, streak lengths
+    included), on validation runs only: ``{"chosen": {"strong": level, "strong_streak":
+    lengths} or {"strong": None, "strong_streak": None}, "levels": {level: record}}``, each
+    record :func:`class_streaks`'s at that level. ``model`` carries its chosen reject levels;
+    ``levels`` above ``config.commit``."""
+    ev, ef, ea = ([model.evaluate(r.symptoms) for r in runs]
+                  for runs in (validation, stand_in, alarms))
+    C = len(model.faults)
+    start = ([off_length(config.window)] * C if config.streak is None
+             else [int(k) for k in config.streaks(C)])
+    records, best, best_rank = {}, None, None
+    for level in levels:
+        per = class_streaks(model, validation, stand_in, ev, ef, config, alarms, ea,
+                            strong=float(level))
+        row = next(r for r in per["tried"] if r["strong_streak"] == per["chosen"])
+        records[f"{level:g}"] = {**per, "figures": row}
+        if per["chosen"] != start and (best_rank is None or rank(row) < best_rank):
+            best, best_rank = (float(level), list(per["chosen"])), rank(row)
+    chosen = ({"strong": None, "strong_streak": None} if best is None
+              else {"strong": best[0], "strong_streak": best[1]})
+    base = next(r for r in records[f"{levels[0]:g}"]["tried"]
+                if r["strong_streak"] == start) if levels else None
+    return {"levels_tried": [float(v) for v in levels], "chosen": chosen,
+            "without": base, "levels": records}

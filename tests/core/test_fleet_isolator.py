@@ -51,7 +51,8 @@ def direction():
     chosen = meta["extra"]["episode"]["chosen"]
     return model, EpisodeConfig(window=int(chosen["window"]), commit=float(chosen["commit"]),
                                 min_samples=chosen.get("min_samples"),
-                                streak=chosen.get("streak"))
+                                streak=chosen.get("streak"), strong=chosen.get("strong"),
+                                strong_streak=chosen.get("strong_streak"))
 
 
 @pytest.fixture(scope="module")
@@ -301,11 +302,47 @@ def test_direction_preset_is_the_directions_alone_with_their_settings():
         assert (im.episode.window, im.episode.commit, im.episode.min_samples,
                 im.episode.streak) == (want["window"], want["commit"], want["min_samples"],
                                        tuple(streak) if isinstance(streak, list) else streak)
+    assert (h.episode.strong, h.episode.strong_streak) == (
+        ep["chosen"].get("strong"), _tuple(ep["chosen"].get("strong_streak")))
     off = load_isolator_model(None, "default", streak=-1)
     assert off.episode.streak is None and off.episode.window == h.episode.window
+    assert off.episode.strong is None and off.episode.strong_streak is None
     assert load_isolator_model(None, "default", streak=7).episode.streak == 7
     with pytest.raises(ValueError, match="unknown isolator"):
         load_isolator_model(None, "hybrid")
+
+
+def _tuple(v):
+    return tuple(v) if isinstance(v, list) else v
+
+
+def test_a_strong_streak_in_the_isolator_file_is_taken_as_chosen():
+    """A model file whose chosen settings carry a strong streak (the shipped one has none)
+    runs with it; streak -1 turns it off with the streak; a commit at or above its level is
+    refused with the way out in the message; a file without one runs without it."""
+    from gt_fdi.fleet.isolator_model import direction_settings
+
+    model, meta = load_direction_model(models_dir() / "isolator.json")
+    chosen = {"window": 25, "commit": 0.9, "min_samples": None, "streak": [10, 10, 8, 10],
+              "strong": 0.995, "strong_streak": [5, 10, 3, 3]}
+    m = {**meta, "extra": {**meta["extra"], "episode": {**meta["extra"]["episode"],
+                                                        "chosen": chosen}}}
+
+    def ep(**kw):
+        return direction_settings(model, m, "default", **kw)[1]
+
+    assert (ep().strong, ep().strong_streak, ep().streak) == (0.995, (5, 10, 3, 3),
+                                                              (10, 10, 8, 10))
+    off = ep(streak=-1)
+    assert off.streak is None and off.strong is None and off.strong_streak is None
+    assert ep(streak=7).strong_streak == (5, 10, 3, 3)
+    with pytest.raises(ValueError, match=r"commit 0.995 is at or above the level 0.995 of "
+                                         r"the strong streak .*streak to -1"):
+        ep(commit=0.995)
+    assert ep(commit=0.995, streak=-1).commit == 0.995
+    m["extra"]["episode"]["chosen"] = {k: v for k, v in chosen.items()
+                                       if not k.startswith("strong")}
+    assert ep().strong is None and ep().strong_streak is None
 
 
 @pytest.mark.parametrize("kind", ["default", "paper"])
@@ -333,18 +370,22 @@ def test_fed_by_the_reference_monitors_steps_it_gives_its_decisions(kind):
     assert named > 0
 
 
-@pytest.mark.parametrize("least, streak", [(None, None), (3, None), (None, 3), (3, 2),
-                                           (3, (2, 5, 3, 4))])
-def test_episode_arrays_equal_episode_state_on_random_evidence(direction, least, streak):
+@pytest.mark.parametrize("least, streak, strong", [
+    (None, None, None), (3, None, None), (None, 3, None), (3, 2, None), (3, (2, 5, 3, 4), None),
+    (None, 6, (0.8, 2)), (3, (2, 5, 3, 4), (0.7, (1, 2, 4, 4))), (None, None, (0.7, 3))])
+def test_episode_arrays_equal_episode_state_on_random_evidence(direction, least, streak,
+                                                               strong):
     """The vectorised episode recursion against EpisodeState itself: a short window (the
-    ring buffers wrap), naming on a full or a part-filled window or by a streak, drop-outs
-    shorter and longer than the release, resets, NaN projections, slots given back and
-    reused."""
+    ring buffers wrap), naming on a full or a part-filled window, by a streak or a strong
+    streak, drop-outs shorter and longer than the release, resets, NaN projections, slots
+    given back and reused."""
     from gt_fdi.fleet.episodes import EpisodeArrays
     from gt_fdi.isolate.episode import EpisodeState
 
     model, _ = direction
-    cfg = EpisodeConfig(window=6, commit=0.55, release=4, min_samples=least, streak=streak)
+    level, lengths = strong or (None, None)
+    cfg = EpisodeConfig(window=6, commit=0.55, release=4, min_samples=least, streak=streak,
+                        strong=level, strong_streak=lengths)
     n, T, C = 30, 400, len(model.faults)
     rng = np.random.default_rng(7)
     arr = EpisodeArrays(cfg, model, 3, n)

@@ -116,17 +116,30 @@ def direction_settings(model: DirectionModel, meta: dict[str, Any], isolator: st
                        release: int = 25) -> tuple[DirectionModel, EpisodeConfig]:
     """The direction model of ``isolator`` (``"default"`` or ``"direction"``, see
     :func:`preset`) and its episode settings (``window`` / ``commit`` / ``streak`` 0: the
-    values chosen on validation; ``streak`` -1: off)."""
+    values chosen on validation; ``streak`` -1: off, and a strong streak the file may carry
+    with it).
+
+    Raises:
+        ValueError: a setting out of range, or ``commit`` at or above the level of a strong
+            streak the file carries.
+    """
     model, chosen = preset(model, meta, isolator)
     window = window or int(chosen.get("window", 50))
     least = chosen.get("min_samples")  # None: the full window
+    commit = commit or float(chosen.get("commit", 0.9))
+    # none in the shipped file (docs/isolation.md, "What the waits protect")
+    strong, lengths = chosen.get("strong"), chosen.get("strong_streak")
     if streak == 0:
         streak = chosen.get("streak")  # None (or absent, an older file): off
     elif streak < 0:
-        streak = None
-    return model, EpisodeConfig(window=window, commit=commit or float(chosen.get("commit", 0.9)),
-                                release=release, streak=streak,
-                                min_samples=None if least is None else min(int(least), window))
+        streak = strong = lengths = None
+    if strong is not None and commit >= strong:
+        raise ValueError(f"commit {commit:g} is at or above the level {strong:g} of the "
+                         "strong streak in the isolator file: set streak to -1 to run "
+                         "without either streak, or a lower commit")
+    return model, EpisodeConfig(window=window, commit=commit, release=release, streak=streak,
+                                min_samples=None if least is None else min(int(least), window),
+                                strong=strong, strong_streak=lengths)
 
 
 def preset(model: DirectionModel, meta: dict[str, Any],

@@ -11,7 +11,8 @@ figures are defined in ``gt_fdi.isolation_eval`` and docs/isolation.md. A third 
 default isolator with its streak off (``EpisodeConfig.streak`` None), the streak's baseline;
 others are the default without one of its sample checks, and with the classifier node's
 ``streak:=5`` (a shorter streak the grid does not choose on validation, scored here, not
-chosen).
+chosen) and with the strong streak ``bench/episode_levers.py`` records (``choose_strong`` on
+the validation runs; scored here, not shipped).
 """
 
 from __future__ import annotations
@@ -25,8 +26,10 @@ from dataclasses import replace
 from pathlib import Path
 
 from gt_fdi import UNKNOWN
+from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.isolation_eval import load_paper, pair_ok, score
 from gt_fdi.paths import models_dir, project_root
+from gt_fdi.training.episode_grid import longest_wrong_streaks, record_runs
 from gt_fdi.training.isolator import (
     ISOLATOR_FILE,
     budget_alarms,
@@ -72,11 +75,14 @@ def _unknown_by_fault(v: dict) -> dict[str, list[int]]:
 #: streak, and the two ``*_check_off`` columns the default without one of its sample checks,
 #: the baselines of those checks; ``streak_5`` is the default with the classifier node's
 #: ``streak:=5`` (5 for every class), a plant's option that the grid does not choose
-#: (docs/isolation.md, "What the waits protect"), scored here, not chosen
+#: (docs/isolation.md, "What the waits protect"), scored here, not chosen; ``strong`` is the
+#: default with the strong streak ``choose_strong`` sets on the validation runs (as
+#: ``bench/episode_levers.py`` records it), which the shipped isolator does not carry
 COLUMNS = (("default", "default"), ("streak_off", "default, streak off"),
            ("share_check_off", "default, variance-share check off"),
            ("lag_check_off", "default, lag-correlation check off"),
            ("streak_5", "default, streak:=5 (not chosen)"),
+           ("strong", "default with the strong streak chosen on validation (not shipped)"),
            ("paper", "paper preset"))
 #: the model fields each ``*_check_off`` column sets to None (no check)
 CHECKS_OFF = {"share_check_off": "share_limit", "lag_check_off": "corr_limit"}
@@ -276,6 +282,16 @@ def bound_block(res: dict) -> str:
     return "\n".join(lines)
 
 
+LEVERS = ROOT / "bench" / "results" / "episode_levers.json"
+
+
+def strong_episode(ep: EpisodeConfig) -> EpisodeConfig | None:
+    """``ep`` with the strong streak ``bench/episode_levers.py`` recorded as ``choose_strong``
+    sets it on the validation runs (None: it chose none)."""
+    chosen = json.loads(LEVERS.read_text())["strong_streak"]["chosen"]
+    return None if chosen["strong"] is None else replace(ep, **chosen)
+
+
 def _from_bench(module: str, render: str):
     """The block that bench script ``module`` (on ``sys.path``: bench/) renders from its own
     ``RESULT`` with its function ``render``."""
@@ -338,11 +354,17 @@ def main(argv: list[str] | None = None) -> int:
     episodes = {"default": ep, "streak_off": replace(ep, streak=None),
                 "streak_5": replace(ep, streak=5),
                 **dict.fromkeys(CHECKS_OFF, ep), "paper": ep}
+    if (strong := strong_episode(ep)) is not None:
+        episodes["strong"] = strong
     kinds = {k: "paper" if k == "paper" else "default" for k in episodes}
     models = {k: replace(model, **{CHECKS_OFF[k]: None}) if k in CHECKS_OFF else model
               for k in episodes}
     res = {key: score(kinds[key], known_r, unk_r, pair_r, model=models[key],
                       episode=episodes[key], paper=paper) for key in episodes}
+    if strong is not None:  # the wrong-class leans at its level that the margin is over
+        rec = record_runs(model, known_r, EpisodeConfig(window=strong.window))
+        res["strong"]["longest_wrong_streak_at_level"] = [
+            int(k) for k in longest_wrong_streaks(rec, strong.strong)]
     # the calibrated detector raises few false alarms on the test runs: the band rule's
     # chance alarms on the same fault-free residuals stand in for them
     stand_in = stand_in_alarms(scheme, known_r)

@@ -20,7 +20,11 @@ of them with the shipped model and scores the result with the figures the episod
   times the floor is not rejected for a direction unlike every class (the distance limit,
   set on validation library faults, still rejects stronger evidence); with it, how many of
   the samples the distance rejects are that weak, of the four faults and of the library
-  faults.
+  faults;
+* **a strong streak**: the level and per-class lengths ``choose_strong`` sets on the same runs
+  (``gt_fdi.training.strong_streak``; the shipped isolator has none), recorded with the
+  longest wrong-class streak at each level tried; ``bench_isolation.py`` scores it on the
+  test runs.
 
 Per lever: accuracy per fault and of the worst suite, runs ending right and wrong (a
 validation library fault ending on f1-f4 is wrong), samples named on the validation runs'
@@ -68,6 +72,7 @@ from gt_fdi.training.isolator import (
     stand_in_alarms,
     training_scenarios,
 )
+from gt_fdi.training.strong_streak import choose_strong
 
 ROOT = project_root()
 RESULT = ROOT / "bench" / "results" / "episode_levers.json"
@@ -323,6 +328,11 @@ def main(argv: list[str] | None = None) -> int:
         for k in runs})
     levers[name]["far_rejected_weak"] = far_rejected_weak(
         model, runs["validation"], open_raw["validation"], shipped_distance, weak)
+    # the strong streak as choose_strong sets it on these runs (not shipped: the docs)
+    strong = choose_strong(model, runs["validation"], runs["stand_in"], runs["alarms"], ep)
+    if strong["chosen"]["strong"] is not None:
+        cfg = replace(ep, **strong["chosen"])
+        levers[strong_name(cfg, C)] = lever(model, cfg, base)
     res = {"command": "python bench/episode_levers.py",
            "validation_runs": len(val), "unknown_runs": len(unknown),
            "stand_in_runs": len(runs["stand_in"]), "budget_alarm_runs": len(runs["alarms"]),
@@ -331,7 +341,10 @@ def main(argv: list[str] | None = None) -> int:
            "commit": ep.commit, "levers": levers,
            "longest_wrong_streak_by_suite": wrong_streaks_by_suite(
                model, ep, runs["validation"], base["validation"][1]),
-           "friction": friction_figures(model, runs, raw)}
+           "friction": friction_figures(model, runs, raw),
+           "strong_streak": {"chosen": strong["chosen"], "levels": {
+               level: {"longest_wrong": per["longest_wrong"], "allowed": per["allowed"],
+                       "chosen": per["chosen"]} for level, per in strong["levels"].items()}}}
     for name, v in levers.items():
         print(f"{name}: {v['accuracy']}, worst suite {v['worst_suite_accuracy']:.2%}, "
               f"ends right {v['final_right']}/{v['detected_runs']}, wrong {v['final_wrong']}, "
@@ -343,6 +356,15 @@ def main(argv: list[str] | None = None) -> int:
     print(f"friction under the floor against the false alarms: {res['friction']}")
     Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
     return 0
+
+
+def strong_name(cfg: EpisodeConfig, classes: int) -> str:
+    """The lever row of a strong streak ("off" for a class whose strong length is not
+    shorter than its streak)."""
+    words = ["off" if k >= s else str(k) for k, s in
+             zip(cfg.strong_streaks(classes), cfg.streaks(classes), strict=True)]
+    return (f"strong streak at {cfg.strong:g}: {_per_class(words)} (as `choose_strong` sets "
+            "it on these runs)")
 
 
 def _pct(x: float) -> str:
@@ -393,7 +415,24 @@ def levers_block(res: dict) -> str:
                          f"{w['faults']['weak']} of {w['faults']['rejected']} on the four "
                          f"faults' runs, {w['library']['weak']} of {w['library']['rejected']} "
                          "on the library faults'.")
-    return "\n".join(lines + friction_lines(res["friction"]))
+    return "\n".join(lines + strong_lines(res["strong_streak"], ship["streak"])
+                     + friction_lines(res["friction"]))
+
+
+def strong_lines(st: dict, streak: list[int]) -> list[str]:
+    """The block's sentence on the strong streak's levels (``choose_strong``)."""
+    def words(lengths: list[int]) -> str:
+        return ", ".join("off" if k >= s else str(k)
+                         for k, s in zip(lengths, streak, strict=True))
+
+    per = "; ".join(f"at {level}: longest {_per_class(v['longest_wrong'])}, chosen "
+                    f"{words(v['chosen'])}" for level, v in st["levels"].items())
+    chosen = st["chosen"]
+    kept = ("none" if chosen["strong"] is None else
+            f"{chosen['strong']:g} with f1, f2, f3, f4 {words(chosen['strong_streak'])}")
+    return ["", "The strong streak as `choose_strong` sets it on these runs, per level tried "
+            "(the longest streak a run builds for each class as the wrong class at that "
+            f"level, and the strong lengths chosen): {per}; level kept: {kept}."]
 
 
 def friction_lines(fr: dict) -> list[str]:

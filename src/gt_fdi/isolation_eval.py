@@ -91,6 +91,7 @@ def score(kind: str, known: Sequence[PreparedRun], unknown: Sequence[PreparedRun
     size_err: dict[int, list[float]] = {f: [] for f in FAULTS}
     fa = [0, 0]
     changes = []
+    wrong_end = []  # detected runs whose last name is another fault
     rel = {k: [[0, 0] for _ in CONFIDENCE_BINS[:-1]] for k in ("known", "unknown")}
     for r in known:
         d = decisions(kind, r, model, episode, paper)
@@ -109,6 +110,11 @@ def score(kind: str, known: Sequence[PreparedRun], unknown: Sequence[PreparedRun
             named = d["fault"][post & _named(d["fault"])]
             final[f][1] += 1
             final[f][0] += int(named.size > 0 and named[-1] == f)
+            if named.size and named[-1] != f:
+                fs = r.run.scenario.fault
+                wrong_end.append({"run": r.run.name, "fault": f, "final": int(named[-1]),
+                                  "size": fs.size, "ramp": fs.ramp,
+                                  "inception": fs.inception})
             changes.append(int(np.sum(named[1:] != named[:-1])))
         full = post & (r.run.fault_size >= r.run.scenario.fault.size * (1 - 1e-9)) \
             & (d["fault"] == f) & np.isfinite(d["size"])
@@ -147,6 +153,7 @@ def score(kind: str, known: Sequence[PreparedRun], unknown: Sequence[PreparedRun
                                "percent": 100.0 * a / n if n else None}
                      for f, (a, n, w) in acc.items()},
         "final_class": {f"f{f}": {"right": a, "of": n} for f, (a, n) in final.items()},
+        "final_wrong_runs": wrong_end,
         "size_error_median_percent": {f"f{f}": (100.0 * float(np.median(v)) if v else None)
                                       for f, v in size_err.items()},
         "size_runs": {f"f{f}": len(v) for f, v in size_err.items()},

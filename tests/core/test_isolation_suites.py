@@ -579,6 +579,48 @@ def test_doc_prose_on_the_streak_5_column_holds_for_the_bench_figures():
     assert all(v["named"] == 0 for v in d["budget_false_alarm"].values())
 
 
+def test_doc_prose_on_the_strong_streak_holds_for_the_bench_figures():
+    """docs/isolation.md, "What the waits protect" and the goals' sixth column: the strong
+    streak choose_strong sets on validation ends no validation run wrong and names no false
+    alarm there, rests on no wrong-class streak of f3 at its level, ends an f1 test run on a
+    wrong class, gains f3 and f4 under a point on test and meets no accuracy goal; the
+    shipped isolator carries none."""
+    import json
+
+    import episode_levers
+
+    lev = json.loads(episode_levers.RESULT.read_text())
+    st = lev["strong_streak"]
+    assert st["chosen"]["strong"] is not None
+    level = f"{st['chosen']['strong']:g}"
+    assert st["levels"][level]["longest_wrong"][2] == 0  # f3: no lean at that level
+    streak = lev["levers"]["shipped"]["streak"]
+    assert st["chosen"]["strong_streak"][2] < streak[2]  # f3 given a shorter strong length
+    [row] = [v for k, v in lev["levers"].items() if k.startswith("strong streak at")]
+    assert row["final_wrong"] == 0 and row["final_right"] == row["detected_runs"]
+    assert row["false_alarm_named"] + row["stand_in_alarm_named"] + row["budget_alarm_named"] == 0
+    assert row["near_misses"] == 0
+    res = json.loads(bench_isolation.RESULT.read_text())
+    d, strong = res["default"], res["strong"]
+    assert [k for k, _ in bench_isolation.COLUMNS].index("strong") == 5  # "the sixth"
+    assert strong["final_class"]["f1"]["right"] == strong["final_class"]["f1"]["of"] - 1
+    assert strong["accuracy"]["f1"]["named_wrong"] > 0
+    # "ends an f1 run on f3: the onset of an abrupt f1 leans to f3 above that level for more
+    # samples than f3's strong length"
+    [wrong] = strong["final_wrong_runs"]
+    assert (wrong["fault"], wrong["final"], wrong["ramp"]) == (1, 3, 0)
+    assert strong["longest_wrong_streak_at_level"][2] >= st["chosen"]["strong_streak"][2]
+    assert d["final_wrong_runs"] == []
+    for f in ("f3", "f4"):
+        gain = strong["accuracy"][f]["percent"] - d["accuracy"][f]["percent"]
+        assert 0 < gain < 1.0
+    assert all(strong["accuracy"][f]["percent"] < 99 for f in ("f1", "f2", "f3"))
+    assert strong["accuracy"]["f4"]["percent"] < 97
+    assert strong["false_alarm"]["named"] == strong["stand_in_false_alarm"]["named"] == 0
+    meta = json.loads((ROOT / "models" / "isolator.json").read_text())
+    assert meta["extra"]["episode"]["chosen"].get("strong") is None  # not shipped
+
+
 def test_doc_prose_on_the_isolation_losses_holds_for_the_bench_figures():
     import json
 

@@ -24,10 +24,10 @@ once, from UNKNOWN to a fault:
   chosen on validation runs against that, docs/isolation.md);
 * with ``strong`` and ``strong_streak`` set, a **strong streak** names a class the same way
   after ``strong_streak`` samples in a row each accepted with that class most probable at
-  probability ``strong`` (above ``commit``) or more: a shorter run of stronger evidence. The
-  wrong-class leans of other faults and of false alarms seldom reach that level, so the
-  margin the lengths keep over them allows shorter runs (one length per class, or one for
-  all; a class whose strong length is not shorter than its ``streak`` gains nothing).
+  probability ``strong`` (above ``commit``) or more: a shorter run of surer evidence (one
+  length per class, or one for all; a class whose strong length is not shorter than its
+  ``streak`` gains nothing). The shipped isolator has none: the onset of an abrupt fault can
+  lean to a wrong class that surely (docs/isolation.md, "What the waits protect").
 
 So a false alarm (weak, direction-less evidence) or a fault outside the known four (rejected
 evidence) stays UNKNOWN, and a named class is never replaced by another within the episode.

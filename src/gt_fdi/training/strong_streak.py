@@ -14,6 +14,12 @@ rule's chance alarms and the detector's false alarms at looser budgets), and the
 lengths :func:`gt_fdi.training.episode_grid.rank` puts first is kept (a tie keeps the higher
 level). A class whose strong length is its streak's gains nothing from the strong streak;
 when that is every class at every level, the strong streak stays off.
+
+``gt-fdi train`` does not call it: on the test runs the strong streak it sets ends an abrupt
+f1 run on f3, whose onset leans to f3 above the level for longer than f3's strong length,
+where no validation run leans to f3 at that level at all (so the margin, twice the longest
+seen, was none). ``bench/episode_levers.py`` records it and ``bench/bench_isolation.py``
+scores it (docs/isolation.md, "What the waits protect").
 """
 
 from __future__ import annotations

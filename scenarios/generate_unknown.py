@@ -12,17 +12,20 @@ Faults outside the four presets f1-f4, for isolation that must answer UNKNOWN:
   toc thermocouple, and three two-fault cases: f1 then a qoc torque-meter bias (staggered),
   f2 with f3 and f1 with f4 (simultaneous: same inception and ramp), and added noise on the
   fuel-flow meter (4 times its white-noise sigma; ``bench/noise_faults.py`` scores 3 times on
-  validation-role runs).
+  validation-role runs);
+* suite ``test-unknown2`` (role ``test``): the same faults again under each of the five profile
+  kinds, with other inceptions and ramps and every size times 0.75 to 2 (:data:`VARIANTS`),
+  so that each held-out fault is scored on 8 runs.
 
 A pure turbine efficiency loss is not among them: the governor's extra fuel explains most of
 its effect to the bank's predictors (which take the fuel flow as an input), so the shipped
 bank hardly detects it (a 10 % loss was confirmed in 1 of 3 runs).
 
-Each fault runs under a random, a steps and a ramps profile (2000 samples), with inception and
-ramp varied by profile. Seeds: 41000 + 100 suite + 10 fault + profile (none is used
-elsewhere). ``--measure`` scores every run with the shipped residual bank (``models/``) under
-the nodes' default detector (the calibrated sequential one) and the paper's band rule, and
-writes ``scenarios/unknown/detection.json``, from which the table in
+In the two first suites each fault runs under a random, a steps and a ramps profile (2000
+samples), with inception and ramp varied by profile. Seeds: 41000 + 100 suite + 10 fault +
+run (none is used elsewhere). ``--measure`` scores every run with the shipped residual bank
+(``models/``) under the nodes' default detector (the calibrated sequential one) and the
+paper's band rule, and writes ``scenarios/unknown/detection.json``, from which the table in
 ``scenarios/unknown/README.md`` is generated (a test checks that they agree).
 """
 
@@ -65,6 +68,20 @@ SUITES = {
         ("ff_noise", [{"type": "noise", "channel": "ff", "size": 0.006}]),
     ]),
 }
+#: the faults of ``test-unknown`` again, each under the five profile kinds with other
+#: inceptions, ramps and sizes: more held-out runs to score on (role test)
+SUITES["test-unknown2"] = ("test", SUITES["test-unknown"][1])
+#: per suite, its runs of each fault: (profile kind, profile variant, inception, ramp,
+#: factor on every size of the fault's tables); the two first suites as they always were
+VARIANTS = {
+    "validation-unknown": [(k, 0, i, r, 1.0) for k, (i, r) in zip(PROFILES, TIMING)],
+    "test-unknown": [(k, 0, i, r, 1.0) for k, (i, r) in zip(PROFILES, TIMING)],
+    "test-unknown2": [("constant", 1, 300, 700, 1.5), ("steps", 1, 700, 0, 0.75),
+                      ("ramps", 1, 500, 1200, 1.25), ("random", 1, 800, 300, 2.0),
+                      ("table", 0, 200, 1500, 1.0)],
+}
+#: file name prefix of a suite's runs
+PREFIX = {"validation-unknown": "val", "test-unknown": "test", "test-unknown2": "test2"}
 
 
 def runs() -> list[tuple[str, dict, dict, list[dict]]]:
@@ -72,17 +89,23 @@ def runs() -> list[tuple[str, dict, dict, list[dict]]]:
     out = []
     for s_idx, (suite, (role, faults)) in enumerate(SUITES.items()):
         for f_idx, (name, tables) in enumerate(faults, 1):
-            for p_idx, kind in enumerate(PROFILES):
+            for p_idx, (kind, variant, inception, ramp, factor) in enumerate(VARIANTS[suite]):
                 seed = 41000 + 100 * (s_idx + 1) + 10 * f_idx + p_idx + 1
-                inception, ramp = TIMING[p_idx]
                 if name.endswith("_drift"):
                     ramp = max(ramp, 500)  # a drift needs a ramp: its rate is size / ramp
-                ft = [{"inception": inception, "ramp": ramp, **t} for t in tables]
-                stem = f"{ {'validation': 'val'}.get(role, role)}_{name}_{kind}"
-                head = {"name": stem, "description": f"{suite}: {name}, {kind} profile",
+                ft = [{"inception": inception, "ramp": ramp, **t,
+                       "size": _scaled(t["size"], factor)} for t in tables]
+                stem = f"{PREFIX[suite]}_{name}_{kind}"
+                head = {"name": stem, "description": f"{suite}: {name}, {kind} profile"
+                        + ("" if factor == 1.0 else f", sizes x{factor:g}"),
                         "seed": seed, "duration": DURATION, "role": role, "suite": suite}
-                out.append((stem, head, _profiles(seed, DURATION, 0)[kind], ft))
+                out.append((stem, head, _profiles(seed, DURATION, variant)[kind], ft))
     return out
+
+
+def _scaled(size: float, factor: float) -> float:
+    """A fault size times ``factor``, rounded to 4 significant digits."""
+    return size if factor == 1.0 else float(f"{size * factor:.4g}")
 
 
 def write() -> None:

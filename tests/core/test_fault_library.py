@@ -338,11 +338,19 @@ def test_unknown_suites_hold_library_faults_with_the_documented_roles() -> None:
         by_suite.setdefault(s.suite, []).append(s)
         assert s.fault.code == 0 and s.faults, s.name
         assert len(s.faults) > 1 or not s.faults[0].preset, s.name  # never one preset alone
-        assert s.role == {"validation-unknown": "validation", "test-unknown": "test"}[s.suite]
+        assert s.role == {"validation-unknown": "validation", "test-unknown": "test",
+                          "test-unknown2": "test"}[s.suite]
     assert {k: len(v) for k, v in by_suite.items()} == {"validation-unknown": 9,
-                                                        "test-unknown": 30}
+                                                        "test-unknown": 30, "test-unknown2": 50}
     val = {f.label for s in by_suite["validation-unknown"] for f in s.faults}
     test = {f.label for s in by_suite["test-unknown"] for f in s.faults}
+    # the second test suite: the same cases under all five profile kinds, sizes scaled
+    again = {}
+    for s in by_suite["test-unknown2"]:
+        again.setdefault(s.name.split("_", 1)[1].rsplit("_", 1)[0], set()).add(s.profile.kind)
+    first = {s.name.split("_", 1)[1].rsplit("_", 1)[0] for s in by_suite["test-unknown"]}
+    assert set(again) == first and all(len(k) == 5 for k in again.values())
+    assert {f.label for s in by_suite["test-unknown2"] for f in s.faults} == test
     assert not val & (test - {"compressor_contamination"})  # validation never sees a test fault
     assert len({s.seed for s in scs}) == len(scs)
 

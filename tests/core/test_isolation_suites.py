@@ -134,16 +134,43 @@ def test_doc_prose_on_the_unknown_faults_holds_for_the_bench_figures():
     # the goal ... the two leaks and the toc noise do not"
     assert meets == {"pccb_drift", "pocc_drift", "qoc_drift", "ff_noise"}
     assert set(per) - meets == {"bleed_leak", "turbine_leak", "toc_noise"}
-    # "the lag-correlation check rejects every detected sample of its three runs (with it off,
-    # every run ends on f4 ...)"
+    # "the lag-correlation check rejects every detected sample of seven of its eight runs (with
+    # it off, every run ends on f4 ...). In the eighth, where the noise ramps in slowest (over
+    # 1500 samples), a few accepted samples build a name of another class (f3)"
     res = json.loads(bench_isolation.RESULT.read_text())
-    ff = {k: [r for r in res[k]["unknown"]["per_run"] if r["faults"] == ["ff_noise"]]
+    ff = {k: {r["run"]: r for r in res[k]["unknown"]["per_run"] if r["faults"] == ["ff_noise"]}
           for k in ("default", "lag_check_off")}
-    assert len(ff["default"]) == 3 and all(r["unknown"] == r["detected"] > 0 and
-                                           r["end"] == UNKNOWN for r in ff["default"])
-    assert len(ff["lag_check_off"]) == 3 and all(r["end"] == 4 for r in ff["lag_check_off"])
+    ramp = {n: _fault(n).ramp for n in ff["default"]}
+    assert len(ff["default"]) == 8 and len(ff["lag_check_off"]) == 8
+    slowest = max(ramp, key=ramp.get)
+    assert ramp[slowest] == 1500 and sorted(ramp.values()).count(1500) == 1
+    assert all(r["unknown"] == r["detected"] > 0 and r["end"] == UNKNOWN
+               for n, r in ff["default"].items() if n != slowest)
+    few = ff["default"][slowest]
+    assert few["end"] == 3 and 0 < few["detected"] - few["unknown"] < 0.1 * few["detected"]
+    assert all(r["end"] == 4 for r in ff["lag_check_off"].values())
+    # "at 4 times the meter's sigma in the first test suite and 3 to 8 times in the second"
+    from gt_fdi.plant.parameters import PlantParameters
+
+    sig = PlantParameters().sig_ff
+    times = {n.split("_")[0]: set() for n in ff["default"]}
+    for n in ff["default"]:
+        times[n.split("_")[0]].add(round(_fault(n).size / sig, 6))
+    assert times["test"] == {4.0} and min(times["test2"]) == 3.0 and max(times["test2"]) == 8.0
+    # "of those four only the three drifts never end on a fault name"
+    ends = {}
+    for r in res["default"]["unknown"]["per_run"]:
+        ends.setdefault(r["faults"][0], []).append(r["end"])
+    assert {f for f in meets if all(e == UNKNOWN for e in ends[f])} == {
+        "pccb_drift", "pocc_drift", "qoc_drift"}
+    assert all(len(v) == 8 for v in ends.values()) and len(ends) == 7
     # "on the test runs the check costs f4 nothing"
     assert res["default"]["accuracy"]["f4"] == res["lag_check_off"]["accuracy"]["f4"]
+
+
+def _fault(run: str):
+    """The first fault of a held-out run of scenarios/unknown/."""
+    return load_scenario(ROOT / "scenarios" / "unknown" / f"{run}.toml").faults[0]
 
 
 def test_doc_prose_on_the_toc_noise_holds_for_the_bench_figures():
@@ -152,23 +179,48 @@ def test_doc_prose_on_the_toc_noise_holds_for_the_bench_figures():
     res = json.loads(bench_isolation.RESULT.read_text())
     runs = {k: {r["run"]: r for r in res[k]["unknown"]["per_run"] if "toc_noise" in r["run"]}
             for k in ("default", "streak_off", "share_check_off")}
-    ramp = {n: load_scenario(ROOT / "scenarios" / "unknown" / f"{n}.toml").faults[0].ramp
-            for n in runs["default"]}
-    # "with the check off ... the same run alone ends on f2"
-    assert len(runs["share_check_off"]) == 3
-    assert {n for n, r in runs["share_check_off"].items() if r["end"] == 2} == {
-        n for n, r in runs["default"].items() if r["end"] == 2}
-    # "with the streak off every detected sample of the three runs is UNKNOWN"
-    assert len(runs["streak_off"]) == 3
+    ramp = {n: _fault(n).ramp for n in runs["default"]}
+    # "each held-out case runs eight times"; "with the streak off every detected sample of
+    # the eight toc noise runs is UNKNOWN"
+    assert all(len(v) == 8 for v in runs.values())
     assert all(r["unknown"] == r["detected"] and r["end"] == UNKNOWN
                for r in runs["streak_off"].values())
-    # "the runs whose noise comes in at once and over 300 samples stay UNKNOWN, but in the run
-    # where it ramps in over 1000 samples an f2 streak forms after 45 detected samples"
-    by_ramp = {ramp[n]: r for n, r in runs["default"].items()}
-    assert set(by_ramp) == {0, 1000, 300}
-    for k in (0, 300):
-        assert by_ramp[k]["unknown"] == by_ramp[k]["detected"] and by_ramp[k]["end"] == UNKNOWN
-    assert (by_ramp[1000]["unknown"], by_ramp[1000]["end"]) == (45, 2)
+    # "six stay UNKNOWN and two end on f2: the first suite's run where the noise ramps in over
+    # 1000 samples (an f2 streak forms after 45 detected samples) and the second suite's
+    # where it ramps in over 1500 ... a run ramping in over 1200 samples stays UNKNOWN"
+    f2 = {n for n, r in runs["default"].items() if r["end"] == 2}
+    assert {(n.split("_")[0], ramp[n]) for n in f2} == {("test", 1000), ("test2", 1500)}
+    assert all(r["unknown"] == r["detected"] and r["end"] == UNKNOWN
+               for n, r in runs["default"].items() if n not in f2)
+    [first] = [n for n in f2 if n.startswith("test_")]
+    assert runs["default"][first]["unknown"] == 45
+    assert any(ramp[n] == 1200 for n in runs["default"] if n not in f2)
+    # "with the check off ... more of the runs end on f2"
+    off = {n for n, r in runs["share_check_off"].items() if r["end"] == 2}
+    assert off > f2
+
+
+def test_doc_prose_on_the_two_faults_holds_for_the_bench_figures():
+    """"end UNKNOWN or on one of the pair in all but one run: f1 with f4 at 1.5 times nominal
+    each on a constant load ends on f3. With the streak off that run does not end on a third
+    class" (docs/isolation.md, the goals' reading)."""
+    import json
+
+    res = json.loads(bench_isolation.RESULT.read_text())
+    codes = {"compressor_contamination": 1, "thermocouple_drift": 2,
+             "turbine_seal_damage": 3, "fuel_actuator_friction": 4}
+
+    def third(rows):
+        return [r for r in rows if r["end"] != UNKNOWN
+                and r["end"] not in {codes.get(f) for f in r["faults"]}]
+
+    [wrong] = third(res["default"]["pairs"])
+    assert wrong["faults"] == ["compressor_contamination", "fuel_actuator_friction"]
+    assert wrong["end"] == 3
+    s = load_scenario(ROOT / "scenarios" / "unknown" / f"{wrong['run']}.toml")
+    assert [f.size for f in s.faults] == [1.5, 1.5] and s.profile.kind == "constant"
+    assert third(res["streak_off"]["pairs"]) == []
+    assert len(res["default"]["pairs"]) == 24
 
 
 def test_doc_prose_numbers_are_the_code_constants():

@@ -288,7 +288,12 @@ LEVERS = ROOT / "bench" / "results" / "episode_levers.json"
 def strong_episode(ep: EpisodeConfig) -> EpisodeConfig | None:
     """``ep`` with the strong streak ``bench/episode_levers.py`` recorded as ``choose_strong``
     sets it on the validation runs (None: it chose none)."""
-    chosen = json.loads(LEVERS.read_text())["strong_streak"]["chosen"]
+    lev = json.loads(LEVERS.read_text())
+    shipped = lev["levers"]["shipped"]["streak"]
+    if (lev["commit"], shipped) != (ep.commit, [int(k) for k in ep.streaks(len(shipped))]):
+        raise SystemExit(f"{LEVERS} is of another isolator (commit {lev['commit']}, streak "
+                         f"{shipped}): run python bench/episode_levers.py first")
+    chosen = lev["strong_streak"]["chosen"]
     return None if chosen["strong"] is None else replace(ep, **chosen)
 
 

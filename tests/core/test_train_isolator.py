@@ -372,3 +372,30 @@ def test_the_strong_streak_keeps_the_margin_at_its_level_and_only_names_sooner()
                  else len(x) for x in (a, b)]
         assert first[0] <= first[1]
     assert any(not np.array_equal(a, b) for a, b in zip(on, off, strict=True))
+
+
+def test_the_grid_accepts_what_the_model_would_accept_at_each_floor():
+    """The grid re-derives acceptance at each evidence floor it tries from one evaluation:
+    equal to a fresh evaluation at that floor, the sample checks included (runs on which the
+    checks reject samples)."""
+    from gt_fdi.training.episode_grid import _floored
+    from gt_fdi.training.isolator import gate_scheme, load_suite, prepare
+
+    model, _ = load_direction_model(project_root() / "models" / "isolator.json")
+    sc = [s for s in load_suite(SUITES / "validation2") if s.name.endswith(
+        ("f1_steps_01", "f2_table_04", "f4_random_08", "ff_table_04"))]
+    runs = prepare(gate_scheme(project_root() / "models"), sc)
+    first = [model.evaluate(r.symptoms) for r in runs]
+    shipped = model.min_norm
+    checked = 0
+    try:
+        for floor in (0.0, shipped, 2.0 * shipped):
+            model.min_norm = floor
+            for e, r in zip(_floored(model, first), runs, strict=True):
+                fresh = model.evaluate(r.symptoms)
+                np.testing.assert_array_equal(e.accepted, fresh.accepted)
+                checked += int((model.accepts(fresh.norm, fresh.distance)
+                                & ~fresh.accepted).sum())
+    finally:
+        model.min_norm = shipped
+    assert checked > 0  # the checks rejected samples the floor and distance would accept

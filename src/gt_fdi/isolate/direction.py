@@ -343,17 +343,26 @@ class DirectionModel:
                 pm = code_posterior(mlp_logits(self.class_model, S[ok]),
                                     self.class_model.codes, self.class_temperature)
                 post[ok] = pm if a == 1.0 else (1.0 - a) * post[ok] + a * pm
-            # the limits of the class the sample supports most (the published posterior's)
-            best = most_probable(post[ok])
-            if share is not None and self.share_limit is not None:
-                limited[ok] = share[ok] > self.share_limit[best]
-            if corr is not None and self.corr_limit is not None:
-                limited[ok] |= corr[ok] < self.corr_limit[best]
+            limited[ok] = self.checks_reject(post[ok], None if share is None else share[ok],
+                                             None if corr is None else corr[ok])
             dist[ok] = dc.min(axis=1)
             norm[ok] = nv
             proj[ok] = (u * nv[:, None]) @ self._dirs.T
         return Evidence(post, dist, norm, ok & self.accepts(norm, dist) & ~limited, proj, share,
                         corr)
+
+    def checks_reject(self, posterior: np.ndarray, share: np.ndarray | None,
+                      corr: np.ndarray | None) -> np.ndarray:
+        """Samples the sample checks reject: a variance share over, or a lag correlation
+        under, the limit of the class the sample supports most (the published posterior's);
+        none without the statistics or the limits."""
+        best = most_probable(posterior)
+        out = np.zeros(len(best), bool)
+        if share is not None and self.share_limit is not None:
+            out |= share > self.share_limit[best]
+        if corr is not None and self.corr_limit is not None:
+            out |= corr < self.corr_limit[best]
+        return out
 
     def accepts(self, norm: np.ndarray, distance: np.ndarray) -> np.ndarray:
         """Acceptance at the current reject levels of samples with evidence length ``norm``

@@ -72,7 +72,7 @@ from gt_fdi.training.isolator import (
     stand_in_alarms,
     training_scenarios,
 )
-from gt_fdi.training.strong_streak import choose_strong
+from gt_fdi.training.strong_streak import choose_strong, strong_words
 
 ROOT = project_root()
 RESULT = ROOT / "bench" / "results" / "episode_levers.json"
@@ -361,8 +361,7 @@ def main(argv: list[str] | None = None) -> int:
 def strong_name(cfg: EpisodeConfig, classes: int) -> str:
     """The lever row of a strong streak ("off" for a class whose strong length is not
     shorter than its streak)."""
-    words = ["off" if k >= s else str(k) for k, s in
-             zip(cfg.strong_streaks(classes), cfg.streaks(classes), strict=True)]
+    words = strong_words(cfg.strong_streaks(classes), cfg.streaks(classes))
     return (f"strong streak at {cfg.strong:g}: {_per_class(words)} (as `choose_strong` sets "
             "it on these runs)")
 
@@ -422,8 +421,7 @@ def levers_block(res: dict) -> str:
 def strong_lines(st: dict, streak: list[int]) -> list[str]:
     """The block's sentence on the strong streak's levels (``choose_strong``)."""
     def words(lengths: list[int]) -> str:
-        return ", ".join("off" if k >= s else str(k)
-                         for k, s in zip(lengths, streak, strict=True))
+        return ", ".join(strong_words(lengths, streak))
 
     per = "; ".join(f"at {level}: longest {_per_class(v['longest_wrong'])}, chosen "
                     f"{words(v['chosen'])}" for level, v in st["levels"].items())

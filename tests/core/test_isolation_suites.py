@@ -168,9 +168,14 @@ def test_doc_prose_on_the_unknown_faults_holds_for_the_bench_figures():
     assert res["default"]["accuracy"]["f4"] == res["lag_check_off"]["accuracy"]["f4"]
 
 
+def _held_out(run: str):
+    """A held-out run's scenario (scenarios/unknown/)."""
+    return load_scenario(ROOT / "scenarios" / "unknown" / f"{run}.toml")
+
+
 def _fault(run: str):
-    """The first fault of a held-out run of scenarios/unknown/."""
-    return load_scenario(ROOT / "scenarios" / "unknown" / f"{run}.toml").faults[0]
+    """The first fault of a held-out run."""
+    return _held_out(run).faults[0]
 
 
 def test_doc_prose_on_the_toc_noise_holds_for_the_bench_figures():
@@ -217,7 +222,7 @@ def test_doc_prose_on_the_two_faults_holds_for_the_bench_figures():
     [wrong] = third(res["default"]["pairs"])
     assert wrong["faults"] == ["compressor_contamination", "fuel_actuator_friction"]
     assert wrong["end"] == 3
-    s = load_scenario(ROOT / "scenarios" / "unknown" / f"{wrong['run']}.toml")
+    s = _held_out(wrong["run"])
     assert [f.size for f in s.faults] == [1.5, 1.5] and s.profile.kind == "constant"
     assert third(res["streak_off"]["pairs"]) == []
     assert len(res["default"]["pairs"]) == 24

@@ -422,12 +422,8 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
 def _floored(model: DirectionModel, evidence: Sequence[Evidence]) -> list[Evidence]:
     """The same evidence with the acceptance of ``model``'s current reject levels and sample
     checks (the acceptance :meth:`DirectionModel.evaluate` would give now)."""
-    out = []
-    for e in evidence:
-        with np.errstate(invalid="ignore"):
-            checked = model.checks_reject(e.posterior, e.share, e.corr)
-        out.append(replace(e, accepted=model.accepts(e.norm, e.distance) & ~checked))
-    return out
+    return [replace(e, accepted=model.accepts(e.norm, e.distance)
+                    & ~model.checks_reject(e.posterior, e.share, e.corr)) for e in evidence]
 
 
 def settings() -> list[EpisodeConfig]:

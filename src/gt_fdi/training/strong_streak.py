@@ -29,12 +29,12 @@ from typing import TYPE_CHECKING, Any
 
 from gt_fdi.isolate.direction import DirectionModel
 from gt_fdi.isolate.episode import EpisodeConfig
-from gt_fdi.training.episode_grid import class_streaks, off_length, rank
+from gt_fdi.training.episode_grid import class_streaks, rank
 
 if TYPE_CHECKING:
     from gt_fdi.training.isolator import PreparedRun
 
-__all__ = ["STRONG_LEVELS", "choose_strong"]
+__all__ = ["STRONG_LEVELS", "choose_strong", "strong_words"]
 
 #: probability levels of the strong streak tried, highest first (a tie keeps the higher)
 STRONG_LEVELS = (0.998, 0.995, 0.99)
@@ -51,20 +51,23 @@ def choose_strong(model: DirectionModel, validation: Sequence[PreparedRun],
     ``levels`` above ``config.commit``."""
     ev, ef, ea = ([model.evaluate(r.symptoms) for r in runs]
                   for runs in (validation, stand_in, alarms))
-    C = len(model.faults)
-    start = ([off_length(config.window)] * C if config.streak is None
-             else [int(k) for k in config.streaks(C)])
-    records, best, best_rank = {}, None, None
+    records, best, best_rank, base = {}, None, None, None
     for level in levels:
         per = class_streaks(model, validation, stand_in, ev, ef, config, alarms, ea,
                             strong=float(level))
-        row = next(r for r in per["tried"] if r["strong_streak"] == per["chosen"])
+        tried = {tuple(r["strong_streak"]): r for r in per["tried"]}
+        row = tried[tuple(per["chosen"])]
+        base = base or tried[tuple(per["start"])]  # every class at its streak: none
         records[f"{level:g}"] = {**per, "figures": row}
-        if per["chosen"] != start and (best_rank is None or rank(row) < best_rank):
+        if per["chosen"] != per["start"] and (best_rank is None or rank(row) < best_rank):
             best, best_rank = (float(level), list(per["chosen"])), rank(row)
     chosen = ({"strong": None, "strong_streak": None} if best is None
               else {"strong": best[0], "strong_streak": best[1]})
-    base = next(r for r in records[f"{levels[0]:g}"]["tried"]
-                if r["strong_streak"] == start) if levels else None
     return {"levels_tried": [float(v) for v in levels], "chosen": chosen,
             "without": base, "levels": records}
+
+
+def strong_words(lengths: Sequence[int], streak: Sequence[int]) -> list[str]:
+    """Per-class strong streak lengths in words: "off" where not shorter than the class's
+    streak (such a strong streak never names first)."""
+    return ["off" if k >= s else str(k) for k, s in zip(lengths, streak, strict=True)]

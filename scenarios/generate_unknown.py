@@ -15,7 +15,13 @@ Faults outside the four presets f1-f4, for isolation that must answer UNKNOWN:
   validation-role runs);
 * suite ``test-unknown2`` (role ``test``): the same faults again under each of the five profile
   kinds, with other inceptions and ramps and every size times 0.75 to 2 (:data:`VARIANTS`),
-  so that each held-out fault is scored on 8 runs.
+  so that each held-out fault is scored on 8 runs;
+* suites ``validation-pairs`` and ``validation-pairs2`` (role ``validation``): the three
+  two-fault cases on their own seeds, each under the five profile kinds in both variants (10
+  runs per case and suite, sizes times 0.75 to 2; the second suite the same runs on seeds
+  49000 + 10 case + run): training keeps its per-class streak margin over the streaks they
+  build for a class outside their pair (``gt_fdi.training.episode_grid.class_streaks``);
+  they are not library faults, so the reject calibration does not read them.
 
 A pure turbine efficiency loss is not among them: the governor's extra fuel explains most of
 its effect to the bank's predictors (which take the fuel flow as an input), so the shipped
@@ -71,6 +77,15 @@ SUITES = {
 #: the faults of ``test-unknown`` again, each under the five profile kinds with other
 #: inceptions, ramps and sizes: more held-out runs to score on (role test)
 SUITES["test-unknown2"] = ("test", SUITES["test-unknown"][1])
+#: the three two-fault cases of ``test-unknown`` on their own seeds (role validation): the
+#: runs training keeps its streak margin over for a class outside the pair
+SUITES["validation-pairs"] = ("validation", [
+    c for c in SUITES["test-unknown"][1] if c[0] in ("f1_qoc_bias", "f2_f3", "f1_f4")])
+#: the same runs on a second set of seeds (:data:`SEEDS`): a validation f1 can lean to f3 for
+#: a stretch on one seed and not on another, so the margin rests on both sets
+SUITES["validation-pairs2"] = SUITES["validation-pairs"]
+#: suites whose seeds do not follow the 41000 scheme: (first seed, the order of its cases)
+SEEDS = {"validation-pairs2": (49000, ("f1_f4", "f2_f3", "f1_qoc_bias"))}
 #: per suite, its runs of each fault: (profile kind, profile variant, inception, ramp,
 #: factor on every size of the fault's tables); the two first suites as they always were
 VARIANTS = {
@@ -79,9 +94,16 @@ VARIANTS = {
     "test-unknown2": [("constant", 1, 300, 700, 1.5), ("steps", 1, 700, 0, 0.75),
                       ("ramps", 1, 500, 1200, 1.25), ("random", 1, 800, 300, 2.0),
                       ("table", 0, 200, 1500, 1.0)],
+    "validation-pairs": [("constant", 0, 300, 700, 1.5), ("steps", 0, 500, 0, 1.0),
+                         ("ramps", 0, 250, 1500, 0.75), ("random", 0, 800, 300, 2.0),
+                         ("table", 0, 400, 1000, 1.25), ("constant", 1, 600, 1200, 1.0),
+                         ("steps", 1, 250, 400, 1.75), ("ramps", 1, 700, 0, 1.25),
+                         ("random", 1, 350, 1500, 0.75), ("table", 1, 500, 800, 2.0)],
 }
+VARIANTS["validation-pairs2"] = VARIANTS["validation-pairs"]
 #: file name prefix of a suite's runs
-PREFIX = {"validation-unknown": "val", "test-unknown": "test", "test-unknown2": "test2"}
+PREFIX = {"validation-unknown": "val", "test-unknown": "test", "test-unknown2": "test2",
+          "validation-pairs": "valp", "validation-pairs2": "valp2"}
 
 
 def runs() -> list[tuple[str, dict, dict, list[dict]]]:
@@ -91,11 +113,16 @@ def runs() -> list[tuple[str, dict, dict, list[dict]]]:
         for f_idx, (name, tables) in enumerate(faults, 1):
             for p_idx, (kind, variant, inception, ramp, factor) in enumerate(VARIANTS[suite]):
                 seed = 41000 + 100 * (s_idx + 1) + 10 * f_idx + p_idx + 1
+                if suite in SEEDS:
+                    first, order = SEEDS[suite]
+                    seed = first + 10 * order.index(name) + p_idx
                 if name.endswith("_drift"):
                     ramp = max(ramp, 500)  # a drift needs a ramp: its rate is size / ramp
                 ft = [{"inception": inception, "ramp": ramp, **t,
                        "size": _scaled(t["size"], factor)} for t in tables]
                 stem = f"{PREFIX[suite]}_{name}_{kind}"
+                if sum(v[0] == kind for v in VARIANTS[suite]) > 1:  # a kind twice: its variant
+                    stem += f"_{variant}"
                 head = {"name": stem, "description": f"{suite}: {name}, {kind} profile"
                         + ("" if factor == 1.0 else f", sizes x{factor:g}"),
                         "seed": seed, "duration": DURATION, "role": role, "suite": suite}

@@ -339,9 +339,11 @@ def test_unknown_suites_hold_library_faults_with_the_documented_roles() -> None:
         assert s.fault.code == 0 and s.faults, s.name
         assert len(s.faults) > 1 or not s.faults[0].preset, s.name  # never one preset alone
         assert s.role == {"validation-unknown": "validation", "test-unknown": "test",
-                          "test-unknown2": "test"}[s.suite]
-    assert {k: len(v) for k, v in by_suite.items()} == {"validation-unknown": 9,
-                                                        "test-unknown": 30, "test-unknown2": 50}
+                          "test-unknown2": "test", "validation-pairs": "validation",
+                          "validation-pairs2": "validation"}[s.suite]
+    assert {k: len(v) for k, v in by_suite.items()} == {
+        "validation-unknown": 9, "test-unknown": 30, "test-unknown2": 50, "validation-pairs": 30,
+        "validation-pairs2": 30}
     val = {f.label for s in by_suite["validation-unknown"] for f in s.faults}
     test = {f.label for s in by_suite["test-unknown"] for f in s.faults}
     # the second test suite: the same cases under all five profile kinds, sizes scaled
@@ -353,6 +355,19 @@ def test_unknown_suites_hold_library_faults_with_the_documented_roles() -> None:
     assert {f.label for s in by_suite["test-unknown2"] for f in s.faults} == test
     assert not val & (test - {"compressor_contamination"})  # validation never sees a test fault
     assert len({s.seed for s in scs}) == len(scs)
+    # the validation pairs: the test suites' two-fault cases, each kind in both variants,
+    # the second suite the same runs on other seeds
+    runs = {}
+    for suite in ("validation-pairs", "validation-pairs2"):
+        pairs = {}
+        for s in by_suite[suite]:
+            assert len(s.faults) == 2, s.name
+            pairs.setdefault("+".join(s.fault_labels), set()).add((s.profile.kind, s.name[-1]))
+        assert set(pairs) == {"+".join(s.fault_labels) for s in by_suite["test-unknown"]
+                              if len(s.faults) == 2}
+        assert all(len(v) == 10 for v in pairs.values())
+        runs[suite] = {s.name.split("_", 1)[1]: s.faults for s in by_suite[suite]}
+    assert runs["validation-pairs"] == runs["validation-pairs2"]
 
 
 def test_unknown_readme_table_is_generated_from_detection_json() -> None:

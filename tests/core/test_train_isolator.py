@@ -399,3 +399,50 @@ def test_the_grid_accepts_what_the_model_would_accept_at_each_floor():
     finally:
         model.min_norm = shipped
     assert checked > 0  # the checks rejected samples the floor and distance would accept
+
+
+def test_a_pair_runs_wrong_classes_are_those_outside_its_pair():
+    """Validation two-fault runs enter the streak margin: once the faults overlap (truth
+    UNKNOWN) a streak of either of the run's f1-f4 is not a wrong-class streak, one of another
+    class is; before inception every class is wrong. Training splits them from the library
+    faults of the reject calibration."""
+    from gt_fdi import NONE, UNKNOWN
+    from gt_fdi.isolate.direction import most_probable
+    from gt_fdi.isolate.episode import EpisodeConfig
+    from gt_fdi.training.episode_grid import longest_wrong_streaks, record_runs, streak_lengths
+    from gt_fdi.training.isolator import gate_scheme, prepare, training_scenarios
+
+    sc = training_scenarios()
+    assert len(sc["pairs"]) == 60 and all(len(s.faults) == 2 for s in sc["pairs"])
+    assert all(len(s.faults) == 1 for s in sc["unknown"] + sc["left"])
+    model, meta = load_direction_model(project_root() / "models" / "isolator.json")
+    pick = [s for s in sc["pairs"] if s.name in ("valp_f1_f4_table_1",
+                                                  "valp2_f1_qoc_bias_random_1")]
+    runs = prepare(gate_scheme(project_root() / "models"), pick)
+    assert sorted(r.presets for r in runs) == [(1,), (1, 4)]
+    rec = record_runs(model, runs, EpisodeConfig(window=25))
+    for i, r in enumerate(runs):
+        n = len(r.truth)
+        both = r.truth == UNKNOWN
+        assert both.any() and (r.truth == NONE).any()
+        for c, f in enumerate(model.faults):
+            assert (rec.wrong[i, :n, c][both] == (f not in r.presets)).all()
+            assert rec.wrong[i, :n, c][r.truth == NONE].all()
+    # the margin's longest wrong-class streak, by hand: sure samples whose most probable
+    # class is not the truth, and not one of the pair once the faults overlap
+    commit = meta["extra"]["episode"]["chosen"]["commit"]
+    want = np.zeros(4, int)
+    for i, r in enumerate(runs):
+        ev = model.evaluate(r.symptoms)
+        top = most_probable(ev.posterior)
+        p = np.take_along_axis(ev.posterior, top[:, None], axis=1)[:, 0]
+        n = len(r.truth)
+        runs_at = streak_lengths((rec.evidence[i, :n] & ev.accepted & (np.nan_to_num(p)
+                                                                      >= commit))[None],
+                                 top[None])[0]
+        named = np.asarray(model.faults)[top]
+        bad = np.where(r.truth == UNKNOWN, ~np.isin(named, r.presets), named != r.truth)
+        for c in range(4):
+            want[c] = max(want[c], int(np.where(bad & (top == c), runs_at, 0).max()))
+    assert longest_wrong_streaks(rec, commit).tolist() == want.tolist()
+    assert want.max() > 0  # a class outside a pair does build a streak in these runs

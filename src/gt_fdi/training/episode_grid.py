@@ -249,8 +249,11 @@ def record_runs(model: DirectionModel, runs: Sequence[PreparedRun], config: Epis
     post = np.zeros((n, T, C))
     acc = np.zeros((n, T), bool)
     wrong = np.ones((n, T, C), bool)  # class c is not the truth of run i at sample k
+    faults = np.asarray(model.faults)
     for i, r in enumerate(runs):
-        wrong[i, :len(r.truth)] = r.truth[:, None] != np.asarray(model.faults)[None, :]
+        # once a run's faults overlap (truth UNKNOWN) a name of either of its f1-f4 is right
+        pair = (r.truth == UNKNOWN)[:, None] & np.isin(faults, r.presets)[None, :]
+        wrong[i, :len(r.truth)] = (r.truth[:, None] != faults[None, :]) & ~pair
         R, ready = r.isolator_input(model.channels)
         _, d, v, c = batch_inputs(R, r.detected, ready)
         ev = model.evaluate(r.symptoms) if evidence is None else evidence[i]
@@ -352,7 +355,8 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
                   ef: Sequence[Evidence], config: EpisodeConfig,
                   alarms: Sequence[PreparedRun] = (), ea: Sequence[Evidence] = (),
                   lengths: Sequence[int] | None = None, passes: int = 4,
-                  strong: float | None = None) -> dict[str, Any]:
+                  strong: float | None = None, pairs: Sequence[PreparedRun] = (),
+                  ep: Sequence[Evidence] = ()) -> dict[str, Any]:
     """One streak length per class, from ``config``'s single length, on validation runs
     (with ``strong``, the strong streak's at that level: below).
 
@@ -364,11 +368,13 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
     A class may take a length of ``lengths`` (default :data:`CLASS_STREAKS`) shorter than
     the grid's only if that is more than ``1 / NEAR_MISS_STREAK`` times the longest streak
     any validation run builds for it as the wrong class (:func:`longest_wrong_streaks` over
-    ``validation``, ``stand_in`` and ``alarms``, the detector's false alarms at looser
-    budgets, with evidence ``ev``, ``ef``, ``ea``): a margin for the runs not seen. Among
-    those, class by class with the others held, the length :func:`rank` puts first (the
-    alarms are not ranked, only the margin uses them), over the classes again until a pass
-    changes nothing (at most ``passes``); a tie keeps the current length. Returns the
+    ``validation``, ``stand_in``, ``alarms``, the detector's false alarms at looser
+    budgets, and ``pairs``, validation two-fault runs, where a class outside the run's pair
+    is the wrong one, with evidence ``ev``, ``ef``, ``ea``, ``ep``): a margin for the runs
+    not seen. Among those, class by class with the others held, the length :func:`rank`
+    puts first (the alarms and pairs are not ranked, only the margin uses them), over the
+    classes again until a pass changes nothing (at most ``passes``); a tie keeps the current
+    length. Returns the
     longest wrong streaks (over all and by kind of run), the lengths allowed and chosen per
     class (in ``model.faults`` order) and every setting tried with its figures.
 
@@ -383,7 +389,7 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
     level, key = (config.commit, "streak") if strong is None else (strong, "strong_streak")
     recs = {name: record_runs(model, runs, EpisodeConfig(window=config.window), e)
             for name, runs, e in (("validation", validation, ev), ("stand_in", stand_in, ef),
-                                  ("alarms", alarms, ea)) if runs}
+                                  ("alarms", alarms, ea), ("pairs", pairs, ep)) if runs}
     by = {name: longest_wrong_streaks(r, level) for name, r in recs.items()}
     longest = np.max(list(by.values()), axis=0)
     allowed = [sorted({start[c]} | {k for k in lengths if longest[c] < NEAR_MISS_STREAK * k
@@ -449,7 +455,8 @@ def score_settings(model: DirectionModel, validation: Sequence[PreparedRun],
 def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
                    free_norm: np.ndarray, stand_in: Sequence[PreparedRun] = (),
                    class_weights: Sequence[float] = (0.0,),
-                   alarms: Sequence[PreparedRun] = ()) -> dict[str, Any]:
+                   alarms: Sequence[PreparedRun] = (),
+                   pairs: Sequence[PreparedRun] = ()) -> dict[str, Any]:
     """Share of the class MLP, minimum evidence and episode settings from the grid, on
     validation runs only: the fewest wrong final classes (an unknown fault ending on f1-f4
     is wrong) plus false-alarm samples named (the detector's and the band rule's chance
@@ -462,10 +469,11 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
     directions alone; a weight above 0 needs ``model.class_model``). For the best row of
     each share, :func:`class_streaks` then sets one length per class from its streak (from
     twice the window's length when it has none), with the margin it keeps from the streaks of
-    ``alarms`` too (the detector's false alarms at looser budgets on the fault-free
-    validation runs), and the share whose per-class lengths the same order puts first is
-    chosen (``class_streaks_by_weight``; a tie keeps the lower share); ``chosen["streak"]``
-    is the list, in ``model.faults`` order, and ``class_streaks`` records what it tried.
+    ``alarms`` (the detector's false alarms at looser budgets on the fault-free validation
+    runs) and ``pairs`` (validation two-fault runs) too, and the share whose per-class
+    lengths the same order puts first is chosen (``class_streaks_by_weight``; a tie keeps the
+    lower share); ``chosen["streak"]`` is the list, in ``model.faults`` order, and
+    ``class_streaks`` records what it tried.
     Sets the chosen ``min_norm`` and ``class_weight`` on ``model``."""
     rows = []
     for a in class_weights:
@@ -483,7 +491,7 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
 
     per_weight = {f"{a:g}": min((r for r in rows if r["class_weight"] == a), key=rank)
                   for a in class_weights}
-    refined = {a: _per_class(model, r, validation, stand_in, alarms)
+    refined = {a: _per_class(model, r, validation, stand_in, alarms, pairs)
                for a, r in per_weight.items()}
     a = min(refined, key=lambda a: rank(refined[a][1]))  # a tie keeps the lower share
     best, (per_class, _) = per_weight[a], refined[a]
@@ -505,15 +513,16 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
 
 
 def _per_class(model: DirectionModel, best: dict[str, Any], validation: Sequence[PreparedRun],
-               stand_in: Sequence[PreparedRun], alarms: Sequence[PreparedRun]
-               ) -> tuple[dict[str, Any], dict[str, Any]]:
+               stand_in: Sequence[PreparedRun], alarms: Sequence[PreparedRun],
+               pairs: Sequence[PreparedRun] = ()) -> tuple[dict[str, Any], dict[str, Any]]:
     """:func:`class_streaks` from one grid row (its share of the MLP and evidence floor set
     on ``model``): the record and the figures of the lengths it chose."""
     model.min_norm, model.class_weight = best["min_norm"], best["class_weight"]
-    ev, ef, ea = (_floored(model, [model.evaluate(r.symptoms) for r in runs])
-                  for runs in (validation, stand_in, alarms))
+    ev, ef, ea, ep = (_floored(model, [model.evaluate(r.symptoms) for r in runs])
+                      for runs in (validation, stand_in, alarms, pairs))
     cfg = EpisodeConfig(**{k: best[k] for k in ("window", "commit", "min_samples", "streak")})
-    per = class_streaks(model, validation, stand_in, ev, ef, cfg, alarms, ea)
+    per = class_streaks(model, validation, stand_in, ev, ef, cfg, alarms, ea, pairs=pairs,
+                        ep=ep)
     return per, next(r for r in per["tried"] if r["streak"] == per["chosen"])
 
 

@@ -167,6 +167,14 @@ class PreparedRun:
         return self.run.fault
 
     @property
+    def presets(self) -> tuple[int, ...]:
+        """The run's faults among f1-f4 (two for a pair of them, none for a library fault): the
+        classes a name may be once its faults overlap (:attr:`truth` then reads UNKNOWN)."""
+        sc = self.run.scenario
+        head = (sc.fault.code,) if sc.fault.code != NONE else ()
+        return tuple(sorted(set(head) | {f.preset for f in sc.faults if f.preset}))
+
+    @property
     def code(self) -> int:
         """The run's first fault (UNKNOWN for a library fault, NONE when fault-free)."""
         k = np.flatnonzero(self.run.fault != NONE)
@@ -391,16 +399,19 @@ def training_scenarios(train_dir: str | Path | Sequence[str | Path] = TRAIN_DIRS
                        ) -> dict[str, list[Scenario]]:
     """The scenarios the isolator is fitted on: ``train``, ``val`` (f1-f4 and fault-free),
     the validation library faults ``unknown`` (reject calibration) and ``left`` (those of
-    :data:`SAME_SIGNATURE`, left out of it). Refuses test-role scenarios."""
+    :data:`SAME_SIGNATURE`, left out of it), and the validation two-fault runs ``pairs`` of
+    ``unknown_dir`` (the streak margin only). Refuses test-role scenarios."""
     def folders(d):
         return [d] if isinstance(d, (str, Path)) else d
 
-    lib = load_suite(unknown_dir, role="validation") if unknown_dir else []
+    both = load_suite(unknown_dir, role="validation") if unknown_dir else []
+    lib = [s for s in both if len(s.fault_labels) == 1]
     sc = {"train": [s for d in folders(train_dir) for s in load_suite(d)],
           "val": [s for d in folders(validation_dir) for s in load_suite(d)],
           "unknown": [s for s in lib if not set(s.fault_labels) & set(SAME_SIGNATURE)],
-          "left": [s for s in lib if set(s.fault_labels) & set(SAME_SIGNATURE)]}
-    check_not_test({"train": sc["train"], "validation": sc["val"] + lib})
+          "left": [s for s in lib if set(s.fault_labels) & set(SAME_SIGNATURE)],
+          "pairs": [s for s in both if len(s.fault_labels) > 1]}
+    check_not_test({"train": sc["train"], "validation": sc["val"] + both})
     return sc
 
 
@@ -415,12 +426,13 @@ def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
     scheme = gate_scheme(model_dir)
     sc = training_scenarios(train_dir, validation_dir, unknown_dir)
     scfg = ISOLATOR_SYMPTOMS
-    progress(f"isolator: simulating {len(sc['train'])} training, {len(sc['val'])} validation "
-             f"and {len(sc['unknown']) + len(sc['left'])} unknown-fault runs")
+    progress(f"isolator: simulating {len(sc['train'])} training, {len(sc['val'])} validation, "
+             f"{len(sc['unknown']) + len(sc['left'])} unknown-fault and {len(sc['pairs'])} "
+             "two-fault runs")
     runs = {k: prepare(scheme, v, scfg) for k, v in sc.items()}  # [] stays []
     model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"], runs["left"],
                               per_class=per_class, seed=seed, mlp_epochs=mlp_epochs,
-                              symptom_config=scfg, progress=progress)
+                              symptom_config=scfg, pairs=runs["pairs"], progress=progress)
     rec.update({"train_scenarios": [s.name for s in sc["train"]],
                 "validation_scenarios": [s.name for s in sc["val"]]})
     path = save_direction_model(Path(out_dir) / ISOLATOR_FILE, model, metadata=rec)
@@ -436,6 +448,7 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
                  symptom_config: SymptomConfig | None = None,
                  stats: tuple[np.ndarray, np.ndarray] | None = None,
                  onset_samples: int | None = ONSET_SAMPLES,
+                 pairs: Sequence[PreparedRun] = (),
                  progress: Callable[[str], None] = lambda s: None
                  ) -> tuple[DirectionModel, dict[str, Any]]:
     """Every fit and choice of :func:`train_isolator` on prepared runs: training runs
@@ -452,7 +465,9 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     :func:`residual_stats`, those of :data:`ISOLATOR_CHANNELS`), for runs whose
     ``isolator_input`` gives other channels. ``onset_samples``: the onset Gaussians' share of
     each abrupt training fault (:func:`onset_patterns`; None: none, and none either when
-    ``train`` holds no abrupt fault)."""
+    ``train`` holds no abrupt fault). ``pairs``: validation two-fault runs, whose streaks for a
+    class outside their pair the per-class streak lengths keep their margin over
+    (:func:`gt_fdi.training.episode_grid.class_streaks`)."""
     scfg = symptom_config or ISOLATOR_SYMPTOMS
     mu, sd = residual_stats(scheme) if stats is None else stats
     nf = scfg.n_features(mu.size)  # the signature's columns; the rest are the share's
@@ -512,7 +527,8 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     episode = choose_episode(model, list(val) + list(unknown), free_norm,
                              stand_in_alarms(scheme, free_runs), class_weights,
                              [a for b in MARGIN_BUDGETS for a in budget_alarms(scheme,
-                                                                               free_runs, b)])
+                                                                               free_runs, b)],
+                             pairs)
     progress(f"isolator: class weight {model.class_weight:g}, episode {episode['chosen']}")
     reject["min_norm"] = model.min_norm
     reject["min_norm_quantile"] = episode["min_norm_quantile"]

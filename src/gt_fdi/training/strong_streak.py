@@ -42,19 +42,20 @@ STRONG_LEVELS = (0.998, 0.995, 0.99)
 
 def choose_strong(model: DirectionModel, validation: Sequence[PreparedRun],
                   stand_in: Sequence[PreparedRun], alarms: Sequence[PreparedRun],
-                  config: EpisodeConfig, levels: Sequence[float] = STRONG_LEVELS
-                  ) -> dict[str, Any]:
+                  config: EpisodeConfig, levels: Sequence[float] = STRONG_LEVELS,
+                  pairs: Sequence[PreparedRun] = ()) -> dict[str, Any]:
     """The strong streak for ``config`` (the episode settings chosen, streak lengths
     included), on validation runs only: ``{"chosen": {"strong": level, "strong_streak":
     lengths} or {"strong": None, "strong_streak": None}, "levels": {level: record}}``, each
-    record :func:`class_streaks`'s at that level. ``model`` carries its chosen reject levels;
-    ``levels`` above ``config.commit``."""
-    ev, ef, ea = ([model.evaluate(r.symptoms) for r in runs]
-                  for runs in (validation, stand_in, alarms))
+    record :func:`class_streaks`'s at that level (its margin over ``pairs`` too, validation
+    two-fault runs). ``model`` carries its chosen reject levels; ``levels`` above
+    ``config.commit``."""
+    ev, ef, ea, ep = ([model.evaluate(r.symptoms) for r in runs]
+                      for runs in (validation, stand_in, alarms, pairs))
     records, best, best_rank, base = {}, None, None, None
     for level in levels:
         per = class_streaks(model, validation, stand_in, ev, ef, config, alarms, ea,
-                            strong=float(level))
+                            strong=float(level), pairs=pairs, ep=ep)
         tried = {tuple(r["strong_streak"]): r for r in per["tried"]}
         row = tried[tuple(per["chosen"])]
         base = base or tried[tuple(per["start"])]  # every class at its streak: none

@@ -13,6 +13,10 @@ of them with the shipped model and scores the result with the figures the episod
 * **a streak held through rejected samples**: a detected sample the model rejects (too weak,
   or unlike every class) pauses the count instead of ending it, up to ``gap`` of them in a
   row (any other sample that is not sure for the class still ends it);
+* **a streak counted from before detection**: valid samples past the warm-up that are not
+  detected still extend (or end) the count, so a fault whose evidence was sure before the
+  detector confirmed it can be named at its first detected samples (a name still comes only
+  on a detected sample);
 * **a lower floor for f4 alone**: the evidence floor of a sample whose most probable class is
   f4 at a lower quantile of the band rule's chance alarms' ``|v|`` (the shipped floor, the
   same for every class, is the 0.9 quantile).
@@ -53,6 +57,8 @@ import numpy as np
 from gt_fdi import NONE
 from gt_fdi.isolate.direction import BANK_CHANNELS, most_probable
 from gt_fdi.isolate.episode import EpisodeConfig
+from gt_fdi.isolate.online import batch_inputs
+from gt_fdi.isolate.symptoms import SymptomConfig
 from gt_fdi.metrics import episodes
 from gt_fdi.paths import models_dir, project_root
 from gt_fdi.training.episode_grid import (
@@ -80,6 +86,8 @@ RESULT = ROOT / "bench" / "results" / "episode_levers.json"
 SHORT_STREAKS = (5, 3)
 #: rejected samples in a row a streak may hold through
 GAPS = (1, 2)
+#: the lever row of the streak counted from before detection
+LEAD_IN = "streak counted from before detection"
 #: quantiles of the chance alarms' |v| tried as f4's floor
 F4_FLOOR_QUANTILES = (0.8, 0.6)
 #: weak evidence, under this many times the floor, is accepted at any distance in that lever
@@ -121,8 +129,43 @@ class HeldRecord(Recorded):
 
 def held(rec: Recorded, gap: int) -> HeldRecord:
     """``rec``'s recursion, its streaks counted as :class:`HeldRecord`'s."""
-    return HeldRecord(**{f.name: getattr(rec, f.name) for f in fields(Recorded)
-                         if f.name != "_runs"}, gap=gap)
+    return HeldRecord(**_fields(rec), gap=gap)
+
+
+@dataclass
+class LeadRecord(Recorded):
+    """A :class:`Recorded` whose streaks also count the ``settled`` samples (valid, past the
+    warm-up) that are not detected; a streak's length is read on detected samples only, so a
+    class is still named on a detected one."""
+
+    settled: np.ndarray | None = None  #: (n, T)
+
+    def runs(self, commit: float) -> np.ndarray:
+        if commit not in self._runs:
+            sure = self.settled & self.accepted & (self.top_p >= commit)
+            self._runs[commit] = lead_streak_lengths(sure, self.top, self.evidence)
+        return self._runs[commit]
+
+
+def lead_streak_lengths(sure: np.ndarray, top: np.ndarray, read: np.ndarray) -> np.ndarray:
+    """:func:`gt_fdi.training.episode_grid.streak_lengths` over every sample, read only where
+    ``read`` (the detected samples past the warm-up; 0 elsewhere)."""
+    return np.where(read, streak_lengths(sure, top), 0)
+
+
+def lead_in(rec: Recorded, model, ep: EpisodeConfig, runs: list) -> LeadRecord:
+    """``rec``'s recursion, its streaks counted from before detection (:class:`LeadRecord`)."""
+    warmup = ep.warmup_samples(model.symptom_config or SymptomConfig())
+    settled = np.zeros(rec.valid.shape, bool)
+    for i, r in enumerate(runs):
+        R, ready = r.isolator_input(model.channels)
+        _, _, valid, count = batch_inputs(R, r.detected, ready)
+        settled[i, :len(valid)] = valid & (count > warmup)
+    return LeadRecord(**_fields(rec), settled=settled)
+
+
+def _fields(rec: Recorded) -> dict:
+    return {f.name: getattr(rec, f.name) for f in fields(Recorded) if f.name != "_runs"}
 
 
 def floored(evidence: list, floors: np.ndarray) -> list:
@@ -176,13 +219,16 @@ def accuracy(scored: dict, faults: tuple[int, ...]) -> dict[str, float]:
     return {f"f{f}": round(a / b, 4) for f, (a, b) in n.items() if b}
 
 
-def lever(model, ep: EpisodeConfig, sets: dict, gap: int | None = None) -> dict:
+def lever(model, ep: EpisodeConfig, sets: dict, gap: int | None = None,
+          lead: bool = False) -> dict:
     """The grid's figures of ``ep`` on the three sets of ``(runs, evidence)``, with streaks
-    holding through ``gap`` rejected samples (None: the shipped rule)."""
+    holding through ``gap`` rejected samples (None: the shipped rule), or with ``lead``
+    counted from before detection."""
     recs = {}
     for name, (runs, ev) in sets.items():
         rec = record_runs(model, runs, EpisodeConfig(window=ep.window), ev)
-        recs[name] = rec if gap is None else held(rec, gap)
+        recs[name] = (lead_in(rec, model, ep, runs) if lead else
+                      rec if gap is None else held(rec, gap))
     out = {}
     for name, rec in recs.items():
         pub, top, share = decide(rec, ep, model.faults)
@@ -290,10 +336,13 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     scheme, model, _, ep = shipped_isolator(models_dir())
     sc = training_scenarios()  # the validation runs and library faults training chose on
-    val, unknown = (prepare(scheme, sc[k], model.symptom_config) for k in ("val", "unknown"))
+    val, unknown, pairs = (prepare(scheme, sc[k], model.symptom_config)
+                           for k in ("val", "unknown", "pairs"))
     free = [r for r in val if r.code == NONE]
+    # the pairs count only in the margin (the longest wrong-class streaks), as in training
     runs = {"validation": val + unknown, "stand_in": stand_in_alarms(scheme, free),
-            "alarms": [a for b in MARGIN_BUDGETS for a in budget_alarms(scheme, free, b)]}
+            "alarms": [a for b in MARGIN_BUDGETS for a in budget_alarms(scheme, free, b)],
+            "pairs": pairs}
     # open evidence: no floor and no distance limit, which each lever applies its own way
     shipped_floor, shipped_distance = model.min_norm, model.max_distance
     model.min_norm, model.max_distance = 0.0, math.inf
@@ -316,6 +365,7 @@ def main(argv: list[str] | None = None) -> int:
     for g in GAPS:
         levers[f"streak held through {g} rejected sample{'s' if g > 1 else ''}"] = lever(
             model, ep, base, gap=g)
+    levers[LEAD_IN] = lever(model, ep, base, lead=True)
     f4 = model.faults.index(4)
     for q in F4_FLOOR_QUANTILES:
         fl = shipped.copy()
@@ -329,18 +379,21 @@ def main(argv: list[str] | None = None) -> int:
     levers[name]["far_rejected_weak"] = far_rejected_weak(
         model, runs["validation"], open_raw["validation"], shipped_distance, weak)
     # the strong streak as choose_strong sets it on these runs (not shipped: the docs)
-    strong = choose_strong(model, runs["validation"], runs["stand_in"], runs["alarms"], ep)
+    strong = choose_strong(model, runs["validation"], runs["stand_in"], runs["alarms"], ep,
+                           pairs=runs["pairs"])
     if strong["chosen"]["strong"] is not None:
         cfg = replace(ep, **strong["chosen"])
         levers[strong_name(cfg, C)] = lever(model, cfg, base)
     res = {"command": "python bench/episode_levers.py",
            "validation_runs": len(val), "unknown_runs": len(unknown),
            "stand_in_runs": len(runs["stand_in"]), "budget_alarm_runs": len(runs["alarms"]),
+           "pair_runs": len(pairs),
            "budgets": list(MARGIN_BUDGETS), "floor": round(shipped_floor, 3),
            "floor_quantile_of_chance_alarms": round(float(np.mean(chance < shipped_floor)), 3),
            "commit": ep.commit, "levers": levers,
            "longest_wrong_streak_by_suite": wrong_streaks_by_suite(
-               model, ep, runs["validation"], base["validation"][1]),
+               model, ep, runs["validation"] + pairs,
+               base["validation"][1] + base["pairs"][1]),
            "friction": friction_figures(model, runs, raw),
            "strong_streak": {"chosen": strong["chosen"], "levels": {
                level: {"longest_wrong": per["longest_wrong"], "allowed": per["allowed"],
@@ -382,8 +435,10 @@ def levers_block(res: dict) -> str:
     lines = [f"Measured by `{res['command']}` on the {res['validation_runs']} validation runs "
              f"and {res['unknown_runs']} validation library-fault runs training chooses on, "
              f"the band rule's chance alarms on the {res['stand_in_runs']} fault-free ones "
-             f"and the detector's false alarms on them at {budgets} per day (no test run), "
-             f"with the shipped model: evidence floor {res['floor']} σ (the "
+             f"and the detector's false alarms on them at {budgets} per day, and in the "
+             f"longest wrong-class streaks also the {res['pair_runs']} validation two-fault "
+             "runs whose margin training keeps (no test run), with the shipped model: "
+             f"evidence floor {res['floor']} σ (the "
              f"{res['floor_quantile_of_chance_alarms']:g} quantile of the chance alarms' "
              f"|v|), streak {_per_class(ship['streak'])} at the commit level {res['commit']}.",
              "",

@@ -123,6 +123,17 @@ def _grid_chosen(x: dict) -> dict:
     return ch
 
 
+def _margin_runs(per: dict) -> str:
+    """The kinds of run the margin of ``class_streaks`` was over, from its record."""
+    kinds = ["fault runs, unknown faults", "chance alarms"]
+    if "alarms" in per["longest_wrong_by"]:
+        kinds.append("the detector's false alarms at looser budgets")
+    if "pairs" in per["longest_wrong_by"]:
+        kinds.append("the validation two-fault runs, where a class outside the pair is wrong "
+                     f"(longest {_per_class(per['longest_wrong_by']['pairs'])})")
+    return ", ".join(kinds[:-1]) + " and " + kinds[-1]
+
+
 def _class_streak_rows(x: dict) -> list[str]:
     """Every per-class streak setting tried from the grid's choice, from the record."""
     per = x["episode"].get("class_streaks")
@@ -139,8 +150,7 @@ def _class_streak_rows(x: dict) -> list[str]:
             f"(rule in `class_streaks`). A class may take a shorter length "
             f"of {', '.join(map(str, per['lengths']))} only if it is more than twice the "
             "longest streak the validation runs build for that class as the wrong class "
-            "(fault runs, unknown faults, chance alarms and the detector's false alarms at "
-            f"looser budgets: {longest}), which allows {allowed}; among those the grid's "
+            f"({_margin_runs(per)}: {longest}), which allows {allowed}; among those the grid's "
             "order of settings, a tie keeping the current length. Every setting tried, on "
             "the same validation runs:", "",
             "| streak f1, f2, f3, f4 | wrong final classes | false-alarm samples named | "

@@ -73,7 +73,7 @@ def fit(scheme, runs: dict[str, list[PreparedRun]], mu, sd, **kwargs) -> dict:
     ``kwargs``) and return what it chose and its figures on the validation runs."""
     t = time.perf_counter()
     model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"],
-                              runs["left"], stats=(mu, sd), **kwargs)
+                              runs["left"], stats=(mu, sd), pairs=runs["pairs"], **kwargs)
     ep = rec["episode"]
     row = next(r for r in ep["class_streaks"]["tried"]
                if r["streak"] == ep["class_streaks"]["chosen"])
@@ -95,7 +95,8 @@ def fit(scheme, runs: dict[str, list[PreparedRun]], mu, sd, **kwargs) -> dict:
 
 def _streaks(by: dict[str, list[int]]) -> str:
     kinds = {"validation": "validation runs", "stand_in": "chance alarms",
-             "alarms": "detector false alarms at looser budgets"}
+             "alarms": "detector false alarms at looser budgets",
+             "pairs": "validation two-fault runs (a class outside the pair)"}
     return "; ".join(f"{kinds[k]} {', '.join(map(str, v))}" for k, v in by.items())
 
 
@@ -105,8 +106,9 @@ def variants_block(res: dict, command: str, first_column: str) -> str:
     heading of the variants' names."""
     n = res["runs"]
     lines = [f"Measured by `{command}` on the validation runs only (the {n['train']} "
-             f"training, {n['val']} validation and {n['unknown'] + n['left']} validation "
-             "library-fault runs of `gt-fdi train --isolator-only`, simulated once); each row "
+             f"training, {n['val']} validation, {n['unknown'] + n['left']} validation "
+             f"library-fault and {n.get('pairs', 0)} validation two-fault runs of `gt-fdi train "
+             "--isolator-only`, simulated once); each row "
              "is a whole refit of the default isolator, in the same run:", "",
              f"| {first_column} | f1 / f2 / f3 / f4 accuracy | detected runs ending right; "
              "wrong | near misses | chance-alarm samples named | worst-suite accuracy | "

@@ -72,7 +72,7 @@ def fit_one(cand: tuple[float, float, str]) -> dict:
     # the scenarios of gt-fdi train --isolator-only, their symptoms filtered by cfg
     runs = {k: prepare(scheme, v, cfg) for k, v in training_scenarios().items()}
     model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"],
-                              runs["left"], symptom_config=cfg)
+                              runs["left"], symptom_config=cfg, pairs=runs["pairs"])
     ep = rec["episode"]
     chosen = EpisodeConfig(**ep["chosen"])
     if ep["class_streaks"] is not None:
@@ -138,7 +138,8 @@ def filters_block(res: dict) -> str:
             f"{ep['commit']:g}, min samples {least}, streak {streak} |")
     kinds = {"validation": "the validation runs (fault, library-fault and fault-free)",
              "stand_in": "the band rule's chance alarms",
-             "alarms": "the detector's false alarms at looser budgets"}
+             "alarms": "the detector's false alarms at looser budgets",
+             "pairs": "the validation two-fault runs (a class outside the pair)"}
     streaks = [r for r in rows if r.get("longest_wrong_streak")
                and (r is top or setting(r)[2] != setting(top)[2])]
     if streaks:

@@ -134,20 +134,14 @@ def test_doc_prose_on_the_unknown_faults_holds_for_the_bench_figures():
     # the goal ... the two leaks and the toc noise do not"
     assert meets == {"pccb_drift", "pocc_drift", "qoc_drift", "ff_noise"}
     assert set(per) - meets == {"bleed_leak", "turbine_leak", "toc_noise"}
-    # "the lag-correlation check rejects every detected sample of seven of its eight runs (with
-    # it off, every run ends on f4 ...). In the eighth, where the noise ramps in slowest (over
-    # 1500 samples), a few accepted samples build a name of another class (f3)"
+    # "with the lag-correlation check every detected sample of its eight runs is published
+    # UNKNOWN (with the check off, every run ends on f4 ...)"
     res = json.loads(bench_isolation.RESULT.read_text())
     ff = {k: {r["run"]: r for r in res[k]["unknown"]["per_run"] if r["faults"] == ["ff_noise"]}
           for k in ("default", "lag_check_off")}
-    ramp = {n: _fault(n).ramp for n in ff["default"]}
     assert len(ff["default"]) == 8 and len(ff["lag_check_off"]) == 8
-    slowest = max(ramp, key=ramp.get)
-    assert ramp[slowest] == 1500 and sorted(ramp.values()).count(1500) == 1
     assert all(r["unknown"] == r["detected"] > 0 and r["end"] == UNKNOWN
-               for n, r in ff["default"].items() if n != slowest)
-    few = ff["default"][slowest]
-    assert few["end"] == 3 and 0 < few["detected"] - few["unknown"] < 0.1 * few["detected"]
+               for r in ff["default"].values())
     assert all(r["end"] == 4 for r in ff["lag_check_off"].values())
     # "at 4 times the meter's sigma in the first test suite and 3 to 8 times in the second"
     from gt_fdi.plant.parameters import PlantParameters
@@ -157,12 +151,13 @@ def test_doc_prose_on_the_unknown_faults_holds_for_the_bench_figures():
     for n in ff["default"]:
         times[n.split("_")[0]].add(round(_fault(n).size / sig, 6))
     assert times["test"] == {4.0} and min(times["test2"]) == 3.0 and max(times["test2"]) == 8.0
-    # "of those four only the three drifts never end on a fault name"
+    # "... meet the goal of UNKNOWN on nearly all their detected samples and never end on a
+    # fault name; the two leaks and the toc noise do not"
     ends = {}
     for r in res["default"]["unknown"]["per_run"]:
         ends.setdefault(r["faults"][0], []).append(r["end"])
-    assert {f for f in meets if all(e == UNKNOWN for e in ends[f])} == {
-        "pccb_drift", "pocc_drift", "qoc_drift"}
+    assert {f for f in meets if all(e == UNKNOWN for e in ends[f])} == meets
+    assert all(any(e != UNKNOWN for e in ends[f]) for f in set(per) - meets)
     assert all(len(v) == 8 for v in ends.values()) and len(ends) == 7
     # "on the test runs the check costs f4 nothing"
     assert res["default"]["accuracy"]["f4"] == res["lag_check_off"]["accuracy"]["f4"]
@@ -206,10 +201,12 @@ def test_doc_prose_on_the_toc_noise_holds_for_the_bench_figures():
 
 
 def test_doc_prose_on_the_two_faults_holds_for_the_bench_figures():
-    """"end UNKNOWN or on one of the pair in all but one run: f1 with f4 at 1.5 times nominal
-    each on a constant load ends on f3. With the streak off that run does not end on a third
-    class" (docs/isolation.md, the goals' reading)."""
+    """"Two faults from the same sample (f2 with f3, f1 with f4) end UNKNOWN or on one of the
+    pair in every run" (docs/isolation.md, the goals' reading), and the validation pairs of
+    "Two faults at once (validation runs)"."""
     import json
+
+    import two_faults
 
     res = json.loads(bench_isolation.RESULT.read_text())
     codes = {"compressor_contamination": 1, "thermocouple_drift": 2,
@@ -219,13 +216,37 @@ def test_doc_prose_on_the_two_faults_holds_for_the_bench_figures():
         return [r for r in rows if r["end"] != UNKNOWN
                 and r["end"] not in {codes.get(f) for f in r["faults"]}]
 
-    [wrong] = third(res["default"]["pairs"])
-    assert wrong["faults"] == ["compressor_contamination", "fuel_actuator_friction"]
-    assert wrong["end"] == 3
-    s = _held_out(wrong["run"])
-    assert [f.size for f in s.faults] == [1.5, 1.5] and s.profile.kind == "constant"
+    assert third(res["default"]["pairs"]) == [] and len(res["default"]["pairs"]) == 24
     assert third(res["streak_off"]["pairs"]) == []
-    assert len(res["default"]["pairs"]) == 24
+    v = json.loads(two_faults.RESULT.read_text())
+    chosen = json.loads((ROOT / "models" / "isolator.json").read_text())["extra"]["episode"]
+    assert v["episode"] == chosen["chosen"]  # the figures are the shipped isolator's
+    # "every run ends UNKNOWN or on one of its pair, and none is first named another class"
+    assert sum(p["runs"] for p in v["by_pair"].values()) == 60
+    assert all(p["detected"] == p["runs"] == p["ending_unknown_or_pair"]
+               and p["first_another_class"] == 0 for p in v["by_pair"].values())
+    # "the one streak for a class outside a pair is f3's, in a run of f1 with a later
+    # torque-meter bias, before the bias: right after the detection of an f1 at 0.75 times
+    # nominal ramping over 1500 samples"
+    f3 = 2
+    assert [k > 0 for k in v["longest_outside"]] == [False, False, True, False]
+    w = v["longest_outside_run"][f3]
+    s = _held_out(w["run"])
+    assert s.fault_labels == ("compressor_contamination", "qoc_bias")
+    f1, bias = s.faults
+    assert (f1.size, f1.ramp) == (0.75, 1500) and w["first_detected"] < w["ends_at"]
+    assert w["ends_at"] < bias.inception and w["ends_at"] - w["first_detected"] < 10
+    # "more than twice the longest f3 streak of the other runs training sets the lengths on
+    # (3), so f3 keeps the grid's length"
+    by = chosen["class_streaks"]["longest_wrong_by"]
+    others = max(x[f3] for k, x in by.items() if k != "pairs")
+    assert others == 3 and by["pairs"][f3] == v["longest_outside"][f3] > 2 * others
+    assert chosen["chosen"]["streak"][f3] == chosen["class_streaks"]["start"][f3]
+    # "the first suite's runs build no streak outside a pair at all; the second suite ...
+    # builds this one"
+    first = [r for r in v["runs"] if r["run"].startswith("valp_")]
+    assert len(first) == 30 and all(max(r["longest_outside"]) == 0 for r in first)
+    assert w["run"].startswith("valp2_")
 
 
 def test_doc_prose_numbers_are_the_code_constants():
@@ -311,9 +332,11 @@ def test_doc_prose_on_where_the_accuracy_goes_holds_for_the_bound_figures():
         g = res["faults"][str(f)]
         assert g["bound"]["floor"] >= g["goal"] and g["bound_accepted_right"] >= g["goal"]
 
-    # "each class's length keeps a margin ...; with the onset Gaussians f3's is the shortest"
+    # "each class's length keeps a margin ...; ... so f3 keeps the grid's length like the
+    # other classes"
     lengths = list(res["streak"].values())
-    assert min(lengths) == lengths[2] and lengths.count(lengths[2]) == 1
+    chosen = json.loads((ROOT / "models" / "isolator.json").read_text())["extra"]["episode"]
+    assert lengths == chosen["chosen"]["streak"] == chosen["class_streaks"]["start"]
     # "the isolator keeps every one UNKNOWN, at every budget" and they "build no f2 streak"
     assert all(b["named"] == 0 and b["longest_streak"]["2"] == 0
                for b in res["budgets"].values())
@@ -552,6 +575,16 @@ def test_doc_prose_on_the_episode_levers_holds_for_the_bench_figures():
         assert all(0 <= v["accuracy"][f] - ship["accuracy"][f] < 0.01 for f in v["accuracy"])
         assert v["near_miss_runs"] == ["val_compressor_efficiency_loss_random"]
         assert v["longest_wrong_streak"][f2] >= NEAR_MISS_STREAK * v["streak"][f2]
+    # "a streak counted from before detection gains under 0.2 points for f1, f3 and f4 and
+    # about a hundredth of a point for f2 ... f3's longest wrong-class streak rises from 7 to
+    # 9, and an f1 run becomes a near miss"
+    lead = lv["streak counted from before detection"]
+    gain = {f: lead["accuracy"][f] - ship["accuracy"][f] for f in ship["accuracy"]}
+    assert all(0 < gain[f] < 0.002 for f in ("f1", "f3", "f4")) and 0 <= gain["f2"] <= 0.0001
+    assert all(lead[k] == 0 for k in named) and lead["final_wrong"] == 0
+    f3 = 2
+    assert (ship["longest_wrong_streak"][f3], lead["longest_wrong_streak"][f3]) == (7, 9)
+    assert lead["near_misses"] == 1 and all("_f1_" in r for r in lead["near_miss_runs"])
     # "a lower floor for f4 alone names the detector's own false alarms on the validation runs
     # at once, and many more at looser budgets ... (140 of their 161 samples lean to f4)"
     floors = [v for k, v in lv.items() if k.startswith("f4 floor")]
@@ -617,6 +650,20 @@ def test_episode_levers_held_streak_pauses_on_rejected_samples_only():
     assert held_streak_lengths(sure, pause, top, 1)[0, :5].tolist() == [1, 2, 0, 1, 1]
 
 
+def test_episode_levers_lead_in_streak_counts_undetected_samples_and_names_on_detected():
+    import numpy as np
+    from episode_levers import lead_streak_lengths
+
+    sure = np.array([[1, 1, 1, 1, 0, 1, 1]], bool)
+    detected = np.array([[0, 0, 1, 1, 1, 0, 1]], bool)
+    top = np.zeros((1, 7), np.int64)
+    # three sure samples before detection count: the first detected one reads 3, and the
+    # count is read (can name) on detected samples only
+    assert lead_streak_lengths(sure, top, detected).tolist() == [[0, 0, 3, 4, 0, 0, 2]]
+    top[0, 1] = 1  # another class's sure sample starts its own count
+    assert lead_streak_lengths(sure, top, detected)[0, 2] == 1
+
+
 def test_doc_prose_on_the_streak_5_column_holds_for_the_bench_figures():
     import json
 
@@ -639,9 +686,9 @@ def test_doc_prose_on_the_streak_5_column_holds_for_the_bench_figures():
 def test_doc_prose_on_the_strong_streak_holds_for_the_bench_figures():
     """docs/isolation.md, "What the waits protect" and the goals' sixth column: the strong
     streak choose_strong sets on validation ends no validation run wrong and names no false
-    alarm there, rests on no wrong-class streak of f3 at its level, ends an f1 test run on a
-    wrong class, gains f3 and f4 under a point on test and meets no accuracy goal; the
-    shipped isolator carries none."""
+    alarm there, rests on no wrong-class streak of f4 at its level, keeps f3's margin over
+    the two-fault runs' lean; on test it ends no run wrong, gains under a point and meets no
+    accuracy goal; the shipped isolator carries none."""
     import json
 
     import episode_levers
@@ -650,9 +697,12 @@ def test_doc_prose_on_the_strong_streak_holds_for_the_bench_figures():
     st = lev["strong_streak"]
     assert st["chosen"]["strong"] is not None
     level = f"{st['chosen']['strong']:g}"
-    assert st["levels"][level]["longest_wrong"][2] == 0  # f3: no lean at that level
+    longest, lengths = st["levels"][level]["longest_wrong"], st["chosen"]["strong_streak"]
     streak = lev["levers"]["shipped"]["streak"]
-    assert st["chosen"]["strong_streak"][2] < streak[2]  # f3 given a shorter strong length
+    f3, f4 = 2, 3
+    assert longest[f4] == 0 and lengths[f4] < streak[f4]  # f4: no lean at that level
+    # "with those runs f3's strong length keeps its margin over a lean of 3"
+    assert longest[f3] == 3 and 2 * longest[f3] < lengths[f3] < streak[f3]
     [row] = [v for k, v in lev["levers"].items() if k.startswith("strong streak at")]
     assert row["final_wrong"] == 0 and row["final_right"] == row["detected_runs"]
     assert row["false_alarm_named"] + row["stand_in_alarm_named"] + row["budget_alarm_named"] == 0
@@ -660,20 +710,18 @@ def test_doc_prose_on_the_strong_streak_holds_for_the_bench_figures():
     res = json.loads(bench_isolation.RESULT.read_text())
     d, strong = res["default"], res["strong"]
     assert [k for k, _ in bench_isolation.COLUMNS].index("strong") == 5  # "the sixth"
-    assert strong["final_class"]["f1"]["right"] == strong["final_class"]["f1"]["of"] - 1
-    assert strong["accuracy"]["f1"]["named_wrong"] > 0
-    # "ends an f1 run on f3: the onset of an abrupt f1 leans to f3 above that level for more
-    # samples than f3's strong length"
-    [wrong] = strong["final_wrong_runs"]
-    assert (wrong["fault"], wrong["final"], wrong["ramp"]) == (1, 3, 0)
-    assert strong["longest_wrong_streak_at_level"][2] >= st["chosen"]["strong_streak"][2]
-    assert d["final_wrong_runs"] == []
-    for f in ("f3", "f4"):
+    # "it now ends no run on a wrong class and names no false alarm, but it gains under a
+    # point (f1, f3 and f4) and meets no accuracy goal"
+    assert strong["final_wrong_runs"] == [] == d["final_wrong_runs"]
+    assert all(v["right"] == v["of"] for v in strong["final_class"].values())
+    assert all(v["named_wrong"] == 0 for v in strong["accuracy"].values())
+    for f in ("f1", "f3", "f4"):
         gain = strong["accuracy"][f]["percent"] - d["accuracy"][f]["percent"]
         assert 0 < gain < 1.0
     assert all(strong["accuracy"][f]["percent"] < 99 for f in ("f1", "f2", "f3"))
     assert strong["accuracy"]["f4"]["percent"] < 97
     assert strong["false_alarm"]["named"] == strong["stand_in_false_alarm"]["named"] == 0
+    assert all(v["named"] == 0 for v in strong["budget_false_alarm"].values())
     meta = json.loads((ROOT / "models" / "isolator.json").read_text())
     assert meta["extra"]["episode"]["chosen"].get("strong") is None  # not shipped
 

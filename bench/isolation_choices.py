@@ -129,8 +129,8 @@ def _margin_runs(per: dict) -> str:
     if "alarms" in per["longest_wrong_by"]:
         kinds.append("the detector's false alarms at looser budgets")
     if "pairs" in per["longest_wrong_by"]:
-        kinds.append("the validation two-fault runs, where a class outside the pair is wrong "
-                     f"(longest {_per_class(per['longest_wrong_by']['pairs'])})")
+        kinds.append("the validation two-fault runs, where a class outside the pair is the "
+                     "wrong one")
     return ", ".join(kinds[:-1]) + " and " + kinds[-1]
 
 
@@ -150,7 +150,10 @@ def _class_streak_rows(x: dict) -> list[str]:
             f"(rule in `class_streaks`). A class may take a shorter length "
             f"of {', '.join(map(str, per['lengths']))} only if it is more than twice the "
             "longest streak the validation runs build for that class as the wrong class "
-            f"({_margin_runs(per)}: {longest}), which allows {allowed}; among those the grid's "
+            f"({_margin_runs(per)}: {longest}"
+            + (f"; the two-fault runs alone {_per_class(per['longest_wrong_by']['pairs'])}"
+               if "pairs" in per["longest_wrong_by"] else "")
+            + f"), which allows {allowed}; among those the grid's "
             "order of settings, a tie keeping the current length. Every setting tried, on "
             "the same validation runs:", "",
             "| streak f1, f2, f3, f4 | wrong final classes | false-alarm samples named | "

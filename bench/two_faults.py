@@ -6,9 +6,10 @@ The goal for two faults at once is "UNKNOWN or one of the pair, never one confid
 class". The per-class streak lengths keep a margin over the wrong-class streaks (more than
 ``1 / NEAR_MISS_STREAK`` times the longest seen, ``gt_fdi.training.episode_grid.
 class_streaks``), and among the runs that margin is over are the validation two-fault runs
-of ``scenarios/unknown/`` (suite ``validation-pairs``: f1 with f4 and f2 with f3 from the
-same sample, f1 with a later torque-meter bias; each under the five profile kinds in two
-variants, 30 runs), where a class outside the run's pair is the wrong one. This script
+of ``scenarios/unknown/`` (suites ``validation-pairs`` and ``validation-pairs2``, the same
+30 runs on two sets of seeds: f1 with f4 and f2 with f3 from the same sample, f1 with a
+later torque-meter bias; each under the five profile kinds in two variants), where a class
+outside the run's pair is the wrong one. This script
 reports, for the shipped isolator on those runs:
 
 * per pair: runs detected, runs ending UNKNOWN or on one of the pair, runs ending UNKNOWN,

@@ -69,6 +69,7 @@ from gt_fdi.training.episode_grid import (
     record_runs,
     score_published,
     streak_lengths,
+    wrong_streaks_by_run,
 )
 from gt_fdi.training.isolator import (
     MARGIN_BUDGETS,
@@ -258,11 +259,8 @@ def wrong_streaks_by_suite(model, ep: EpisodeConfig, runs: list, evidence: list
     """Per suite, per class, the longest streak (shipped rule) a run builds for the class
     while it is the wrong class."""
     rec = record_runs(model, runs, EpisodeConfig(window=ep.window), evidence)
-    held_wrong = np.where(rec.wrong_top() & rec.valid, rec.runs(ep.commit), 0)
     out: dict[str, list[int]] = {}
-    for i, r in enumerate(runs):
-        per = [int(np.where(rec.top[i] == c, held_wrong[i], 0).max(initial=0))
-               for c in range(len(model.faults))]
+    for r, per in zip(runs, wrong_streaks_by_run(rec, ep.commit).tolist(), strict=True):
         s = r.run.scenario.suite
         out[s] = [max(a, b) for a, b in zip(out.get(s, per), per, strict=True)]
     return out

@@ -39,7 +39,7 @@ from gt_fdi.training.isolator import (
     ISOLATOR_CHANNELS,
     ISOLATOR_SYMPTOMS,
     PreparedRun,
-    fit_isolator,
+    fit_prepared,
     gate_scheme,
     prepare,
     residual_stats,
@@ -69,11 +69,11 @@ def with_channels(runs: list[PreparedRun], channels: int, mu: np.ndarray,
 
 
 def fit(scheme, runs: dict[str, list[PreparedRun]], mu, sd, **kwargs) -> dict:
-    """Refit the default isolator on ``runs`` (``fit_isolator``, its keyword arguments
-    ``kwargs``) and return what it chose and its figures on the validation runs."""
+    """Refit the default isolator on ``runs`` (``fit_prepared``, with ``fit_isolator``'s
+    keyword arguments ``kwargs``) and return what it chose and its figures on the validation
+    runs."""
     t = time.perf_counter()
-    model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"],
-                              runs["left"], stats=(mu, sd), pairs=runs["pairs"], **kwargs)
+    model, rec = fit_prepared(scheme, runs, stats=(mu, sd), **kwargs)
     ep = rec["episode"]
     row = next(r for r in ep["class_streaks"]["tried"]
                if r["streak"] == ep["class_streaks"]["chosen"])
@@ -107,7 +107,7 @@ def variants_block(res: dict, command: str, first_column: str) -> str:
     n = res["runs"]
     lines = [f"Measured by `{command}` on the validation runs only (the {n['train']} "
              f"training, {n['val']} validation, {n['unknown'] + n['left']} validation "
-             f"library-fault and {n.get('pairs', 0)} validation two-fault runs of `gt-fdi train "
+             f"library-fault and {n['pairs']} validation two-fault runs of `gt-fdi train "
              "--isolator-only`, simulated once); each row "
              "is a whole refit of the default isolator, in the same run:", "",
              f"| {first_column} | f1 / f2 / f3 / f4 accuracy | detected runs ending right; "

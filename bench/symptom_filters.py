@@ -37,7 +37,7 @@ from gt_fdi.paths import models_dir, project_root
 from gt_fdi.training.episode_grid import rank, score_runs, streak_words
 from gt_fdi.training.isolator import (
     ISOLATOR_FILE,
-    fit_isolator,
+    fit_prepared,
     gate_scheme,
     prepare,
     training_scenarios,
@@ -71,8 +71,7 @@ def fit_one(cand: tuple[float, float, str]) -> dict:
                         variance_share=about_normal, lag_correlation=about_normal)
     # the scenarios of gt-fdi train --isolator-only, their symptoms filtered by cfg
     runs = {k: prepare(scheme, v, cfg) for k, v in training_scenarios().items()}
-    model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"],
-                              runs["left"], symptom_config=cfg, pairs=runs["pairs"])
+    model, rec = fit_prepared(scheme, runs, symptom_config=cfg)
     ep = rec["episode"]
     chosen = EpisodeConfig(**ep["chosen"])
     if ep["class_streaks"] is not None:

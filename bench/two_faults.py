@@ -15,10 +15,11 @@ reports, for the shipped isolator on those runs:
 * per pair: runs detected, runs ending UNKNOWN or on one of the pair, runs ending UNKNOWN,
   runs whose first name is another class;
 * per class, the longest streak (as the rule counts it: detected samples in a row accepted
-  with the class most probable at the commit level) a run builds for it while it is not one
-  of the run's faults, anywhere in the run (as training's margin counts it) and before the
-  run's name, with the run, where the streak ends, the run's first detected sample and its
-  first name; beside the shipped length.
+  with the class most probable at the commit level) a run builds for it while it is the
+  wrong class (one outside the pair once the faults overlap;
+  ``gt_fdi.training.episode_grid.wrong_streaks_by_run``, as training's margin counts it),
+  anywhere in the run and before the run's name, with the run, where the streak ends, the
+  run's first detected sample and its first name; beside the shipped length.
 """
 
 from __future__ import annotations
@@ -30,11 +31,14 @@ from pathlib import Path
 import numpy as np
 
 from gt_fdi import UNKNOWN
-from gt_fdi.isolate.direction import load_direction_model
-from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.paths import models_dir, project_root
-from gt_fdi.training.episode_grid import NEAR_MISS_STREAK, decide, record_runs
-from gt_fdi.training.isolator import ISOLATOR_FILE, gate_scheme, prepare, training_scenarios
+from gt_fdi.training.episode_grid import (
+    NEAR_MISS_STREAK,
+    decide,
+    record_runs,
+    wrong_streaks_by_run,
+)
+from gt_fdi.training.isolator import prepare, shipped_isolator, training_scenarios
 
 ROOT = project_root()
 RESULT = ROOT / "bench" / "results" / "two_faults.json"
@@ -44,37 +48,22 @@ PAIRS = {"compressor_contamination+fuel_actuator_friction": "f1 + f4 (same sampl
          "compressor_contamination+qoc_bias": "f1, then a qoc bias at sample 1000"}
 
 
-def outside_streaks(rec, commit: float, allowed: list[tuple[int, ...]],
-                    faults: tuple[int, ...], where: np.ndarray | None = None) -> np.ndarray:
-    """(runs, classes) the longest streak at ``commit`` each run builds for each class that
-    is not one of its ``allowed`` classes (0 for its own), on the samples ``where`` ((runs,
-    samples); None: every sample, as training's margin counts it)."""
-    runs = rec.runs(commit) if where is None else np.where(where, rec.runs(commit), 0)
-    out = np.zeros((len(allowed), len(faults)), np.int64)
-    for i, ok in enumerate(allowed):
-        for c, f in enumerate(faults):
-            if f not in ok:
-                out[i, c] = int(np.where(rec.top[i] == c, runs[i], 0).max(initial=0))
-    return out
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default=str(RESULT))
     args = ap.parse_args(argv)
-    model, meta = load_direction_model(models_dir() / ISOLATOR_FILE)
+    scheme, model, meta, cfg = shipped_isolator(models_dir())
     chosen = meta["extra"]["episode"]["chosen"]
-    cfg = EpisodeConfig(**chosen)
-    scen = training_scenarios()["pairs"]
-    runs = prepare(gate_scheme(models_dir()), scen, model.symptom_config)
+    runs = prepare(scheme, training_scenarios()["pairs"], model.symptom_config)
     rec = record_runs(model, runs, cfg)
     pub, _, _ = decide(rec, cfg, model.faults)
-    allowed = [r.presets for r in runs]
-    longest = outside_streaks(rec, cfg.commit, allowed, model.faults)
+    # the wrong-class streaks as training's margin counts them (a class outside the pair
+    # once the faults overlap, any class before), anywhere and before the run's name
+    longest = wrong_streaks_by_run(rec, cfg.commit)
     pending = np.zeros(rec.top.shape, bool)  # detected and published UNKNOWN: before a name
     for i, p in enumerate(pub):
         pending[i, :len(p)] = p == UNKNOWN
-    before = outside_streaks(rec, cfg.commit, allowed, model.faults, pending)
+    before = wrong_streaks_by_run(rec, cfg.commit, pending)
     per_run = []
     for r, p, lw in zip(runs, pub, longest, strict=True):
         named = p[np.isin(p, model.faults)]

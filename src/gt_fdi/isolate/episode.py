@@ -26,8 +26,8 @@ once, from UNKNOWN to a fault:
   after ``strong_streak`` samples in a row each accepted with that class most probable at
   probability ``strong`` (above ``commit``) or more: a shorter run of surer evidence (one
   length per class, or one for all; a class whose strong length is not shorter than its
-  ``streak`` gains nothing). The shipped isolator has none: the onset of an abrupt fault can
-  lean to a wrong class that surely (docs/isolation.md, "What the waits protect").
+  ``streak`` gains nothing). The shipped isolator has none (docs/isolation.md, "What the
+  waits protect", says why).
 
 So a false alarm (weak, direction-less evidence) or a fault outside the known four (rejected
 evidence) stays UNKNOWN, and a named class is never replaced by another within the episode.

@@ -41,7 +41,8 @@ __all__ = ["CLASS_STREAKS", "CLASS_WEIGHTS", "COMMITS", "MIN_NORM_QUANTILES", "M
            "NEAR_MISS_MARGIN", "NEAR_MISS_STREAK", "STREAKS", "WINDOWS", "Recorded",
            "choose_episode", "class_streaks", "decide", "longest_wrong_streaks", "published",
            "published_and_top", "rank", "record_runs", "score_published", "score_runs",
-           "score_settings", "settings", "share_reason", "streak_lengths"]
+           "score_settings", "settings", "share_reason", "streak_lengths",
+           "wrong_streaks_by_run"]
 
 #: the isolator's classes, f1-f4
 KNOWN = (1, 2, 3, 4)
@@ -345,9 +346,18 @@ def rank(r: dict[str, Any]) -> tuple:
 def longest_wrong_streaks(rec: Recorded, commit: float) -> np.ndarray:
     """Per class, the longest streak at ``commit`` that any run of ``rec`` builds for the
     class on samples whose truth is another class (anywhere in the run, named or not)."""
-    held = np.where(rec.wrong_top() & rec.valid, rec.runs(commit), 0)
+    return wrong_streaks_by_run(rec, commit).max(axis=0, initial=0)
+
+
+def wrong_streaks_by_run(rec: Recorded, commit: float,
+                         where: np.ndarray | None = None) -> np.ndarray:
+    """(runs, classes): :func:`longest_wrong_streaks` run by run, on the samples ``where``
+    ((runs, samples); None: every sample)."""
+    held = rec.wrong_top() & rec.valid
+    held = np.where(held if where is None else held & where, rec.runs(commit), 0)
     C = rec.score.shape[2]
-    return np.array([int(np.where(rec.top == c, held, 0).max(initial=0)) for c in range(C)])
+    return np.stack([np.where(rec.top == c, held, 0).max(axis=1, initial=0)
+                     for c in range(C)], axis=1).astype(np.int64)
 
 
 def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],

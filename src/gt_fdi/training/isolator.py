@@ -430,14 +430,21 @@ def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
              f"{len(sc['unknown']) + len(sc['left'])} unknown-fault and {len(sc['pairs'])} "
              "two-fault runs")
     runs = {k: prepare(scheme, v, scfg) for k, v in sc.items()}  # [] stays []
-    model, rec = fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"], runs["left"],
-                              per_class=per_class, seed=seed, mlp_epochs=mlp_epochs,
-                              symptom_config=scfg, pairs=runs["pairs"], progress=progress)
+    model, rec = fit_prepared(scheme, runs, per_class=per_class, seed=seed,
+                              mlp_epochs=mlp_epochs, symptom_config=scfg, progress=progress)
     rec.update({"train_scenarios": [s.name for s in sc["train"]],
                 "validation_scenarios": [s.name for s in sc["val"]]})
     path = save_direction_model(Path(out_dir) / ISOLATOR_FILE, model, metadata=rec)
     rec["file"] = path.name
     return rec
+
+
+def fit_prepared(scheme: ResidualScheme, runs: dict[str, Sequence[PreparedRun]],
+                 **kwargs: Any) -> tuple[DirectionModel, dict[str, Any]]:
+    """:func:`fit_isolator` on the runs of :func:`training_scenarios`, prepared (keyed as it
+    keys them), with ``fit_isolator``'s keyword arguments ``kwargs``."""
+    return fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"], runs["left"],
+                        pairs=runs["pairs"], **kwargs)
 
 
 def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],

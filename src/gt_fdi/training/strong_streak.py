@@ -15,11 +15,11 @@ lengths :func:`gt_fdi.training.episode_grid.rank` puts first is kept (a tie keep
 level). A class whose strong length is its streak's gains nothing from the strong streak;
 when that is every class at every level, the strong streak stays off.
 
-``gt-fdi train`` does not call it: on the test runs the strong streak it sets ends an abrupt
-f1 run on f3, whose onset leans to f3 above the level for longer than f3's strong length,
-where no validation run leans to f3 at that level at all (so the margin, twice the longest
-seen, was none). ``bench/episode_levers.py`` records it and ``bench/bench_isolation.py``
-scores it (docs/isolation.md, "What the waits protect").
+``gt-fdi train`` does not call it: set before the validation two-fault runs were among the
+runs its margin is over, the strong streak ended an abrupt f1 test run on f3 (no validation
+run leaned to f3 at its level, so the margin, twice the longest seen, was none), and taking
+it up after that would be choosing on test runs. ``bench/episode_levers.py`` records it and
+``bench/bench_isolation.py`` scores it (docs/isolation.md, "What the waits protect").
 """
 
 from __future__ import annotations

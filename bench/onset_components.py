@@ -13,10 +13,12 @@ of ``scenarios/isolation/train2`` (``ONSET_SAMPLES``).
 This script refits the whole default isolator (``fit_isolator``: every fit and choice of
 ``gt-fdi train --isolator-only``) on the same simulated runs: on the first training suite
 alone with one Gaussian per class (the design shipped before), on both training suites with
-one Gaussian per class (the abrupt runs only add patterns), and on both with the onset
-Gaussians of the shipped length and of :data:`OTHER_ONSETS` (about 16 min). Each prints what
-its fit chose and its figures on the validation runs (``parity_channel.fit``). No test run is
-read and the shipped model is not changed.
+one Gaussian per class (the abrupt runs only add patterns), on both with the onset Gaussians
+of the shipped length and of :data:`OTHER_ONSETS`, and on both with onset Gaussians of the
+shipped length fitted on the first detected samples of every training fault, the ramped ones
+too (``onset_gradual``: a ramped fault's early evidence can be unlike every class as well).
+About 30 min on 2 cores. Each prints what its fit chose and its figures on the validation
+runs (``parity_channel.fit``). No test run is read and the shipped model is not changed.
 """
 
 from __future__ import annotations
@@ -43,12 +45,14 @@ from parity_channel import fit, summary_line, variants_block  # noqa: E402 - ben
 RESULT = ROOT / "bench" / "results" / "onset_components.json"
 #: onset lengths tried beside the shipped one
 OTHER_ONSETS = (100, 200)
-#: (name, training suites, onset samples) of the fits
-VARIANTS = (("one Gaussian per class, first training suite (before)", ("train",), None),
-            ("one Gaussian per class, both training suites", ("train", "train2"), None),
+#: (name, training suites, onset samples, onsets of ramped faults too) of the fits
+VARIANTS = (("one Gaussian per class, first training suite (before)", ("train",), None, False),
+            ("one Gaussian per class, both training suites", ("train", "train2"), None, False),
             *((f"onset Gaussians ({n} samples), both training suites"
-               + (" (shipped)" if n == ONSET_SAMPLES else ""), ("train", "train2"), n)
-              for n in sorted({ONSET_SAMPLES, *OTHER_ONSETS})))
+               + (" (shipped)" if n == ONSET_SAMPLES else ""), ("train", "train2"), n, False)
+              for n in sorted({ONSET_SAMPLES, *OTHER_ONSETS})),
+            (f"onset Gaussians ({ONSET_SAMPLES} samples) of every training fault, ramped ones "
+             "too", ("train", "train2"), ONSET_SAMPLES, True))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -62,12 +66,13 @@ def main(argv: list[str] | None = None) -> int:
     res = {"runs": {k: len(v) for k, v in prepared.items()},
            "simulate_seconds": round(time.perf_counter() - t, 1), "variants": {}}
     mu, sd = residual_stats(scheme)
-    for name, suites, onset in VARIANTS:
+    for name, suites, onset, gradual in VARIANTS:
         train = [r for r in prepared["train"]
                  if r.run.scenario.suite in {f"isolation-{s}" for s in suites}]
-        v = fit(scheme, {**prepared, "train": train}, mu, sd, onset_samples=onset)
+        v = fit(scheme, {**prepared, "train": train}, mu, sd, onset_samples=onset,
+                onset_gradual=gradual)
         res["variants"][name] = {"training_suites": list(suites), "training_runs": len(train),
-                                 "onset_samples": onset, **v}
+                                 "onset_samples": onset, "onset_gradual": gradual, **v}
         print(summary_line(name, v), flush=True)
     Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
     return 0

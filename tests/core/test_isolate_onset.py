@@ -113,3 +113,11 @@ def test_onset_patterns_are_the_first_detected_samples_of_abrupt_single_faults()
     # detected from 15, sample 16 not ready: 15, 17, 18, 19, 20 of each abrupt run
     np.testing.assert_array_equal(X[:5, 0], [15, 17, 18, 19, 20])
     assert onset_patterns([_run(f, 0) for f in FAULTS[:3]] + [_run(4, 30)], 5) is None
+
+
+def test_onset_patterns_of_ramped_faults_too_when_asked():
+    runs = [_run(f, 0) for f in FAULTS[:3]] + [_run(4, 30), _run(2, 0, second=3)]
+    X, y = onset_patterns(runs, 5, gradual=True)
+    # the ramped f4 run counts now; the two-fault run still does not
+    assert np.array_equal(y, np.repeat(FAULTS, 5))
+    np.testing.assert_array_equal(X[15:, 0], [15, 17, 18, 19, 20])

@@ -485,13 +485,15 @@ def test_doc_prose_on_the_onset_gaussians_holds_for_the_bench_figures():
 
     from onset_components import RESULT
 
+    from gt_fdi.training.episode_grid import off_length
     from gt_fdi.training.isolator import ONSET_SAMPLES
 
     text = " ".join((ROOT / "docs" / "isolation.md").read_text().split())
     assert f"`ONSET_SAMPLES` ({ONSET_SAMPLES}) detected samples" in text
     v = json.loads(RESULT.read_text())["variants"]
-    before, both, *onsets = v.values()
+    before, both, *onsets, gradual = v.values()
     (shipped,) = (x for k, x in v.items() if k.endswith("(shipped)"))
+    assert gradual["onset_gradual"] and not any(x["onset_gradual"] for x in onsets)
     # the figures are the shipped isolator's (re-run or relabel the bench after a retrain)
     assert shipped["onset_samples"] == ONSET_SAMPLES == 50
     assert shipped["episode"] == json.loads((ROOT / "models" / "isolator.json").read_text())[
@@ -520,6 +522,25 @@ def test_doc_prose_on_the_onset_gaussians_holds_for_the_bench_figures():
     # "no validation or test run is" named f1 while f3 is its fault
     res = json.loads(bench_isolation.RESULT.read_text())
     assert res["default"]["accuracy"]["f3"]["named_wrong"] == 0
+    # "the distance limit costs f2 215 samples, every one before its run's first name"
+    import isolation_losses
+
+    losses = json.loads(isolation_losses.RESULT.read_text())["roles"]["validation"]["faults"]
+    far = losses["2"]["by"]["far"]
+    assert f"costs f2 {far} samples, every one before" in text
+    assert losses["2"]["after_first_name"] == 0
+    # the ramped onsets: "a validation run builds an f2 streak of 27 ..., and the detector's
+    # false alarms at looser budgets one of 17. So training leaves the f1 and f2 streaks off
+    # ..., and f1, f2 and f3 lose accuracy; only f4 gains, and by less than f1, f2 and f3
+    # lose"
+    assert gradual["onset_samples"] == ONSET_SAMPLES
+    long = gradual["longest_wrong_streak"]
+    assert (long["validation"][1], long["alarms"][1]) == (27, 17)
+    off = off_length(gradual["episode"]["window"])
+    assert gradual["episode"]["streak"][:2] == [off, off]
+    d = [gradual["accuracy"][f]["percent"] - shipped["accuracy"][f]["percent"]
+         for f in shipped["accuracy"]]
+    assert max(d[:3]) < 0 < d[3] < min(-x for x in d[:3])
 
 
 def test_doc_prose_on_the_episode_levers_holds_for_the_bench_figures():

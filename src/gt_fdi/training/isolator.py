@@ -85,7 +85,8 @@ TRAIN_DIRS = ("scenarios/isolation/train", "scenarios/isolation/train2")
 #: detected samples from an abrupt training fault's first detection that the onset Gaussians
 #: are fitted on (None: one Gaussian per class). On validation runs an abrupt f3 lies farther
 #: than the maximum distance from its own signature for its first tens of detected samples; of
-#: 50, 100 and 200, validation puts 50 first (bench/onset_components.py)
+#: 50, 100 and 200, validation puts 50 first, and the onsets of ramped faults added do worse
+#: (bench/onset_components.py)
 ONSET_SAMPLES: int | None = 50
 
 
@@ -256,16 +257,18 @@ def _chance_alarm_symptoms(scheme: ResidualScheme,
             "band-rule alarm (the detector raised too few)")
 
 
-def onset_patterns(runs: Sequence[PreparedRun], n: int
+def onset_patterns(runs: Sequence[PreparedRun], n: int, gradual: bool = False
                    ) -> tuple[np.ndarray, np.ndarray] | None:
     """The symptoms and truth of the first ``n`` present-and-detected samples (with finite
     symptoms) of every abrupt single-fault run in ``runs`` (one whose severity is full from
-    its first faulty sample); None unless every class of :data:`FAULTS` has two or more."""
+    its first faulty sample; with ``gradual``, of every single-fault run, ramped ones too);
+    None unless every class of :data:`FAULTS` has two or more."""
     X, y = [], []
     for r in runs:
         faulty = np.flatnonzero(r.truth != NONE)
         if (not faulty.size or r.code not in FAULTS or np.any(r.truth[faulty] != r.code)
-                or r.run.fault_size[faulty[0]] < r.run.fault_size[faulty].max()):
+                or (not gradual
+                    and r.run.fault_size[faulty[0]] < r.run.fault_size[faulty].max())):
             continue
         k = np.flatnonzero(_present_detected_rows(r))[:n]
         X.append(r.symptoms[k])
@@ -454,7 +457,7 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
                  class_weights: Sequence[float] = CLASS_WEIGHTS,
                  symptom_config: SymptomConfig | None = None,
                  stats: tuple[np.ndarray, np.ndarray] | None = None,
-                 onset_samples: int | None = ONSET_SAMPLES,
+                 onset_samples: int | None = ONSET_SAMPLES, onset_gradual: bool = False,
                  pairs: Sequence[PreparedRun] = (),
                  progress: Callable[[str], None] = lambda s: None
                  ) -> tuple[DirectionModel, dict[str, Any]]:
@@ -472,9 +475,11 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     :func:`residual_stats`, those of :data:`ISOLATOR_CHANNELS`), for runs whose
     ``isolator_input`` gives other channels. ``onset_samples``: the onset Gaussians' share of
     each abrupt training fault (:func:`onset_patterns`; None: none, and none either when
-    ``train`` holds no abrupt fault). ``pairs``: validation two-fault runs, whose streaks for a
-    class outside their pair the per-class streak lengths keep their margin over
-    (:func:`gt_fdi.training.episode_grid.class_streaks`)."""
+    ``train`` holds no abrupt fault); ``onset_gradual``: of every single-fault training run,
+    ramped ones too (measured, not the default: bench/onset_components.py). ``pairs``:
+    validation two-fault runs, whose streaks for a class outside their pair the per-class
+    streak lengths keep their margin over (:func:`gt_fdi.training.episode_grid.class_streaks`).
+    """
     scfg = symptom_config or ISOLATOR_SYMPTOMS
     mu, sd = residual_stats(scheme) if stats is None else stats
     nf = scfg.n_features(mu.size)  # the signature's columns; the rest are the share's
@@ -485,7 +490,7 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     free_runs = [r for r in val if r.code == NONE]
     noise_cov = noise_covariance(np.concatenate(
         [r.symptoms[r.ready, :nf] for r in free_runs])) if noise else None
-    onset = None if onset_samples is None else onset_patterns(train, onset_samples)
+    onset = None if onset_samples is None else onset_patterns(train, onset_samples, onset_gradual)
     model = fit_direction_model(X, pats.y, FAULTS, symptom_config=scfg,
                                 onset=None if onset is None else (onset[0][:, :nf], onset[1]),
                                 residual_mu=mu, residual_sigma=sd, noise_cov=noise_cov)

@@ -315,6 +315,7 @@ RENDER = {"isolation-choices": lambda: choices_block(json.loads(
           "isolation-noise": _from_bench("noise_faults", "noise_block"),
           "isolation-parity": _from_bench("parity_channel", "parity_block"),
           "isolation-onset": _from_bench("onset_components", "onset_block"),
+          "isolation-widening": _from_bench("noise_widening", "widening_block"),
           "isolation-levers": _from_bench("episode_levers", "levers_block"),
           "isolation-losses": _from_bench("isolation_losses", "losses_block"),
           "isolation-two-faults": _from_bench("two_faults", "two_faults_block")}

@@ -26,21 +26,23 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
 from gt_fdi.paths import models_dir, project_root
 from gt_fdi.training.isolator import (
     ONSET_SAMPLES,
     gate_scheme,
-    prepare,
     residual_stats,
-    training_scenarios,
 )
 
 ROOT = project_root()
 sys.path.insert(0, str(ROOT / "bench"))
-from parity_channel import fit, summary_line, variants_block  # noqa: E402 - bench/ on sys.path
+from parity_channel import (  # noqa: E402 - bench/ on sys.path
+    fit,
+    simulated,
+    summary_line,
+    variants_block,
+)
 
 RESULT = ROOT / "bench" / "results" / "onset_components.json"
 #: onset lengths tried beside the shipped one
@@ -60,11 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", default=str(RESULT))
     args = ap.parse_args(argv)
     scheme = gate_scheme(models_dir())
-    sc = training_scenarios()
-    t = time.perf_counter()
-    prepared = {k: prepare(scheme, v) for k, v in sc.items()}
-    res = {"runs": {k: len(v) for k, v in prepared.items()},
-           "simulate_seconds": round(time.perf_counter() - t, 1), "variants": {}}
+    prepared, res = simulated(scheme)
     mu, sd = residual_stats(scheme)
     for name, suites, onset, gradual in VARIANTS:
         train = [r for r in prepared["train"]

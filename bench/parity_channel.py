@@ -68,6 +68,15 @@ def with_channels(runs: list[PreparedRun], channels: int, mu: np.ndarray,
     return out
 
 
+def simulated(scheme) -> tuple[dict[str, list[PreparedRun]], dict]:
+    """The runs of ``gt-fdi train --isolator-only`` simulated once with ``scheme``, and the
+    start of a refit bench's JSON: the runs counted, the time taken, no variant yet."""
+    t = time.perf_counter()
+    prepared = {k: prepare(scheme, v) for k, v in training_scenarios().items()}
+    return prepared, {"runs": {k: len(v) for k, v in prepared.items()},
+                      "simulate_seconds": round(time.perf_counter() - t, 1), "variants": {}}
+
+
 def fit(scheme, runs: dict[str, list[PreparedRun]], mu, sd, **kwargs) -> dict:
     """Refit the default isolator on ``runs`` (``fit_prepared``, with ``fit_isolator``'s
     keyword arguments ``kwargs``) and return what it chose and its figures on the validation
@@ -159,11 +168,7 @@ def main(argv: list[str] | None = None) -> int:
     if scheme.parity is None:
         raise SystemExit("the shipped detector takes no toc parity channel "
                          "(models/toc_parity.json)")
-    sc = training_scenarios()
-    t = time.perf_counter()
-    prepared = {k: prepare(scheme, v) for k, v in sc.items()}
-    res = {"runs": {k: len(v) for k, v in prepared.items()},
-           "simulate_seconds": round(time.perf_counter() - t, 1), "variants": {}}
+    prepared, res = simulated(scheme)
     for name, channels in VARIANTS:
         mu, sd = residual_stats(scheme, channels)
         runs = {k: with_channels(v, channels, mu, sd) for k, v in prepared.items()}

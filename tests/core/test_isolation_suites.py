@@ -826,3 +826,44 @@ def test_benches_score_the_episode_settings_the_classifier_node_runs():
     _, model, meta, episode = shipped_isolator(models_dir())
     assert direction_settings(model, meta, "default")[1] == episode
     assert episode.streak == tuple(meta["extra"]["episode"]["chosen"]["streak"])
+
+
+def test_doc_prose_on_the_noise_widening_holds_for_the_bench_figures():
+    import json
+
+    import numpy as np
+    from noise_widening import GAINS, RESULT
+
+    v = json.loads(RESULT.read_text())["variants"]
+    none, *scaled = v.values()
+    assert none["noise_gain"] is None and [x["noise_gain"] for x in scaled] == list(GAINS)
+    (shipped,) = (x for k, x in v.items() if k.endswith("(shipped)"))
+    assert shipped["noise_gain"] == 1.0
+    # the figures are the shipped isolator's (re-run the bench after a retrain)
+    assert shipped["episode"] == json.loads((ROOT / "models" / "isolator.json").read_text())[
+        "extra"]["episode"]["chosen"]
+    # "every refit ends every detected validation run right, with no near miss and no
+    # chance-alarm sample named, so the worst suite's accuracy decides, and it puts the
+    # quarter first, then the half, then the shipped whole"
+    for x in v.values():
+        assert x["final_right"] == x["detected_runs"] and x["final_wrong"] == 0
+        assert x["near_misses"] == 0 and x["stand_in_alarm_named"] == 0
+    order = sorted(v.values(), key=lambda x: -x["worst_suite_accuracy"])
+    assert [x["noise_gain"] for x in order[:3]] == [0.25, 0.5, 1.0] == list(GAINS[:3])
+    # "at a quarter, f3 and f4 reach their goal levels on these runs, f1 falls short by less
+    # than a hundredth of a point and f2 by 0.28 points; the grid then picks a streak of 5,
+    # and f2 and f4 shorten to 3, their longest wrong-class streaks being 1"
+    q = order[0]
+    acc = [a["percent"] for a in q["accuracy"].values()]
+    assert acc[2] >= 99 and acc[3] >= 97
+    assert 0 < 99 - acc[0] < 0.01 and round(99 - acc[1], 2) == 0.28
+    assert q["episode"]["streak"] == [5, 3, 5, 3]
+    longest = np.max(list(q["longest_wrong_streak"].values()), axis=0)
+    assert longest[1] == longest[3] == 1
+    # "more widening loses, and so does none at all, where f2 loses most ... the best gain
+    # tried is the smallest"
+    assert order[-3:] == sorted([none, *scaled[3:]], key=lambda x: -x["worst_suite_accuracy"])
+    d = [none["accuracy"][f]["percent"] - shipped["accuracy"][f]["percent"]
+         for f in shipped["accuracy"]]
+    assert min(d) == d[1] < 0
+    assert q["noise_gain"] == min(GAINS)

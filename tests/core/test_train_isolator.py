@@ -446,3 +446,11 @@ def test_a_pair_runs_wrong_classes_are_those_outside_its_pair():
             want[c] = max(want[c], int(np.where(bad & (top == c), runs_at, 0).max()))
     assert longest_wrong_streaks(rec, commit).tolist() == want.tolist()
     assert want.max() > 0  # a class outside a pair does build a streak in these runs
+
+
+@pytest.mark.parametrize("gain", [0.0, -1.0, float("nan")])
+def test_a_noise_gain_that_is_not_positive_is_refused_before_any_fit(gain):
+    from gt_fdi.training.isolator import fit_isolator
+
+    with pytest.raises(ValueError, match="noise_gain must be > 0"):
+        fit_isolator(None, [], [], noise_gain=gain)

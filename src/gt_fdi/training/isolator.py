@@ -453,7 +453,7 @@ def fit_prepared(scheme: ResidualScheme, runs: dict[str, Sequence[PreparedRun]],
 def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
                  val: Sequence[PreparedRun], unknown: Sequence[PreparedRun] = (),
                  left: Sequence[PreparedRun] = (), *, per_class: int = 1500, seed: int = 0,
-                 mlp_epochs: int = 100, noise: bool = True,
+                 mlp_epochs: int = 100, noise: bool = True, noise_gain: float = 1.0,
                  class_weights: Sequence[float] = CLASS_WEIGHTS,
                  symptom_config: SymptomConfig | None = None,
                  stats: tuple[np.ndarray, np.ndarray] | None = None,
@@ -464,7 +464,8 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     """Every fit and choice of :func:`train_isolator` on prepared runs: training runs
     ``train``, validation runs ``val`` (f1-f4 and fault-free), validation library faults
     ``unknown`` (reject calibration) and ``left`` (left out of it, reported). ``noise``
-    widens the class covariances by the fault-free symptom noise (estimated on ``val``);
+    widens the class covariances by the fault-free symptom noise (estimated on ``val``),
+    scaled by ``noise_gain`` (measured, not the default: bench/noise_widening.py);
     ``class_weights``: the shares of the class MLP in the evidence tried (0 = the signature
     directions alone, the earlier default; 1 = the MLP's class probabilities alone).
     ``symptom_config``: the filters the runs' symptoms were computed with (default
@@ -480,6 +481,8 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     validation two-fault runs, whose streaks for a class outside their pair the per-class
     streak lengths keep their margin over (:func:`gt_fdi.training.episode_grid.class_streaks`).
     """
+    if not noise_gain > 0:
+        raise ValueError(f"noise_gain must be > 0, got {noise_gain}")
     scfg = symptom_config or ISOLATOR_SYMPTOMS
     mu, sd = residual_stats(scheme) if stats is None else stats
     nf = scfg.n_features(mu.size)  # the signature's columns; the rest are the share's
@@ -488,7 +491,7 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     Sv, yv = _present_detected([r for r in val if r.code in FAULTS])
     X, Xv = pats.X[:, :nf], Sv[:, :nf]
     free_runs = [r for r in val if r.code == NONE]
-    noise_cov = noise_covariance(np.concatenate(
+    noise_cov = noise_gain * noise_covariance(np.concatenate(
         [r.symptoms[r.ready, :nf] for r in free_runs])) if noise else None
     onset = None if onset_samples is None else onset_patterns(train, onset_samples, onset_gradual)
     model = fit_direction_model(X, pats.y, FAULTS, symptom_config=scfg,

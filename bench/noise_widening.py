@@ -15,9 +15,7 @@ the shipped model is not changed.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from pathlib import Path
 
 from gt_fdi.paths import models_dir, project_root
 from gt_fdi.training.isolator import gate_scheme, residual_stats
@@ -26,8 +24,8 @@ ROOT = project_root()
 sys.path.insert(0, str(ROOT / "bench"))
 from parity_channel import (  # noqa: E402 - bench/ on sys.path
     fit,
+    keep,
     simulated,
-    summary_line,
     variants_block,
 )
 
@@ -52,9 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     mu, sd = residual_stats(scheme)
     for name, kw in variants():
         v = fit(scheme, prepared, mu, sd, **kw)
-        res["variants"][name] = {"noise_gain": kw.get("noise_gain"), **v}
-        print(summary_line(name, v), flush=True)
-        Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
+        keep(res, name, {"noise_gain": kw.get("noise_gain")}, v, args.json)
     return 0
 
 

@@ -24,9 +24,7 @@ runs (``parity_channel.fit``). No test run is read and the shipped model is not 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from pathlib import Path
 
 from gt_fdi.paths import models_dir, project_root
 from gt_fdi.training.isolator import (
@@ -39,8 +37,8 @@ ROOT = project_root()
 sys.path.insert(0, str(ROOT / "bench"))
 from parity_channel import (  # noqa: E402 - bench/ on sys.path
     fit,
+    keep,
     simulated,
-    summary_line,
     variants_block,
 )
 
@@ -69,10 +67,8 @@ def main(argv: list[str] | None = None) -> int:
                  if r.run.scenario.suite in {f"isolation-{s}" for s in suites}]
         v = fit(scheme, {**prepared, "train": train}, mu, sd, onset_samples=onset,
                 onset_gradual=gradual)
-        res["variants"][name] = {"training_suites": list(suites), "training_runs": len(train),
-                                 "onset_samples": onset, "onset_gradual": gradual, **v}
-        print(summary_line(name, v), flush=True)
-    Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
+        keep(res, name, {"training_suites": list(suites), "training_runs": len(train),
+                         "onset_samples": onset, "onset_gradual": gradual}, v, args.json)
     return 0
 
 

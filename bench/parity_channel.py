@@ -77,6 +77,15 @@ def simulated(scheme) -> tuple[dict[str, list[PreparedRun]], dict]:
                       "simulate_seconds": round(time.perf_counter() - t, 1), "variants": {}}
 
 
+def keep(res: dict, name: str, setting: dict, v: dict, path: str | Path) -> None:
+    """Add refit ``name`` (its ``setting`` and :func:`fit`'s figures ``v``) to a refit bench's
+    JSON ``res``, print its :func:`summary_line` and write ``res`` to ``path`` (after every
+    refit, so the ones done survive an interrupted run)."""
+    res["variants"][name] = {**setting, **v}
+    print(summary_line(name, v), flush=True)
+    Path(path).write_text(json.dumps(res, indent=1) + "\n")
+
+
 def fit(scheme, runs: dict[str, list[PreparedRun]], mu, sd, **kwargs) -> dict:
     """Refit the default isolator on ``runs`` (``fit_prepared``, with ``fit_isolator``'s
     keyword arguments ``kwargs``) and return what it chose and its figures on the validation
@@ -172,10 +181,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, channels in VARIANTS:
         mu, sd = residual_stats(scheme, channels)
         runs = {k: with_channels(v, channels, mu, sd) for k, v in prepared.items()}
-        v = fit(scheme, runs, mu, sd)
-        res["variants"][name] = {"channels": channels, **v}
-        print(summary_line(name, v), flush=True)
-    Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
+        keep(res, name, {"channels": channels}, fit(scheme, runs, mu, sd), args.json)
     return 0
 
 

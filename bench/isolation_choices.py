@@ -81,15 +81,42 @@ def choices_block(meta: dict) -> str:
         + f" (grid {len(x['episode']['grid'])} settings, rule in "
         f"`choose_episode`; on the validation runs: {_chosen_row(x)}). Noise widening of the "
         "class covariances: "
-        + ("on (fault-free validation symptoms)" if meta.get("noise_cov") is not None
-           else "off") + ".", "",
-        *_streak_rows(x), *_class_streak_rows(x),
+        + (f"on (fault-free validation symptoms, gain {_gain(meta):g})"
+           if meta.get("noise_cov") is not None else "off") + ".", "",
+        *_gain_rows(x), *_streak_rows(x), *_class_streak_rows(x),
         "| class | size gain | validation relative RMS error | unit |", "|---|---|---|---|"]
     for i, f in enumerate(meta["faults"]):
         e = size["validation_relative_rms"][i]
         lines.append(f"| f{f} | {size['gain'][i]:.4g} per σ | "
                      f"{'—' if e is None else f'{100 * e:.1f} %'} | {units[i]} |")
     return "\n".join(lines)
+
+
+def _gain(meta: dict) -> float:
+    """The noise gain of the model (1, the fixed gain before the scan, when none is kept)."""
+    return meta["training"].get("noise_gain") or 1.0
+
+
+def _gain_rows(x: dict) -> list[str]:
+    """Every noise gain training tried (``choose_noise_gain``), from the record."""
+    ng = x.get("noise_gain")
+    if not ng:
+        return []
+    rows = ["Each noise gain training tried, a whole fit each (the gain's share of the MLP "
+            "and episode setting with its per-class streaks), on the same validation runs; "
+            f"{ng['rule']}:", "",
+            "| noise gain | MLP share | per-class streaks f1, f2, f3, f4 | wrong final "
+            "classes | false-alarm samples named | detected runs not ending right | near "
+            "misses | worst-suite accuracy |", "|---|---|---|---|---|---|---|---|"]
+    for t in sorted(ng["tried"], key=lambda t: t["noise_gain"]):
+        mark = " (chosen)" if t["noise_gain"] == ng["chosen"] else ""
+        rows.append(
+            f"| {t['noise_gain']:g}{mark} | {t['class_weight']:g} | "
+            f"{_per_class_words(t['episode']['streak'], t['episode']['window'])} | "
+            f"{t['final_wrong']} | {t['false_alarm_named'] + t['stand_in_alarm_named']} | "
+            f"{t['detected_runs'] - t['final_right']} of {t['detected_runs']} | "
+            f"{t['near_misses']} | {100 * t['worst_suite_accuracy']:.2f} % |")
+    return rows + [""]
 
 
 def _quantiles(x: dict) -> str:

@@ -43,6 +43,7 @@ from gt_fdi.training.isolator import (
     gate_scheme,
     prepare,
     residual_stats,
+    trained_noise_gain,
     training_scenarios,
 )
 
@@ -88,15 +89,17 @@ def keep(res: dict, name: str, setting: dict, v: dict, path: str | Path) -> None
 
 def fit(scheme, runs: dict[str, list[PreparedRun]], mu, sd, **kwargs) -> dict:
     """Refit the default isolator on ``runs`` (``fit_prepared``, with ``fit_isolator``'s
-    keyword arguments ``kwargs``) and return what it chose and its figures on the validation
-    runs."""
+    keyword arguments ``kwargs``; the noise gain training chose unless they set one) and
+    return what it chose and its figures on the validation runs."""
     t = time.perf_counter()
+    kwargs.setdefault("noise_gain", trained_noise_gain(models_dir()))
     model, rec = fit_prepared(scheme, runs, stats=(mu, sd), **kwargs)
     ep = rec["episode"]
     row = next(r for r in ep["class_streaks"]["tried"]
                if r["streak"] == ep["class_streaks"]["chosen"])
     acc = score("default", runs["val"], model=model, episode=EpisodeConfig(**ep["chosen"]))
     return {"fit_seconds": round(time.perf_counter() - t, 1),
+            "noise_gain": kwargs["noise_gain"] if kwargs.get("noise", True) else None,
             "per_sample_accuracy": {
                 "directions": rec["comparison"]["nearest_signature_direction"][
                     "validation_accuracy"],

@@ -40,6 +40,7 @@ from gt_fdi.training.isolator import (
     fit_prepared,
     gate_scheme,
     prepare,
+    trained_noise_gain,
     training_scenarios,
 )
 
@@ -71,7 +72,8 @@ def fit_one(cand: tuple[float, float, str]) -> dict:
                         variance_share=about_normal, lag_correlation=about_normal)
     # the scenarios of gt-fdi train --isolator-only, their symptoms filtered by cfg
     runs = {k: prepare(scheme, v, cfg) for k, v in training_scenarios().items()}
-    model, rec = fit_prepared(scheme, runs, symptom_config=cfg)
+    gain = trained_noise_gain(models_dir())  # the shipped fit's noise widening
+    model, rec = fit_prepared(scheme, runs, symptom_config=cfg, noise_gain=gain)
     ep = rec["episode"]
     chosen = EpisodeConfig(**ep["chosen"])
     if ep["class_streaks"] is not None:
@@ -86,7 +88,7 @@ def fit_one(cand: tuple[float, float, str]) -> dict:
         acc[str(f)] = round(sum(p["named_right"] for p in rr)
                             / max(sum(p["present_detected"] for p in rr), 1), 4)
     return {"tau_signed": cand[0], "tau_energy": cand[1], "energy_about": cand[2],
-            "episode": ep["chosen"],
+            "noise_gain": gain, "episode": ep["chosen"],
             "class_weight": model.class_weight, "min_norm": round(model.min_norm, 4),
             "max_distance": round(model.max_distance, 4),
             "direction_sample_accuracy": rec["comparison"]["nearest_signature_direction"][

@@ -38,7 +38,7 @@ def small(tmp_path_factory):
         mp.setattr("gt_fdi.training.episode_grid.STREAKS", (None, 10))
         mp.setattr("gt_fdi.training.episode_grid.CLASS_STREAKS", (5, 20))
         rec = train_isolator(d / "out", train_dir=tr, validation_dir=va, unknown_dir=None,
-                             per_class=200, mlp_epochs=3)
+                             per_class=200, mlp_epochs=3, noise_gains=(0.25, 1.0))
     return d, rec
 
 
@@ -454,3 +454,25 @@ def test_a_noise_gain_that_is_not_positive_is_refused_before_any_fit(gain):
 
     with pytest.raises(ValueError, match="noise_gain must be > 0"):
         fit_isolator(None, [], [], noise_gain=gain)
+
+
+def test_training_keeps_the_noise_gain_whose_episode_choice_ranks_first(small):
+    d, rec = small
+    ng = rec["noise_gain"]
+    tried = ng["tried"]
+    assert [t["noise_gain"] for t in tried] == [1.0, 0.25]  # the larger first: a tie keeps it
+    assert ng["chosen"] == min(tried, key=rank)["noise_gain"]
+    kept = next(t for t in tried if t["noise_gain"] == ng["chosen"])
+    # the model written is that fit: its gain, episode and share of the MLP
+    model, meta = load_direction_model(d / "out" / "isolator.json")
+    assert model.training["noise_gain"] == ng["chosen"]
+    assert kept["episode"] == rec["episode"]["chosen"] == meta["extra"]["episode"]["chosen"]
+    assert kept["class_weight"] == model.class_weight
+    assert meta["extra"]["noise_gain"]["chosen"] == ng["chosen"]
+
+
+def test_a_noise_gain_scan_with_no_gain_is_refused():
+    from gt_fdi.training.isolator import choose_noise_gain
+
+    with pytest.raises(ValueError, match="noise_gains must name at least one gain"):
+        choose_noise_gain(None, {}, ())

@@ -12,7 +12,8 @@ detector gates the patterns.
 
 Candidates: the nearest signature direction and the paper's 25-15-2 coded MLP trained on the
 same patterns (per-sample accuracy on every present-and-detected validation sample, recorded),
-and for the default the share of that MLP in the class probabilities of the episode decision
+the scale of the noise widening (:data:`NOISE_GAINS`, :func:`choose_noise_gain`), and for the
+default the share of that MLP in the class probabilities of the episode decision
 (0, 0.5, 1; rejection, episode and size estimate stay the direction model's), chosen with the
 episode settings on the validation runs (:mod:`gt_fdi.training.episode_grid`). The record of
 the comparison and of every choice is kept in the model's metadata.
@@ -59,6 +60,7 @@ from gt_fdi.scheme import ResidualScheme, load_scheme, residuals_for_run, sequen
 from gt_fdi.training.episode_grid import (
     CLASS_WEIGHTS,
     choose_episode,
+    rank,
     score_runs,
     share_reason,
 )
@@ -75,6 +77,9 @@ SAME_SIGNATURE = {"toc_bias": "same sensor and sign as f2 (thermocouple drift)"}
 #: the maximum distance is calibrated on samples whose |v| exceeds this quantile of the
 #: fault-free alarm evidence (weaker directions say little about the kind of fault)
 DISTANCE_NORM_QUANTILE = 0.9
+#: scales of the fault-free symptom noise in the class covariances' widening that training
+#: tries (:func:`choose_noise_gain`); 1 takes the noise as estimated, the earlier fixed setting
+NOISE_GAINS = (0.0625, 0.125, 0.25, 0.5, 1.0)
 #: the validation suites (each a folder of ``scenarios/isolation``): the choice is scored on
 #: each and ranked by the worst of them, so it must hold on every one
 VALIDATION_DIRS = ("scenarios/isolation/validation", "scenarios/isolation/validation2",
@@ -127,6 +132,14 @@ def shipped_isolator(model_dir: str | Path
     model, meta = load_direction_model(Path(model_dir) / ISOLATOR_FILE)
     return (gate_scheme(model_dir), model, meta,
             EpisodeConfig(**meta["extra"]["episode"]["chosen"]))
+
+
+def trained_noise_gain(model_dir: str | Path) -> float:
+    """The noise gain training chose for the default isolator of ``model_dir``
+    (:func:`choose_noise_gain`; 1, the fixed gain before, for a model that records none): the
+    gain the refit benches refit at."""
+    model, _ = load_direction_model(Path(model_dir) / ISOLATOR_FILE)
+    return float(model.training.get("noise_gain") or 1.0)
 
 
 def detection(scheme: ResidualScheme, run: RunData) -> dict[str, np.ndarray]:
@@ -424,8 +437,10 @@ def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
                    unknown_dir: str | Path | None = "scenarios/unknown",
                    per_class: int = 1500,
                    seed: int = 0, mlp_epochs: int = 100,
+                   noise_gains: Sequence[float] = NOISE_GAINS,
                    progress: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
-    """Fit, calibrate, compare and save the default isolator; returns its record."""
+    """Fit, calibrate, compare and save the default isolator (one fit per noise gain of
+    ``noise_gains``, the best kept: :func:`choose_noise_gain`); returns its record."""
     scheme = gate_scheme(model_dir)
     sc = training_scenarios(train_dir, validation_dir, unknown_dir)
     scfg = ISOLATOR_SYMPTOMS
@@ -433,8 +448,9 @@ def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
              f"{len(sc['unknown']) + len(sc['left'])} unknown-fault and {len(sc['pairs'])} "
              "two-fault runs")
     runs = {k: prepare(scheme, v, scfg) for k, v in sc.items()}  # [] stays []
-    model, rec = fit_prepared(scheme, runs, per_class=per_class, seed=seed,
-                              mlp_epochs=mlp_epochs, symptom_config=scfg, progress=progress)
+    model, rec = choose_noise_gain(scheme, runs, noise_gains, per_class=per_class, seed=seed,
+                                   mlp_epochs=mlp_epochs, symptom_config=scfg,
+                                   progress=progress)
     rec.update({"train_scenarios": [s.name for s in sc["train"]],
                 "validation_scenarios": [s.name for s in sc["val"]]})
     path = save_direction_model(Path(out_dir) / ISOLATOR_FILE, model, metadata=rec)
@@ -448,6 +464,36 @@ def fit_prepared(scheme: ResidualScheme, runs: dict[str, Sequence[PreparedRun]],
     keys them), with ``fit_isolator``'s keyword arguments ``kwargs``."""
     return fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"], runs["left"],
                         pairs=runs["pairs"], **kwargs)
+
+
+def choose_noise_gain(scheme: ResidualScheme, runs: dict[str, Sequence[PreparedRun]],
+                      noise_gains: Sequence[float] = NOISE_GAINS, **kwargs: Any
+                      ) -> tuple[DirectionModel, dict[str, Any]]:
+    """One :func:`fit_prepared` per gain of ``noise_gains`` (``kwargs`` passed on), and the
+    fit whose episode choice ranks first by the episode rule on the validation runs
+    (:func:`gt_fdi.training.episode_grid.rank` of the per-class streak lengths it chose; a
+    tie keeps the larger gain, the wider covariances). Its record gains ``noise_gain``: the
+    figures of every gain tried and the one chosen."""
+    if not noise_gains:
+        raise ValueError("noise_gains must name at least one gain")
+    progress = kwargs.get("progress", lambda s: None)
+    fits, tried = [], []
+    for g in sorted(noise_gains, reverse=True):
+        model, rec = fit_prepared(scheme, runs, noise_gain=float(g), **kwargs)
+        ep = rec["episode"]
+        row = ep["class_streaks_by_weight"][f"{model.class_weight:g}"]
+        tried.append({"noise_gain": float(g), "class_weight": model.class_weight,
+                      "episode": ep["chosen"], **{k: row[k] for k in row if k != "chosen"}})
+        fits.append((model, rec))
+        progress(f"isolator: noise gain {g:g}: streaks {ep['chosen']['streak']}, worst suite "
+                 f"{100 * row['worst_suite_accuracy']:.2f} %")
+    i = min(range(len(fits)), key=lambda i: rank(tried[i]))  # a tie keeps the larger gain
+    model, rec = fits[i]
+    rec["noise_gain"] = {"chosen": tried[i]["noise_gain"], "tried": tried,
+                         "rule": "the gain whose episode choice ranks first by the episode "
+                                 "rule on the validation runs; a tie keeps the larger gain"}
+    progress(f"isolator: noise gain {tried[i]['noise_gain']:g} chosen")
+    return model, rec
 
 
 def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
@@ -465,7 +511,7 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     ``train``, validation runs ``val`` (f1-f4 and fault-free), validation library faults
     ``unknown`` (reject calibration) and ``left`` (left out of it, reported). ``noise``
     widens the class covariances by the fault-free symptom noise (estimated on ``val``),
-    scaled by ``noise_gain`` (measured, not the default: bench/noise_widening.py);
+    scaled by ``noise_gain`` (training scans :data:`NOISE_GAINS`: :func:`choose_noise_gain`);
     ``class_weights``: the shares of the class MLP in the evidence tried (0 = the signature
     directions alone, the earlier default; 1 = the MLP's class probabilities alone).
     ``symptom_config``: the filters the runs' symptoms were computed with (default
@@ -567,7 +613,8 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
                   "reason": share_reason(best, model.class_weight)}
     model.training = {"patterns": len(pats), "per_class": per_class, "seed": seed,
                       "ridge": model.training.get("ridge"),
-                      "noise": "fault-free validation symptoms" if noise else None}
+                      "noise": "fault-free validation symptoms" if noise else None,
+                      "noise_gain": noise_gain if noise else None}
     if share is not None:
         reject["variance_share"] = share
     if corr is not None:

@@ -169,26 +169,34 @@ def _class_streak_rows(x: dict) -> list[str]:
     longest = _per_class(per["longest_wrong"])
     allowed = "; ".join(f"f{i + 1} {', '.join(map(str, a))}"
                         for i, a in enumerate(per["allowed"]))
+    pairs = "pairs_named_wrong" in per["tried"][0]
     start = _grid_chosen(x)["streak"]
     start = (f"the grid's {start}" if start is not None else
              f"{per['start'][0]}, twice the window, since the grid's choice has the streak "
              "off and a streak that long names nothing the window would not")
     return [f"Then the streak length of each class in turn, the others held, from {start} "
-            f"(rule in `class_streaks`). A class may take a shorter length "
-            f"of {', '.join(map(str, per['lengths']))} only if it is more than twice the "
+            f"(rule in `class_streaks`). A class may take any longer length of "
+            f"{', '.join(map(str, per['lengths']))}, and a shorter one only if it is more "
+            "than twice the "
             "longest streak the validation runs build for that class as the wrong class "
             f"({_margin_runs(per)}: {longest}"
             + (f"; the two-fault runs alone {_per_class(per['longest_wrong_by']['pairs'])}"
                if "pairs" in per["longest_wrong_by"] else "")
             + f"), which allows {allowed}; among those the grid's "
-            "order of settings, a tie keeping the current length. Every setting tried, on "
-            "the same validation runs:", "",
+            "order of settings"
+            + (", a validation two-fault run ever published as a class outside its pair "
+               "counting as a wrong final class" if pairs else "")
+            + ", a tie keeping the current length. Every setting tried, on the same "
+            "validation runs:", "",
             "| streak f1, f2, f3, f4 | wrong final classes | false-alarm samples named | "
-            "near misses | worst-suite accuracy |", "|---|---|---|---|---|",
+            + ("two-fault runs named outside their pair | " if pairs else "")
+            + "near misses | worst-suite accuracy |",
+            "|---|---|---|---|---|" + ("---|" if pairs else ""),
             *[f"| {_per_class_words(g['streak'], x['episode']['chosen']['window'])}"
               + (" (chosen)" if g["streak"] == per["chosen"] else "")
               + f" | {g['final_wrong']} | {g['false_alarm_named'] + g['stand_in_alarm_named']} "
-              f"| {g['near_misses']} | {100 * g['worst_suite_accuracy']:.2f} % |"
+              + (f"| {g['pairs_named_wrong']} of {per['pair_runs']} " if pairs else "")
+              + f"| {g['near_misses']} | {100 * g['worst_suite_accuracy']:.2f} % |"
               for g in per["tried"]], ""]
 
 

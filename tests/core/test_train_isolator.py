@@ -79,10 +79,11 @@ def test_small_training_writes_a_model_chosen_on_validation(small):
     assert all(rank(by[f"{model.class_weight:g}"]) <= rank(b) for b in by.values())
     assert set(per["chosen"]) <= {5, 20, per["start"][0]}
     # a class is given a shorter length only with twice the margin over the longest
-    # streak validation runs built for it as the wrong class, and never a longer one
+    # streak validation runs built for it as the wrong class; any longer one may be tried
     for k, start, longest, allowed in zip(per["chosen"], per["start"],
                                           per["longest_wrong"], per["allowed"], strict=True):
-        assert k in allowed and k <= start and (k == start or 2 * longest < k)
+        assert k in allowed and (k >= start or 2 * longest < k)
+        assert {n for n in per["lengths"] if n > start} <= set(allowed)
     # the longest over all is the longest of the kinds of run it is recorded for
     by = per["longest_wrong_by"]
     assert set(by) <= {"validation", "stand_in", "alarms"} and "validation" in by
@@ -361,6 +362,7 @@ def test_the_strong_streak_keeps_the_margin_at_its_level_and_only_names_sooner()
         for c, allowed in enumerate(per["allowed"]):
             assert start[c] in allowed and per["chosen"][c] in allowed
             assert all(longest[c] < NEAR_MISS_STREAK * k for k in allowed if k != start[c])
+            assert max(allowed) == start[c]  # a longer strong streak is never tried
     strong = got["chosen"]
     if strong["strong"] is None:  # every level kept the streak's lengths
         assert all(p["chosen"] == start for p in got["levels"].values())
@@ -476,3 +478,22 @@ def test_a_noise_gain_scan_with_no_gain_is_refused():
 
     with pytest.raises(ValueError, match="noise_gains must name at least one gain"):
         choose_noise_gain(None, {}, ())
+
+
+def test_a_pair_run_published_as_a_class_outside_its_pair_counts_as_named_wrong():
+    from types import SimpleNamespace
+
+    from gt_fdi import NONE, UNKNOWN
+    from gt_fdi.training.episode_grid import pairs_named_wrong
+
+    # f1 alone, then f1 with a library fault (truth UNKNOWN, f1 still among its presets)
+    truth = np.array([NONE, NONE, 1, 1, UNKNOWN, UNKNOWN])
+    run = SimpleNamespace(truth=truth, presets=(1,))
+    U = UNKNOWN
+    right = np.array([NONE, NONE, U, 1, 1, 1])  # f1 named, kept through the overlap
+    outside = np.array([NONE, NONE, U, U, 3, 3])  # f3: neither of its faults
+    early = np.array([NONE, 2, U, 1, 1, 1])  # f2 named before the fault
+    assert pairs_named_wrong([run], [right], (1, 2, 3, 4)) == 0
+    assert pairs_named_wrong([run] * 3, [right, outside, early], (1, 2, 3, 4)) == 2
+    # once its one fault is there, naming the other f1-f4 is wrong before the overlap
+    assert pairs_named_wrong([run], [np.array([NONE, NONE, 4, 4, 1, 1])], (1, 2, 3, 4)) == 1

@@ -338,9 +338,23 @@ def _row(s: dict[str, Any], fa: dict[str, Any]) -> dict[str, Any]:
 
 def rank(r: dict[str, Any]) -> tuple:
     """The grid's order of settings (smaller is better; see :func:`choose_episode`)."""
-    return (r["final_wrong"] + r["false_alarm_named"] + r["stand_in_alarm_named"],
+    return (r["final_wrong"] + r["false_alarm_named"] + r["stand_in_alarm_named"]
+            + r.get("pairs_named_wrong", 0),
             r["detected_runs"] - r["final_right"], r["near_misses"],
             -r["worst_suite_accuracy"])
+
+
+def pairs_named_wrong(runs: Sequence[PreparedRun], published: Sequence[np.ndarray],
+                      faults: Sequence[int]) -> int:
+    """How many two-fault runs were ever published as a class that is wrong where it was
+    published: not the sample's one fault, nor, once the faults overlap, one of the run's
+    f1-f4 (the truth :func:`record_runs` scores with)."""
+    n = 0
+    for r, out in zip(runs, published, strict=True):
+        t = r.truth[:len(out)]
+        right = (out == t) | ((t == UNKNOWN) & np.isin(out, r.presets))
+        n += bool((np.isin(out, faults) & ~right).any())
+    return n
 
 
 def longest_wrong_streaks(rec: Recorded, commit: float) -> np.ndarray:
@@ -375,18 +389,19 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
     samples at the commit level) and counts no near miss it would not (half of it is a
     wrong streak as long as the window), so a class kept there is named by the window
     alone.
-    A class may take a length of ``lengths`` (default :data:`CLASS_STREAKS`) shorter than
-    the grid's only if that is more than ``1 / NEAR_MISS_STREAK`` times the longest streak
-    any validation run builds for it as the wrong class (:func:`longest_wrong_streaks` over
-    ``validation``, ``stand_in``, ``alarms``, the detector's false alarms at looser
-    budgets, and ``pairs``, validation two-fault runs, where a class outside the run's pair
-    is the wrong one, with evidence ``ev``, ``ef``, ``ea``, ``ep``): a margin for the runs
-    not seen. Among those, class by class with the others held, the length :func:`rank`
-    puts first (the alarms and pairs are not ranked, only the margin uses them), over the
-    classes again until a pass changes nothing (at most ``passes``); a tie keeps the current
-    length. Returns the
-    longest wrong streaks (over all and by kind of run), the lengths allowed and chosen per
-    class (in ``model.faults`` order) and every setting tried with its figures.
+    A class may take any longer length of ``lengths`` (default :data:`CLASS_STREAKS`; not
+    the strong streak, below), and one shorter than the grid's only if that is more than
+    ``1 / NEAR_MISS_STREAK`` times the longest streak any validation run builds for it as
+    the wrong class (:func:`longest_wrong_streaks` over ``validation``, ``stand_in``,
+    ``alarms``, the detector's false alarms at looser budgets, and ``pairs``, validation
+    two-fault runs, where a class outside the run's pair is the wrong one, with evidence
+    ``ev``, ``ef``, ``ea``, ``ep``): a margin for the runs not seen. Among those, class by
+    class with the others held, the length :func:`rank` puts first (the alarms are not
+    ranked, only the margin uses them; a pair run ever published as a class outside its
+    pair, :func:`pairs_named_wrong`, counts as a wrong final class), over the classes again
+    until a pass changes nothing (at most ``passes``); a tie keeps the current length.
+    Returns the longest wrong streaks (over all and by kind of run), the lengths allowed and
+    chosen per class (in ``model.faults`` order) and every setting tried with its figures.
 
     With ``strong`` (a probability level above ``config.commit``) the same is done for the
     strong streak at that level, ``config``'s streak held: every class starts from its
@@ -403,7 +418,10 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
     by = {name: longest_wrong_streaks(r, level) for name, r in recs.items()}
     longest = np.max(list(by.values()), axis=0)
     allowed = [sorted({start[c]} | {k for k in lengths if longest[c] < NEAR_MISS_STREAK * k
-                                    and k < start[c]}) for c in range(C)]
+                                    and k < start[c]}
+                      # a longer strong streak never names first: only the streak lengthens
+                      | {k for k in lengths if k > start[c] and strong is None})
+               for c in range(C)]
     seen: dict[tuple[int, ...], dict[str, Any]] = {}
 
     def score(ks: tuple[int, ...]) -> dict[str, Any]:
@@ -414,6 +432,9 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
                 score_published(validation, *decide(recs["validation"], cfg, model.faults),
                                 cfg),
                 score_published(stand_in, *decide(recs["stand_in"], cfg, model.faults), cfg))}
+            if pairs:
+                seen[ks]["pairs_named_wrong"] = pairs_named_wrong(
+                    pairs, decide(recs["pairs"], cfg, model.faults)[0], model.faults)
         return seen[ks]
 
     current = list(start)
@@ -431,6 +452,7 @@ def class_streaks(model: DirectionModel, validation: Sequence[PreparedRun],
     return {"lengths": list(lengths), "start": start,
             "longest_wrong": [int(n) for n in longest],
             "longest_wrong_by": {k: [int(n) for n in v] for k, v in by.items()},
+            "pair_runs": len(pairs),
             "allowed": allowed,
             "chosen": current, "tried": list(seen.values())}
 
@@ -483,7 +505,8 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
     runs) and ``pairs`` (validation two-fault runs) too, and the share whose per-class
     lengths the same order puts first is chosen (``class_streaks_by_weight``; a tie keeps the
     lower share); ``chosen["streak"]`` is the list, in ``model.faults`` order, and
-    ``class_streaks`` records what it tried.
+    ``class_streaks`` records what it tried; in that refinement a two-fault run ever
+    published as a class outside its pair counts as a wrong final class too.
     Sets the chosen ``min_norm`` and ``class_weight`` on ``model``."""
     rows = []
     for a in class_weights:
@@ -511,7 +534,8 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
     return {"grid": rows, "chosen": chosen, "class_streaks": per_class,
             "class_streaks_by_weight": {w: {"chosen": p["chosen"], **{k: r[k] for k in (
                 "final_wrong", "false_alarm_named", "stand_in_alarm_named", "final_right",
-                "detected_runs", "near_misses", "worst_suite_accuracy")}}
+                "detected_runs", "near_misses", "worst_suite_accuracy", "pairs_named_wrong")
+                if k in r}}
                 for w, (p, r) in refined.items()},
             "min_norm_quantile": best["min_norm_quantile"],
             "class_weight": best["class_weight"],

@@ -106,6 +106,9 @@ def fit(scheme, runs: dict[str, list[PreparedRun]], mu, sd, **kwargs) -> dict:
                 "mlp": rec["comparison"]["paper_mlp_25_15_2"]["validation_accuracy"]},
             "class_weight": model.class_weight, "min_norm": model.min_norm,
             "max_distance": model.max_distance, "episode": ep["chosen"],
+            # the grid's one streak length, before the per-class step
+            "grid_streak": ep["best_per_class_weight"][f"{model.class_weight:g}"]["streak"],
+            "pairs_named_wrong": row.get("pairs_named_wrong"),
             "accuracy": {FAULT_LABELS[int(f[1:])]: a for f, a in acc["accuracy"].items()},
             **{k: row[k] for k in ("final_right", "final_wrong", "detected_runs", "near_misses",
                                    "worst_suite_accuracy", "stand_in_alarm_samples",
@@ -121,16 +124,34 @@ def _streaks(by: dict[str, list[int]]) -> str:
     return "; ".join(f"{kinds[k]} {', '.join(map(str, v))}" for k, v in by.items())
 
 
-def variants_block(res: dict, command: str, first_column: str) -> str:
+def gain_sentence(gains: set[float | None]) -> str:
+    """What noise gain a refit bench's rows were fitted at (a row that records none: 1, the
+    fixed gain before training scanned it), against the shipped isolator's; "" when the rows
+    differ in it (the noise-widening bench)."""
+    gains = {1.0 if g is None else g for g in gains}
+    if len(gains) != 1:
+        return ""
+    (g,) = gains
+    shipped = trained_noise_gain(models_dir())
+    if g == shipped:
+        return f" Every row is fitted at noise gain {g:g}, the one training chose."
+    return (f" Every row is fitted at noise gain {g:g}, the fixed gain before training "
+            f"scanned it; the shipped isolator's is {shipped:g}, so a row marked shipped is "
+            "the shipped design at that gain, not the shipped model.")
+
+
+def variants_block(res: dict, command: str, first_column: str, gains: bool = True) -> str:
     """A docs/isolation.md block of refits (``res["variants"]``, each :func:`fit`'s figures,
     on the runs counted in ``res["runs"]``) that ``command`` measured; ``first_column``: the
-    heading of the variants' names."""
+    heading of the variants' names; ``gains``: say the noise gain they were fitted at
+    (:func:`gain_sentence`)."""
     n = res["runs"]
+    said = gain_sentence({v.get("noise_gain") for v in res["variants"].values()}) if gains else ""
     lines = [f"Measured by `{command}` on the validation runs only (the {n['train']} "
              f"training, {n['val']} validation, {n['unknown'] + n['left']} validation "
              f"library-fault and {n['pairs']} validation two-fault runs of `gt-fdi train "
              "--isolator-only`, simulated once); each row "
-             "is a whole refit of the default isolator, in the same run:", "",
+             f"is a whole refit of the default isolator, in the same run:{said}", "",
              f"| {first_column} | f1 / f2 / f3 / f4 accuracy | detected runs ending right; "
              "wrong | near misses | chance-alarm samples named | worst-suite accuracy | "
              "per-sample accuracy: directions, MLP | MLP share | chosen episode |",

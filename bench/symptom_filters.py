@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -45,6 +46,9 @@ from gt_fdi.training.isolator import (
 )
 
 ROOT = project_root()
+sys.path.insert(0, str(ROOT / "bench"))
+from parity_channel import gain_sentence  # noqa: E402 - bench/ on sys.path
+
 RESULT = ROOT / "bench" / "results" / "symptom_filters.json"
 #: (tau_signed, tau_energy) pairs in seconds: the filters' defaults (2, 5), faster and slower
 #: ones (fixed, whichever of them is shipped)
@@ -113,7 +117,8 @@ def filters_block(res: dict) -> str:
     out = [f"Measured by `{res['command']}` on the validation runs only (the training, "
            f"validation and validation library-fault runs of `gt-fdi train --isolator-only`); "
            "each row is a whole refit of the default isolator with its symptoms recomputed at "
-           "those settings, at the setting that fit chose:", "",
+           "those settings, at the setting that fit chose:"
+           + gain_sentence({r.get("noise_gain") for r in rows}), "",
            "| tau signed, energy [s] | energy about | wrong final classes | "
            "false-alarm samples named | detected runs not ending right | near misses | "
            "worst-suite accuracy | f1 / f2 / f3 / f4 accuracy | "

@@ -497,3 +497,21 @@ def test_a_pair_run_published_as_a_class_outside_its_pair_counts_as_named_wrong(
     assert pairs_named_wrong([run] * 3, [right, outside, early], (1, 2, 3, 4)) == 2
     # once its one fault is there, naming the other f1-f4 is wrong before the overlap
     assert pairs_named_wrong([run], [np.array([NONE, NONE, 4, 4, 1, 1])], (1, 2, 3, 4)) == 1
+
+
+@pytest.mark.parametrize("bad,why", [("0", "must be > 0, got 0"), ("nan", "must be > 0"),
+                                     ("half", "must be a number, got 'half'")])
+def test_train_refuses_a_noise_gain_that_is_not_a_positive_number(bad, why, capsys):
+    from gt_fdi.cli import build_parser
+
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["train", "--isolator-only", "--noise-gains", "1", bad])
+    assert "a noise gain " + why in capsys.readouterr().err
+
+
+def test_train_parses_the_noise_gains_given_and_defaults_to_none():
+    from gt_fdi.cli import build_parser
+
+    args = build_parser().parse_args(["train", "--isolator-only", "--noise-gains", "0.5", "1"])
+    assert args.noise_gains == [0.5, 1.0]
+    assert build_parser().parse_args(["train", "--isolator-only"]).noise_gains is None

@@ -46,8 +46,9 @@ def run(args: argparse.Namespace) -> int:
         if args.isolator_only:
             from gt_fdi.training.isolator import train_isolator
             out = Path(args.out) if args.out else None
+            kw = {} if args.noise_gains is None else {"noise_gains": args.noise_gains}
             rec = train_isolator(out or _models(), model_dir=out or "models", seed=args.seed,
-                                 progress=say)
+                                 progress=say, **kw)
             say(f"wrote {rec['file']} (default {rec['comparison']['default']})")
             return 0
         cfg = TrainConfig.quick_run(args.seed) if args.quick else TrainConfig.full(args.seed)
@@ -80,6 +81,17 @@ def _models() -> Path:
     return models_dir()
 
 
+def _gain(text: str) -> float:
+    """A noise gain from the command line: a number above 0."""
+    try:
+        g = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a noise gain must be a number, got {text!r}") from None
+    if not g > 0:
+        raise argparse.ArgumentTypeError(f"a noise gain must be > 0, got {text}")
+    return g
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``train`` parser."""
     p = subparsers.add_parser(
@@ -110,6 +122,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--isolator-only", action="store_true",
                    help="only the default isolator (models/isolator.json) on the bank already in "
                    "--out (default models/), from scenarios/isolation/ train and validation")
+    p.add_argument("--noise-gains", type=_gain, nargs="+", default=None, metavar="GAIN",
+                   help="with --isolator-only: the noise gains training fits at, the first by "
+                   "the episode rule on validation kept (default 1; docs/isolation.md, "
+                   "'Noise widening')")
     p.add_argument("--max-duration", type=int, default=None,
                    help="cap every scenario at this many samples (smoke tests)")
     p.add_argument("--report", default=None, help="also write the full report as JSON here")

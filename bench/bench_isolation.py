@@ -111,8 +111,8 @@ def _pair_cell(rows: list[dict]) -> str:
             f"{sum(r['end'] == UNKNOWN for r in rows)} of {len(rows)}")
 
 
-def table(res: dict) -> str:
-    cols = [(res[k], head) for k, head in COLUMNS if k in res]
+def table(res: dict, columns: tuple[tuple[str, str], ...] = COLUMNS) -> str:
+    cols = [(res[k], head) for k, head in columns if k in res]
     d = cols[0][0]
     rows = ["| figure | " + " | ".join(h for _, h in cols) + " |",
             "|---|" + "---|" * len(cols)]
@@ -306,6 +306,25 @@ def _from_bench(module: str, render: str):
     return block
 
 
+#: the goal figures of the isolator refitted at noise gain 0.25, the validation choice of the
+#: noise-gain scan that is not shipped (docs/isolation.md, "Noise widening"): this script's
+#: JSON with that isolator in models/
+GAIN_RESULT = ROOT / "bench" / "results" / "isolation_noise_x0.25.json"
+
+
+def gain_block(shipped: dict, other: dict) -> str:
+    """The test-run figures of the shipped isolator beside the one at noise gain 0.25."""
+    n = shipped["runs"]
+    return (f"Measured by `python bench/bench_isolation.py` on the {n['test']} test-role runs, "
+            f"{n['unknown']} unknown-fault and {n['pairs']} two-fault runs, once with each "
+            "isolator in `models/` (the second run's JSON: "
+            f"`bench/results/{GAIN_RESULT.name}`):\n\n"
+            + table({"default": shipped["default"], "gain": other["default"],
+                     "budget": shipped["budget"]},
+                    (("default", "shipped (noise gain 1)"),
+                     ("gain", "noise gain 0.25 (validation's first, not shipped)"))))
+
+
 RENDER = {"isolation-choices": lambda: choices_block(json.loads(
     (ROOT / "models" / ISOLATOR_FILE).read_text())),
           "isolation-goals": lambda: goals_block(json.loads(RESULT.read_text())),
@@ -318,7 +337,9 @@ RENDER = {"isolation-choices": lambda: choices_block(json.loads(
           "isolation-widening": _from_bench("noise_widening", "widening_block"),
           "isolation-levers": _from_bench("episode_levers", "levers_block"),
           "isolation-losses": _from_bench("isolation_losses", "losses_block"),
-          "isolation-two-faults": _from_bench("two_faults", "two_faults_block")}
+          "isolation-two-faults": _from_bench("two_faults", "two_faults_block"),
+          "isolation-widening-test": lambda: gain_block(json.loads(RESULT.read_text()),
+                                                        json.loads(GAIN_RESULT.read_text()))}
 
 
 def block(name: str) -> str:

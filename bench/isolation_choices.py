@@ -175,9 +175,9 @@ def _class_streak_rows(x: dict) -> list[str]:
              f"{per['start'][0]}, twice the window, since the grid's choice has the streak "
              "off and a streak that long names nothing the window would not")
     return [f"Then the streak length of each class in turn, the others held, from {start} "
-            f"(rule in `class_streaks`). A class may take any longer length of "
-            f"{', '.join(map(str, per['lengths']))}, and a shorter one only if it is more "
-            "than twice the "
+            f"(rule in `class_streaks`). A class may take any of the lengths "
+            f"{', '.join(map(str, per['lengths']))} above that, and one below it only if it "
+            "is more than twice the "
             "longest streak the validation runs build for that class as the wrong class "
             f"({_margin_runs(per)}: {longest}"
             + (f"; the two-fault runs alone {_per_class(per['longest_wrong_by']['pairs'])}"

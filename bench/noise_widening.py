@@ -1,6 +1,7 @@
 """The noise widening of the default isolator scaled up and down (validation runs only).
 
-    python bench/noise_widening.py [--json bench/results/noise_widening.json] [--only NAME ...]
+    python bench/noise_widening.py [--json bench/results/noise_widening.json]
+        [--only NAME ... | --relabel]
 
 Weak evidence has an uncertain direction, so each class covariance is widened per sample by
 the fault-free symptom noise over the evidence length squared, ``C_c + N / |v|^2``
@@ -8,10 +9,11 @@ the fault-free symptom noise over the evidence length squared, ``C_c + N / |v|^2
 (``fit_isolator``: every fit and choice of ``gt-fdi train --isolator-only``) on the same
 simulated runs with that noise ``N`` scaled by each of :data:`GAINS` and without the widening,
 and prints what each fit chose and its figures on the validation runs (``parity_channel.fit``).
-Training scans the gains of ``NOISE_GAINS`` and keeps the best (``choose_noise_gain``); the
-refit at the gain it chose is marked shipped. ``--only`` refits the named rows alone and keeps
-the others of ``--json``. About 5 min per refit on 2 cores. No test run is read and the
-shipped model is not changed.
+Training keeps the best of the gains it is given (``NOISE_GAINS``, by default 1 alone;
+``choose_noise_gain``); the refit at the gain it chose is marked shipped. ``--only`` refits
+the named rows alone and keeps the others of ``--json``; ``--relabel`` refits nothing and
+marks the gain training chose. About 5 min per refit on 2 cores. No test run is read and
+the shipped model is not changed.
 """
 
 from __future__ import annotations
@@ -51,11 +53,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", default=str(RESULT))
     ap.add_argument("--only", nargs="+", metavar="NAME",
                     help="refit these rows alone (e.g. 'noise x0.125'), keeping the others")
+    ap.add_argument("--relabel", action="store_true",
+                    help="refit nothing: mark the gain training chose in --json's rows")
     args = ap.parse_args(argv)
     scheme = gate_scheme(models_dir())
     todo = variants(trained_noise_gain(models_dir()))
+    if args.relabel:
+        args.only = []
     old = {}
-    if args.only:
+    if args.only is not None:
         unknown = set(args.only) - {n.removesuffix(" (shipped)") for n, _ in todo}
         if unknown:
             ap.error(f"no such row: {', '.join(sorted(unknown))} (rows: "
@@ -63,11 +69,14 @@ def main(argv: list[str] | None = None) -> int:
         if Path(args.json).exists():
             old = {n.removesuffix(" (shipped)"): v for n, v in
                    json.loads(Path(args.json).read_text())["variants"].items()}
-    prepared, res = simulated(scheme)
-    mu, sd = residual_stats(scheme)
+    if args.relabel:
+        res = {**json.loads(Path(args.json).read_text()), "variants": {}}
+    else:
+        prepared, res = simulated(scheme)
+        mu, sd = residual_stats(scheme)
     for name, kw in todo:
         base = name.removesuffix(" (shipped)")
-        if args.only and base not in args.only:
+        if args.only is not None and base not in args.only:
             if base in old:  # kept as measured, marked as training chose
                 res["variants"][name] = old[base]
             continue
@@ -79,7 +88,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def widening_block(res: dict) -> str:
     """The docs/isolation.md block of this script's JSON."""
-    return variants_block(res, "python bench/noise_widening.py", "noise widening")
+    return variants_block(res, "python bench/noise_widening.py", "noise widening",
+                          gains=False)
 
 
 if __name__ == "__main__":

@@ -23,6 +23,17 @@ import noise_faults  # noqa: E402
 import symptom_filters  # noqa: E402
 
 
+def trained_at(gain: float | None) -> dict:
+    """What training chose at one noise gain (``extra.noise_gain.tried`` of
+    models/isolator.json; a refit that records none was fitted at 1): a refit bench's row at
+    that gain must match it."""
+    import json
+
+    meta = json.loads((ROOT / "models" / "isolator.json").read_text())
+    g = 1.0 if gain is None else gain
+    return next(t for t in meta["extra"]["noise_gain"]["tried"] if t["noise_gain"] == g)
+
+
 def _load(folder: str) -> list:
     return [load_scenario(p) for p in sorted((SUITES / folder).glob("*.toml"))]
 
@@ -237,11 +248,15 @@ def test_doc_prose_on_the_two_faults_holds_for_the_bench_figures():
     assert (f1.size, f1.ramp) == (0.75, 1500) and w["first_detected"] < w["ends_at"]
     assert w["ends_at"] < bias.inception and w["ends_at"] - w["first_detected"] < 10
     # "more than twice the longest f3 streak of the other runs training sets the lengths on
-    # (3), so f3 keeps the grid's length"
-    by = chosen["class_streaks"]["longest_wrong_by"]
+    # (3), so f3 keeps the grid's length ... at that length no pair run is published as a
+    # class outside its pair, so f3 is not lengthened either"
+    per = chosen["class_streaks"]
+    by = per["longest_wrong_by"]
     others = max(x[f3] for k, x in by.items() if k != "pairs")
     assert others == 3 and by["pairs"][f3] == v["longest_outside"][f3] > 2 * others
-    assert chosen["chosen"]["streak"][f3] == chosen["class_streaks"]["start"][f3]
+    assert chosen["chosen"]["streak"][f3] == per["start"][f3]
+    got = next(g for g in per["tried"] if g["streak"] == per["chosen"])
+    assert got["pairs_named_wrong"] == 0 and per["pair_runs"] == 60
     # "the first suite's runs build no streak outside a pair at all; the second suite ...
     # builds this one"
     first = [r for r in v["runs"] if r["run"].startswith("valp_")]
@@ -494,10 +509,10 @@ def test_doc_prose_on_the_onset_gaussians_holds_for_the_bench_figures():
     before, both, *onsets, gradual = v.values()
     (shipped,) = (x for k, x in v.items() if k.endswith("(shipped)"))
     assert gradual["onset_gradual"] and not any(x["onset_gradual"] for x in onsets)
-    # the figures are the shipped isolator's (re-run or relabel the bench after a retrain)
+    # the figures are the shipped design's at the bench's noise gain: training's fit at that
+    # gain chose the same (re-run the bench after a retrain)
     assert shipped["onset_samples"] == ONSET_SAMPLES == 50
-    assert shipped["episode"] == json.loads((ROOT / "models" / "isolator.json").read_text())[
-        "extra"]["episode"]["chosen"]
+    assert shipped["episode"] == trained_at(shipped.get("noise_gain"))["episode"]
     # "every fit ends every detected validation run right, with no near miss and no
     # false-alarm sample named ... it puts the onset Gaussians of 50 samples first"
     for x in v.values():
@@ -834,36 +849,89 @@ def test_doc_prose_on_the_noise_widening_holds_for_the_bench_figures():
     import numpy as np
     from noise_widening import GAINS, RESULT
 
+    from gt_fdi.paths import models_dir
+    from gt_fdi.training.isolator import NOISE_GAIN_SCAN, NOISE_GAINS, trained_noise_gain
+
     v = json.loads(RESULT.read_text())["variants"]
     none, *scaled = v.values()
     assert none["noise_gain"] is None and [x["noise_gain"] for x in scaled] == list(GAINS)
     (shipped,) = (x for k, x in v.items() if k.endswith("(shipped)"))
-    assert shipped["noise_gain"] == 1.0
+    assert shipped["noise_gain"] == trained_noise_gain(models_dir()) == 1.0
+    assert NOISE_GAINS == (1.0,)  # "training's default fits that gain alone"
     # the figures are the shipped isolator's (re-run the bench after a retrain)
     assert shipped["episode"] == json.loads((ROOT / "models" / "isolator.json").read_text())[
         "extra"]["episode"]["chosen"]
     # "every refit ends every detected validation run right, with no near miss and no
-    # chance-alarm sample named, so the worst suite's accuracy decides, and it puts the
-    # quarter first, then the half, then the shipped whole"
+    # chance-alarm sample named, so the worst suite's accuracy decides"
     for x in v.values():
         assert x["final_right"] == x["detected_runs"] and x["final_wrong"] == 0
         assert x["near_misses"] == 0 and x["stand_in_alarm_named"] == 0
-    order = sorted(v.values(), key=lambda x: -x["worst_suite_accuracy"])
-    assert [x["noise_gain"] for x in order[:3]] == [0.25, 0.5, 1.0] == list(GAINS[:3])
-    # "at a quarter, f3 and f4 reach their goal levels on these runs, f1 falls short by less
-    # than a hundredth of a point and f2 by 0.28 points; the grid then picks a streak of 5,
-    # and f2 and f4 shorten to 3, their longest wrong-class streaks being 1"
-    q = order[0]
-    acc = [a["percent"] for a in q["accuracy"].values()]
-    assert acc[2] >= 99 and acc[3] >= 97
-    assert 0 < 99 - acc[0] < 0.01 and round(99 - acc[1], 2) == 0.28
-    assert q["episode"]["streak"] == [5, 3, 5, 3]
+    # "among the gains of the scan ... it puts a quarter first; a smaller and a larger gain
+    # both lose"
+    scan = [x for x in scaled if x["noise_gain"] in NOISE_GAIN_SCAN]
+    assert len(scan) == len(NOISE_GAIN_SCAN) and min(NOISE_GAIN_SCAN) == 1 / 16
+    worst = [x["worst_suite_accuracy"] for x in scan]
+    q = scan[int(np.argmax(worst))]
+    assert q["noise_gain"] == 0.25 and worst.count(max(worst)) == 1
+    assert min(NOISE_GAIN_SCAN) < 0.25 < max(NOISE_GAIN_SCAN)
+    # "at a quarter the grid's one length is 5, the per-class step gives f2 and f4 3 (the
+    # longest wrong-class streak any of these runs builds for either is 1) and lengthens f3
+    # to 8, past the f3 streak of 5 a validation two-fault run builds"
     longest = np.max(list(q["longest_wrong_streak"].values()), axis=0)
-    assert longest[1] == longest[3] == 1
-    # "more widening loses, and so does none at all, where f2 loses most ... the best gain
-    # tried is the smallest"
-    assert order[-3:] == sorted([none, *scaled[3:]], key=lambda x: -x["worst_suite_accuracy"])
-    d = [none["accuracy"][f]["percent"] - shipped["accuracy"][f]["percent"]
-         for f in shipped["accuracy"]]
-    assert min(d) == d[1] < 0
-    assert q["noise_gain"] == min(GAINS)
+    assert q["grid_streak"] == 5 and longest[1] == longest[3] == 1
+    assert q["episode"]["streak"][1] == q["episode"]["streak"][3] == 3
+    assert q["episode"]["streak"][2] == 8 and q["longest_wrong_streak"]["pairs"][2] == 5
+    assert q["pairs_named_wrong"] == 0
+    # "on these runs f4 then reaches its goal level, f1 falls short by less than a hundredth
+    # of a point, and f2 and f3 by about 0.3 points"
+    acc = [a["percent"] for a in q["accuracy"].values()]
+    assert acc[3] >= 97 and 0 < 99 - acc[0] < 0.01
+    assert all(0.25 < 99 - a < 0.35 for a in acc[1:3])
+    # "more widening loses, and so does none at all"
+    for x in [none] + [x for x in scaled if x["noise_gain"] > 1]:
+        assert x["worst_suite_accuracy"] < shipped["worst_suite_accuracy"]
+    # scored once on the test runs: the JSON is of that fit
+    ship_t = json.loads(bench_isolation.RESULT.read_text())
+    q_t = json.loads(bench_isolation.GAIN_RESULT.read_text())
+    assert q_t["episode"] == q["episode"] and ship_t["episode"] == shipped["episode"]
+    a, b = ship_t["default"], q_t["default"]
+    # "the quarter gains f1, f3 and f4 less than half a point each and reaches no goal that
+    # gain 1 misses"
+    for f, goal in (("f1", 99), ("f2", 99), ("f3", 99), ("f4", 97)):
+        d = b["accuracy"][f]["percent"] - a["accuracy"][f]["percent"]
+        assert d < 0.5 and (f == "f2" or d > 0)
+        assert not (b["accuracy"][f]["percent"] >= goal > a["accuracy"][f]["percent"])
+    # "the detector's false alarms at looser budgets ... are named (the rows of 100 and 1000
+    # per day), and one of the eight held-out ff noise runs ends on a fault name, where gain
+    # 1 names none of those samples and ends none of those runs"
+    for budget in ("100", "1000"):
+        assert a["budget_false_alarm"][budget]["named"] == 0
+        assert b["budget_false_alarm"][budget]["named"] > 0
+    ff = [[r for r in x["unknown"]["per_run"] if r["faults"] == ["ff_noise"]] for x in (a, b)]
+    assert [len(r) for r in ff] == [8, 8]
+    assert [sum(r["end"] in (1, 2, 3, 4) for r in runs) for runs in ff] == [0, 1]
+    assert sum(r["detected"] - r["unknown"] for r in ff[0]) == 0
+    assert a["false_alarm"]["named"] == b["false_alarm"]["named"] == 0
+
+
+def test_doc_prose_on_the_noise_gain_and_the_pairs_holds_for_the_model_record():
+    import json
+
+    from gt_fdi.training.isolator import NOISE_GAINS
+
+    text = " ".join((ROOT / "docs" / "isolation.md").read_text().split())
+    x = json.loads((ROOT / "models" / "isolator.json").read_text())["extra"]
+    ng = x["noise_gain"]
+    # "the default, `NOISE_GAINS`, is the whole of `N` alone (gain 1)"
+    assert [t["noise_gain"] for t in ng["tried"]] == list(NOISE_GAINS) == [1.0]
+    assert ng["chosen"] == 1.0 and "`NOISE_GAINS`, is the whole of `N` alone (gain 1)" in text
+    kept = ng["tried"][0]
+    assert kept["episode"] == x["episode"]["chosen"]
+    # the pairs count in the per-class step: the shipped lengths name no pair run outside
+    # its pair
+    per = x["episode"]["class_streaks"]
+    assert per["pair_runs"] == 60
+    chosen = next(g for g in per["tried"] if g["streak"] == per["chosen"])
+    assert chosen["pairs_named_wrong"] == 0 == kept["pairs_named_wrong"]
+    # "a class may also take any longer length of `CLASS_STREAKS`"
+    assert all(max(a) == max(per["lengths"]) for a in per["allowed"])

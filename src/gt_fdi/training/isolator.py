@@ -80,8 +80,9 @@ DISTANCE_NORM_QUANTILE = 0.9
 #: scales of the fault-free symptom noise in the class covariances' widening that training
 #: tries by default (:func:`choose_noise_gain`; ``gt-fdi train --isolator-only --noise-gains``
 #: for others): 1, the noise as estimated. The scan of :data:`NOISE_GAIN_SCAN` ranks 0.25
-#: first on validation, and scored once on the test runs it named a false alarm and ended a
-#: held-out fault on a name where 1 did neither (docs/isolation.md, "Noise widening")
+#: first on validation; scored once on the test runs, it named the detector's false alarms at
+#: looser budgets and ended a held-out fault on a name, where 1 did neither (docs/isolation.md,
+#: "Noise widening")
 NOISE_GAINS = (1.0,)
 #: the gains that scan tried (bench/noise_widening.py refits them and more)
 NOISE_GAIN_SCAN = (0.0625, 0.125, 0.25, 0.5, 1.0)
@@ -516,7 +517,7 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     ``train``, validation runs ``val`` (f1-f4 and fault-free), validation library faults
     ``unknown`` (reject calibration) and ``left`` (left out of it, reported). ``noise``
     widens the class covariances by the fault-free symptom noise (estimated on ``val``),
-    scaled by ``noise_gain`` (training scans :data:`NOISE_GAINS`: :func:`choose_noise_gain`);
+    scaled by ``noise_gain`` (training fits each gain it is given: :func:`choose_noise_gain`);
     ``class_weights``: the shares of the class MLP in the evidence tried (0 = the signature
     directions alone, the earlier default; 1 = the MLP's class probabilities alone).
     ``symptom_config``: the filters the runs' symptoms were computed with (default

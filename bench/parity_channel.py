@@ -126,8 +126,8 @@ def _streaks(by: dict[str, list[int]]) -> str:
 
 def gain_sentence(gains: set[float | None]) -> str:
     """What noise gain a refit bench's rows were fitted at (a row that records none: 1, the
-    fixed gain before training scanned it), against the shipped isolator's; "" when the rows
-    differ in it (the noise-widening bench)."""
+    fixed gain before the gain became a training setting), against the shipped isolator's;
+    "" when the rows differ in it (the noise-widening bench)."""
     gains = {1.0 if g is None else g for g in gains}
     if len(gains) != 1:
         return ""
@@ -135,9 +135,9 @@ def gain_sentence(gains: set[float | None]) -> str:
     shipped = trained_noise_gain(models_dir())
     if g == shipped:
         return f" Every row is fitted at noise gain {g:g}, the one training chose."
-    return (f" Every row is fitted at noise gain {g:g}, the fixed gain before training "
-            f"scanned it; the shipped isolator's is {shipped:g}, so a row marked shipped is "
-            "the shipped design at that gain, not the shipped model.")
+    return (f" Every row is fitted at noise gain {g:g}, the fixed gain before the gain became "
+            f"a training setting; the shipped isolator's is {shipped:g}, so a row marked "
+            "shipped is the shipped design at that gain, not the shipped model.")
 
 
 def variants_block(res: dict, command: str, first_column: str, gains: bool = True) -> str:

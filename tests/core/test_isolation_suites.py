@@ -99,6 +99,8 @@ def test_shipped_symptom_filters_are_the_pair_validation_put_first():
     top = symptom_filters.best(res["rows"])
     shipped = load_direction_model(ROOT / "models" / "isolator.json")[0].symptom_config
     assert symptom_filters.setting(top) == res["shipped"] == symptom_filters.setting(shipped)
+    # the shipped pair's refit chose what the shipped isolator chose at its noise gain
+    assert top["episode"] == trained_at(top.get("noise_gain"))["episode"]
     assert sorted(tuple(symptom_filters.setting(r)) for r in res["rows"]) == sorted(
         symptom_filters.CANDIDATES)
     # the prose: the energy about the signed change ranks below, its worse-suite accuracy lower

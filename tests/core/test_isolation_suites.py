@@ -892,6 +892,13 @@ def test_doc_prose_on_the_noise_widening_holds_for_the_bench_figures():
     # "more widening loses, and so does none at all"
     for x in [none] + [x for x in scaled if x["noise_gain"] > 1]:
         assert x["worst_suite_accuracy"] < shipped["worst_suite_accuracy"]
+    # "no false alarm at looser budgets builds a wrong-class streak longer than 1. Its waits
+    # are shorter than gain 1's throughout (streaks of 5, 3, 8 and 3 against 10 for every
+    # class, and a name after 20 detected samples rather than the full window of 25)"
+    assert max(q["longest_wrong_streak"]["alarms"]) == 1
+    assert q["episode"]["streak"] == [5, 3, 8, 3] and shipped["episode"]["streak"] == [10] * 4
+    assert q["episode"]["window"] == shipped["episode"]["window"] == 25
+    assert q["episode"]["min_samples"] == 20 and shipped["episode"]["min_samples"] is None
     # scored once on the test runs: the JSON is of that fit
     ship_t = json.loads(bench_isolation.RESULT.read_text())
     q_t = json.loads(bench_isolation.GAIN_RESULT.read_text())

@@ -8,6 +8,7 @@ document equal to it.
 from __future__ import annotations
 
 from gt_fdi.training.episode_grid import streak_words
+from gt_fdi.training.isolator import FIXED_NOISE_GAIN
 
 
 def streaks_text(longest: dict[str, int]) -> str:
@@ -93,8 +94,8 @@ def choices_block(meta: dict) -> str:
 
 
 def _gain(meta: dict) -> float:
-    """The noise gain of the model (1, the fixed gain before the scan, when none is kept)."""
-    return meta["training"].get("noise_gain") or 1.0
+    """The noise gain of the model (:data:`FIXED_NOISE_GAIN` when it records none)."""
+    return meta["training"].get("noise_gain") or FIXED_NOISE_GAIN
 
 
 def _gain_rows(x: dict) -> list[str]:

@@ -60,17 +60,17 @@ def main(argv: list[str] | None = None) -> int:
     todo = variants(trained_noise_gain(models_dir()))
     if args.relabel:
         args.only = []
-    old = {}
+    prev = {"variants": {}}  # the rows kept as measured
     if args.only is not None:
         unknown = set(args.only) - {n.removesuffix(" (shipped)") for n, _ in todo}
         if unknown:
             ap.error(f"no such row: {', '.join(sorted(unknown))} (rows: "
                      f"{', '.join(n for n, _ in todo)})")
         if Path(args.json).exists():
-            old = {n.removesuffix(" (shipped)"): v for n, v in
-                   json.loads(Path(args.json).read_text())["variants"].items()}
+            prev = json.loads(Path(args.json).read_text())
+    old = {n.removesuffix(" (shipped)"): v for n, v in prev["variants"].items()}
     if args.relabel:
-        res = {**json.loads(Path(args.json).read_text()), "variants": {}}
+        res = {**prev, "variants": {}}
     else:
         prepared, res = simulated(scheme)
         mu, sd = residual_stats(scheme)

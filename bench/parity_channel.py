@@ -36,6 +36,7 @@ from gt_fdi.isolation_eval import score
 from gt_fdi.paths import models_dir, project_root
 from gt_fdi.training.episode_grid import streak_words
 from gt_fdi.training.isolator import (
+    FIXED_NOISE_GAIN,
     ISOLATOR_CHANNELS,
     ISOLATOR_SYMPTOMS,
     PreparedRun,
@@ -99,7 +100,7 @@ def fit(scheme, runs: dict[str, list[PreparedRun]], mu, sd, **kwargs) -> dict:
                if r["streak"] == ep["class_streaks"]["chosen"])
     acc = score("default", runs["val"], model=model, episode=EpisodeConfig(**ep["chosen"]))
     return {"fit_seconds": round(time.perf_counter() - t, 1),
-            "noise_gain": kwargs["noise_gain"] if kwargs.get("noise", True) else None,
+            "noise_gain": model.training["noise_gain"],  # None without the widening
             "per_sample_accuracy": {
                 "directions": rec["comparison"]["nearest_signature_direction"][
                     "validation_accuracy"],
@@ -125,10 +126,10 @@ def _streaks(by: dict[str, list[int]]) -> str:
 
 
 def gain_sentence(gains: set[float | None]) -> str:
-    """What noise gain a refit bench's rows were fitted at (a row that records none: 1, the
-    fixed gain before the gain became a training setting), against the shipped isolator's;
-    "" when the rows differ in it (the noise-widening bench)."""
-    gains = {1.0 if g is None else g for g in gains}
+    """What noise gain a refit bench's rows were fitted at (a row that records none:
+    ``FIXED_NOISE_GAIN``), against the shipped isolator's; "" when the rows differ in it (the
+    noise-widening bench)."""
+    gains = {FIXED_NOISE_GAIN if g is None else g for g in gains}
     if len(gains) != 1:
         return ""
     (g,) = gains

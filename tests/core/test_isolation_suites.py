@@ -29,8 +29,10 @@ def trained_at(gain: float | None) -> dict:
     that gain must match it."""
     import json
 
+    from gt_fdi.training.isolator import FIXED_NOISE_GAIN
+
     meta = json.loads((ROOT / "models" / "isolator.json").read_text())
-    g = 1.0 if gain is None else gain
+    g = FIXED_NOISE_GAIN if gain is None else gain
     return next(t for t in meta["extra"]["noise_gain"]["tried"] if t["noise_gain"] == g)
 
 

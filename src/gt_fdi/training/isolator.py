@@ -86,6 +86,9 @@ DISTANCE_NORM_QUANTILE = 0.9
 NOISE_GAINS = (1.0,)
 #: the gains that scan tried (bench/noise_widening.py refits them and more)
 NOISE_GAIN_SCAN = (0.0625, 0.125, 0.25, 0.5, 1.0)
+#: the fixed gain before the gain became a training setting: what a model or a refit that
+#: records none was fitted at
+FIXED_NOISE_GAIN = 1.0
 #: the validation suites (each a folder of ``scenarios/isolation``): the choice is scored on
 #: each and ranked by the worst of them, so it must hold on every one
 VALIDATION_DIRS = ("scenarios/isolation/validation", "scenarios/isolation/validation2",
@@ -142,10 +145,10 @@ def shipped_isolator(model_dir: str | Path
 
 def trained_noise_gain(model_dir: str | Path) -> float:
     """The noise gain training chose for the default isolator of ``model_dir``
-    (:func:`choose_noise_gain`; 1, the fixed gain before, for a model that records none): the
+    (:func:`choose_noise_gain`; :data:`FIXED_NOISE_GAIN` for a model that records none): the
     gain the refit benches refit at."""
     model, _ = load_direction_model(Path(model_dir) / ISOLATOR_FILE)
-    return float(model.training.get("noise_gain") or 1.0)
+    return float(model.training.get("noise_gain") or FIXED_NOISE_GAIN)
 
 
 def detection(scheme: ResidualScheme, run: RunData) -> dict[str, np.ndarray]:

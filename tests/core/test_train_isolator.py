@@ -13,7 +13,14 @@ from gt_fdi.isolate.direction import load_direction_model
 from gt_fdi.isolate.symptoms import SymptomConfig, white_lag_correlation, white_share
 from gt_fdi.paths import project_root
 from gt_fdi.training.episode_grid import CLASS_WEIGHTS, MIN_NORM_QUANTILES, rank
-from gt_fdi.training.isolator import SHARE_QUANTILE, corr_limits, share_limits, train_isolator
+from gt_fdi.training.isolator import (
+    MARGIN_BUDGETS,
+    SHARE_QUANTILE,
+    corr_limits,
+    long_fault_free,
+    share_limits,
+    train_isolator,
+)
 
 SUITES = project_root() / "scenarios" / "isolation"
 
@@ -22,6 +29,15 @@ def _copy(role: str, names: list[str], dst):
     dst.mkdir(parents=True, exist_ok=True)
     for n in names:
         shutil.copy(SUITES / role / f"{n}.toml", dst)
+    return dst
+
+
+def _short_hours(dst, name: str = "val_ff_random_a", samples: int = 3000):
+    """One long fault-free validation run of the streak margin (``HOURS_SUITE``), cut short."""
+    dst.mkdir(parents=True, exist_ok=True)
+    text = (project_root() / "scenarios" / "validation" / f"{name}.toml").read_text()
+    assert "duration = 54000" in text
+    (dst / f"{name}.toml").write_text(text.replace("duration = 54000", f"duration = {samples}"))
     return dst
 
 
@@ -38,7 +54,8 @@ def small(tmp_path_factory):
         mp.setattr("gt_fdi.training.episode_grid.STREAKS", (None, 10))
         mp.setattr("gt_fdi.training.episode_grid.CLASS_STREAKS", (5, 20))
         rec = train_isolator(d / "out", train_dir=tr, validation_dir=va, unknown_dir=None,
-                             per_class=200, mlp_epochs=3, noise_gains=(0.25, 1.0))
+                             hours_dir=_short_hours(d / "hours"), per_class=200, mlp_epochs=3,
+                             noise_gains=(0.25, 1.0))
     return d, rec
 
 
@@ -88,6 +105,12 @@ def test_small_training_writes_a_model_chosen_on_validation(small):
     by = per["longest_wrong_by"]
     assert set(by) <= {"validation", "stand_in", "alarms"} and "validation" in by
     assert per["longest_wrong"] == np.max(list(by.values()), axis=0).tolist()
+    # the detector's false alarms at looser budgets on the validation fault-free runs and
+    # the long one (its margin only)
+    assert ep["margin_alarms"] == {"budgets": list(MARGIN_BUDGETS), "runs": 3,
+                                   "long_runs": ["val_ff_random_a"],
+                                   "samples": ep["margin_alarms"]["samples"]}
+    assert ep["margin_alarms"]["samples"] > 3000
     tried = {tuple(t["streak"]): t for t in per["tried"]}
     # the per-class lengths rank no worse than the grid's one length, and the start (the
     # streak off: twice the window) ranks as the grid row it starts from
@@ -176,6 +199,27 @@ def test_corr_limits_lie_halfway_to_white_noise_or_are_none():
     with pytest.raises(ValueError, match="no validation sample of fault 4 for its "
                                          "lag-correlation limit"):
         corr_limits(S[:150], y[:150], cfg, 5)
+
+
+def test_the_margins_long_runs_are_fault_free_validation_runs(tmp_path):
+    """The streak margin's long runs: the ten fault-free validation runs of the detector's
+    suite by default; a folder without that suite, or with a fault in it, is refused by
+    name."""
+    from gt_fdi.training.isolator import HOURS_SUITE, training_scenarios
+
+    sc = training_scenarios()["hours"]
+    assert len(sc) == 10 and all(s.suite == HOURS_SUITE and s.role == "validation"
+                                 and not s.fault_labels and s.duration == 54000 for s in sc)
+    with pytest.raises(FileNotFoundError, match=f"no validation runs of suite {HOURS_SUITE}"):
+        long_fault_free(SUITES / "validation")
+    d = _short_hours(tmp_path / "h")
+    text = (d / "val_ff_random_a.toml").read_text()
+    assert "[fault]\ntype = \"none\"" in text
+    (d / "val_ff_broken.toml").write_text(
+        text.replace('name = "val_ff_random_a"', 'name = "val_ff_broken"')
+        .replace("[fault]\ntype = \"none\"", "[fault]\ntype = \"f1\""))
+    with pytest.raises(ValueError, match="must be fault-free, these are not: val_ff_broken"):
+        long_fault_free(d)
 
 
 def test_training_refuses_a_test_role_run(small, tmp_path):

@@ -552,7 +552,14 @@ def _per_class(model: DirectionModel, best: dict[str, Any], validation: Sequence
     """:func:`class_streaks` from one grid row (its share of the MLP and evidence floor set
     on ``model``): the record and the figures of the lengths it chose."""
     model.min_norm, model.class_weight = best["min_norm"], best["class_weight"]
-    ev, ef, ea, ep = (_floored(model, [model.evaluate(r.symptoms) for r in runs])
+    seen: dict[int, Evidence] = {}  # the alarm runs of each budget share their symptoms
+
+    def evaluate(S: np.ndarray) -> Evidence:
+        if id(S) not in seen:
+            seen[id(S)] = model.evaluate(S)
+        return seen[id(S)]
+
+    ev, ef, ea, ep = (_floored(model, [evaluate(r.symptoms) for r in runs])
                       for runs in (validation, stand_in, alarms, pairs))
     cfg = EpisodeConfig(**{k: best[k] for k in ("window", "commit", "min_samples", "streak")})
     per = class_streaks(model, validation, stand_in, ev, ef, cfg, alarms, ea, pairs=pairs,

@@ -123,6 +123,13 @@ ISOLATOR_CHANNELS = BANK_CHANNELS + 2
 #: the budget, and the class false alarms lean to then builds long streaks
 #: (``episode_grid.class_streaks``)
 MARGIN_BUDGETS = (10.0, 100.0, 1000.0)
+#: long fault-free validation runs whose detector false alarms at :data:`MARGIN_BUDGETS` join
+#: the streak margin beside those of the isolation suites' fault-free runs: the folder and
+#: suite of the detector's fault-free validation runs (10 runs, 12 h of operation; the
+#: isolation suites' hold about 2 h). On them a refit at noise gain 0.25 whose f4 streak was
+#: 3 named a false alarm at 100 per day that builds an f4 streak of 4, and the isolation
+#: suites' own runs show no such streak (bench/fault_free_hours.py)
+HOURS_DIR, HOURS_SUITE = "scenarios/validation", "validation-fault-free"
 #: the detector whose decision gates patterns and decisions: the nodes' default (the
 #: calibrated sequential detector of models/detector.json), as the classifier node sees it
 GATE_DETECTOR = "sequential"
@@ -420,12 +427,14 @@ def compare_paper_mlp(X: np.ndarray, y: np.ndarray, Xv: np.ndarray, yv: np.ndarr
 
 def training_scenarios(train_dir: str | Path | Sequence[str | Path] = TRAIN_DIRS,
                        validation_dir: str | Path | Sequence[str | Path] = VALIDATION_DIRS,
-                       unknown_dir: str | Path | None = "scenarios/unknown"
+                       unknown_dir: str | Path | None = "scenarios/unknown",
+                       hours_dir: str | Path | None = HOURS_DIR
                        ) -> dict[str, list[Scenario]]:
     """The scenarios the isolator is fitted on: ``train``, ``val`` (f1-f4 and fault-free),
     the validation library faults ``unknown`` (reject calibration) and ``left`` (those of
-    :data:`SAME_SIGNATURE`, left out of it), and the validation two-fault runs ``pairs`` of
-    ``unknown_dir`` (the streak margin only). Refuses test-role scenarios."""
+    :data:`SAME_SIGNATURE`, left out of it), the validation two-fault runs ``pairs`` of
+    ``unknown_dir`` and the long fault-free validation runs ``hours`` of ``hours_dir`` (suite
+    :data:`HOURS_SUITE`; both for the streak margin only). Refuses test-role scenarios."""
     def folders(d):
         return [d] if isinstance(d, (str, Path)) else d
 
@@ -435,8 +444,22 @@ def training_scenarios(train_dir: str | Path | Sequence[str | Path] = TRAIN_DIRS
           "val": [s for d in folders(validation_dir) for s in load_suite(d)],
           "unknown": [s for s in lib if not set(s.fault_labels) & set(SAME_SIGNATURE)],
           "left": [s for s in lib if set(s.fault_labels) & set(SAME_SIGNATURE)],
-          "pairs": [s for s in both if len(s.fault_labels) > 1]}
-    check_not_test({"train": sc["train"], "validation": sc["val"] + both})
+          "pairs": [s for s in both if len(s.fault_labels) > 1],
+          "hours": long_fault_free(hours_dir) if hours_dir else []}
+    check_not_test({"train": sc["train"], "validation": sc["val"] + both + sc["hours"]})
+    return sc
+
+
+def long_fault_free(folder: str | Path = HOURS_DIR) -> list[Scenario]:
+    """The fault-free validation runs of suite :data:`HOURS_SUITE` in ``folder`` (the streak
+    margin's long runs); refuses a folder without them or with a fault among them."""
+    sc = [s for s in load_suite(folder, role="validation") if s.suite == HOURS_SUITE]
+    if not sc:
+        raise FileNotFoundError(f"no validation runs of suite {HOURS_SUITE} in {folder}")
+    faulty = [s.name for s in sc if s.fault_labels]
+    if faulty:
+        raise ValueError(f"{folder}: the runs of suite {HOURS_SUITE} must be fault-free, "
+                         f"these are not: {', '.join(faulty)}")
     return sc
 
 
@@ -444,6 +467,7 @@ def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
                    train_dir: str | Path | Sequence[str | Path] = TRAIN_DIRS,
                    validation_dir: str | Path | Sequence[str | Path] = VALIDATION_DIRS,
                    unknown_dir: str | Path | None = "scenarios/unknown",
+                   hours_dir: str | Path | None = HOURS_DIR,
                    per_class: int = 1500,
                    seed: int = 0, mlp_epochs: int = 100,
                    noise_gains: Sequence[float] = NOISE_GAINS,
@@ -451,11 +475,11 @@ def train_isolator(out_dir: str | Path, *, model_dir: str | Path = "models",
     """Fit, calibrate, compare and save the default isolator (one fit per noise gain of
     ``noise_gains``, the best kept: :func:`choose_noise_gain`); returns its record."""
     scheme = gate_scheme(model_dir)
-    sc = training_scenarios(train_dir, validation_dir, unknown_dir)
+    sc = training_scenarios(train_dir, validation_dir, unknown_dir, hours_dir)
     scfg = ISOLATOR_SYMPTOMS
     progress(f"isolator: simulating {len(sc['train'])} training, {len(sc['val'])} validation, "
-             f"{len(sc['unknown']) + len(sc['left'])} unknown-fault and {len(sc['pairs'])} "
-             "two-fault runs")
+             f"{len(sc['unknown']) + len(sc['left'])} unknown-fault, {len(sc['pairs'])} "
+             f"two-fault and {len(sc['hours'])} long fault-free runs")
     runs = {k: prepare(scheme, v, scfg) for k, v in sc.items()}  # [] stays []
     model, rec = choose_noise_gain(scheme, runs, noise_gains, per_class=per_class, seed=seed,
                                    mlp_epochs=mlp_epochs, symptom_config=scfg,
@@ -472,7 +496,7 @@ def fit_prepared(scheme: ResidualScheme, runs: dict[str, Sequence[PreparedRun]],
     """:func:`fit_isolator` on the runs of :func:`training_scenarios`, prepared (keyed as it
     keys them), with ``fit_isolator``'s keyword arguments ``kwargs``."""
     return fit_isolator(scheme, runs["train"], runs["val"], runs["unknown"], runs["left"],
-                        pairs=runs["pairs"], **kwargs)
+                        pairs=runs["pairs"], hours=runs.get("hours", ()), **kwargs)
 
 
 def choose_noise_gain(scheme: ResidualScheme, runs: dict[str, Sequence[PreparedRun]],
@@ -513,7 +537,7 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
                  symptom_config: SymptomConfig | None = None,
                  stats: tuple[np.ndarray, np.ndarray] | None = None,
                  onset_samples: int | None = ONSET_SAMPLES, onset_gradual: bool = False,
-                 pairs: Sequence[PreparedRun] = (),
+                 pairs: Sequence[PreparedRun] = (), hours: Sequence[PreparedRun] = (),
                  progress: Callable[[str], None] = lambda s: None
                  ) -> tuple[DirectionModel, dict[str, Any]]:
     """Every fit and choice of :func:`train_isolator` on prepared runs: training runs
@@ -534,7 +558,10 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     ``train`` holds no abrupt fault); ``onset_gradual``: of every single-fault training run,
     ramped ones too (measured, not the default: bench/onset_components.py). ``pairs``:
     validation two-fault runs, whose streaks for a class outside their pair the per-class
-    streak lengths keep their margin over (:func:`gt_fdi.training.episode_grid.class_streaks`).
+    streak lengths keep their margin over (:func:`gt_fdi.training.episode_grid.class_streaks`);
+    ``hours``: long fault-free validation runs (:data:`HOURS_SUITE`), whose detector false
+    alarms at :data:`MARGIN_BUDGETS` join that margin beside those of ``val``'s fault-free runs
+    (the margin only: no floor, noise or ranking is fitted on them).
     """
     if not noise_gain > 0:
         raise ValueError(f"noise_gain must be > 0, got {noise_gain}")
@@ -594,11 +621,15 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     model.class_temperature = fit_code_temperature(model.class_model, Xv, yv)
     progress(f"isolator: paper 25-15-2 MLP on the same patterns: validation accuracy "
              f"{mlp['validation_accuracy']:.4f}, temperature {model.class_temperature:.3g}")
+    margin_free = list(free_runs) + [r for r in hours if r.code == NONE]
     episode = choose_episode(model, list(val) + list(unknown), free_norm,
                              stand_in_alarms(scheme, free_runs), class_weights,
                              [a for b in MARGIN_BUDGETS for a in budget_alarms(scheme,
-                                                                               free_runs, b)],
+                                                                               margin_free, b)],
                              pairs)
+    episode["margin_alarms"] = {"budgets": list(MARGIN_BUDGETS), "runs": len(margin_free),
+                                "samples": int(sum(len(r.ready) for r in margin_free)),
+                                "long_runs": [r.run.name for r in hours]}
     progress(f"isolator: class weight {model.class_weight:g}, episode {episode['chosen']}")
     reject["min_norm"] = model.min_norm
     reject["min_norm_quantile"] = episode["min_norm_quantile"]

@@ -338,6 +338,7 @@ RENDER = {"isolation-choices": lambda: choices_block(json.loads(
           "isolation-levers": _from_bench("episode_levers", "levers_block"),
           "isolation-losses": _from_bench("isolation_losses", "losses_block"),
           "isolation-two-faults": _from_bench("two_faults", "two_faults_block"),
+          "isolation-hours": _from_bench("fault_free_hours", "hours_block"),
           "isolation-widening-test": lambda: gain_block(json.loads(RESULT.read_text()),
                                                         json.loads(GAIN_RESULT.read_text()))}
 

@@ -7,6 +7,7 @@ document equal to it.
 
 from __future__ import annotations
 
+from gt_fdi import SAMPLE_TIME
 from gt_fdi.training.episode_grid import streak_words
 from gt_fdi.training.isolator import FIXED_NOISE_GAIN
 
@@ -151,11 +152,18 @@ def _grid_chosen(x: dict) -> dict:
     return ch
 
 
-def _margin_runs(per: dict) -> str:
-    """The kinds of run the margin of ``class_streaks`` was over, from its record."""
+def _margin_runs(ep: dict) -> str:
+    """The kinds of run the margin of ``class_streaks`` was over, from the episode record
+    ``ep``."""
+    per = ep["class_streaks"]
     kinds = ["fault runs, unknown faults", "chance alarms"]
     if "alarms" in per["longest_wrong_by"]:
-        kinds.append("the detector's false alarms at looser budgets")
+        ma = ep.get("margin_alarms")
+        long_runs = len(ma["long_runs"]) if ma else 0
+        kinds.append("the detector's false alarms at looser budgets"
+                     + (f" (on {ma['runs']} fault-free validation runs, {long_runs} of them "
+                        f"the long runs of the detector's suite; {ma['samples']} samples, "
+                        f"{ma['samples'] * SAMPLE_TIME / 3600:.1f} h)" if long_runs else ""))
     if "pairs" in per["longest_wrong_by"]:
         kinds.append("the validation two-fault runs, where a class outside the pair is the "
                      "wrong one")
@@ -180,7 +188,7 @@ def _class_streak_rows(x: dict) -> list[str]:
             f"{', '.join(map(str, per['lengths']))} above that, and one below it only if it "
             "is more than twice the "
             "longest streak the validation runs build for that class as the wrong class "
-            f"({_margin_runs(per)}: {longest}"
+            f"({_margin_runs(x['episode'])}: {longest}"
             + (f"; the two-fault runs alone {_per_class(per['longest_wrong_by']['pairs'])}"
                if "pairs" in per["longest_wrong_by"] else "")
             + f"), which allows {allowed}; among those the grid's "

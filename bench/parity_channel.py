@@ -148,9 +148,13 @@ def variants_block(res: dict, command: str, first_column: str, gains: bool = Tru
     (:func:`gain_sentence`)."""
     n = res["runs"]
     said = gain_sentence({v.get("noise_gain") for v in res["variants"].values()}) if gains else ""
-    lines = [f"Measured by `{command}` on the validation runs only (the {n['train']} "
-             f"training, {n['val']} validation, {n['unknown'] + n['left']} validation "
-             f"library-fault and {n['pairs']} validation two-fault runs of `gt-fdi train "
+    kinds = [f"{n['train']} training", f"{n['val']} validation",
+             f"{n['unknown'] + n['left']} validation library-fault",
+             f"{n['pairs']} validation two-fault"]
+    if n.get("hours"):
+        kinds.append(f"{n['hours']} long fault-free validation")
+    lines = [f"Measured by `{command}` on the validation runs only (the "
+             f"{', '.join(kinds[:-1])} and {kinds[-1]} runs of `gt-fdi train "
              "--isolator-only`, simulated once); each row "
              f"is a whole refit of the default isolator, in the same run:{said}", "",
              f"| {first_column} | f1 / f2 / f3 / f4 accuracy | detected runs ending right; "

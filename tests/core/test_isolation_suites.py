@@ -946,3 +946,60 @@ def test_doc_prose_on_the_noise_gain_and_the_pairs_holds_for_the_model_record():
     assert chosen["pairs_named_wrong"] == 0 == kept["pairs_named_wrong"]
     # "a class may also take any longer length of `CLASS_STREAKS`"
     assert all(max(a) == max(per["lengths"]) for a in per["allowed"])
+
+
+def test_doc_prose_on_the_twelve_hours_holds_for_the_bench_figures():
+    import json
+
+    import fault_free_hours
+    import noise_widening
+
+    from gt_fdi.training.episode_grid import rank
+    from gt_fdi.training.isolator import long_fault_free
+
+    res = json.loads(fault_free_hours.RESULT.read_text())
+    assert (res["runs"], res["samples"], res["hours"]) == (10, 540000, 12.0)
+    ship, w, wo = (res["isolators"][k] for k in ("shipped", "0.25 with the 12 h",
+                                                 "0.25 without the 12 h"))
+    meta = json.loads((ROOT / "models" / "isolator.json").read_text())["extra"]["episode"]
+    # the figures are the shipped isolator's, trained with the 12 h in its margin
+    assert ship["episode"] == meta["chosen"] and ship["margin_long_runs"] == 10
+    assert meta["margin_alarms"]["long_runs"] == [s.name for s in long_fault_free()]
+    budgets = [k for k in ship["kinds"] if k.startswith("detector at")]
+    # "the refit at a quarter names one of the detector's false alarms at 100 per day and at
+    # the looser budgets, in val_ff_table_b, as f4: 671 samples at 100 per day"
+    for k, v in wo["kinds"].items():
+        looser = k in ("detector at 100 per day", "detector at 300 per day",
+                       "detector at 1000 per day")
+        assert (v["named"] > 0) == looser and v["stretches_named"] == int(looser)
+        assert v["runs_named"] == ([["val_ff_table_b", [4]]] if looser else [])
+    assert wo["kinds"]["detector at 100 per day"]["named"] == 671
+    # "that false alarm builds an f4 streak of 4, and the refit's f4 length was 3, allowed
+    # because no false alarm of the isolation suites builds one longer than 1"
+    assert wo["kinds"]["detector at 100 per day"]["longest_streak"]["4"] == 4
+    assert wo["episode"]["streak"][3] == 3 and wo["margin_long_runs"] == 0
+    assert max(v[3] for v in wo["longest_wrong_by"].values()) == 1
+    # "the shipped isolator names none of them: its f4 length is 10"; "the 12 h are named
+    # nowhere" at a quarter with them in the margin
+    for v in (ship, w):
+        assert all(x["named"] == 0 and not x["runs_named"] for x in v["kinds"].values())
+    assert ship["episode"]["streak"][3] == 10
+    # "its margin's longest f4 streak was 4 already (from the isolation suites' runs)"
+    before = json.loads((ROOT / "bench" / "results" / "parity_channel.json").read_text())
+    assert before["variants"]["six channels (shipped)"]["longest_wrong_streak"]["alarms"][3] == 4
+    assert ship["longest_wrong_by"]["alarms"][3] == 4
+    # "at a quarter f4 keeps the grid's length of 5 ... the worst validation suite drops from
+    # 98.09 to 98.02 %, still above gain 1's 97.73 %: the quarter still ranks first"
+    q = json.loads(noise_widening.RESULT.read_text())["variants"]["noise x0.25"]
+    assert q["grid_streak"] == 5 and w["episode"]["streak"][3] == 5
+    assert [f"{100 * v['validation']['worst_suite_accuracy']:.2f}" for v in (wo, w, ship)] == [
+        "98.09", "98.02", "97.73"]
+    assert rank(w["validation"]) < rank(ship["validation"])
+    # "at a quarter those move f4's length from 3 to 5" (the noise-widening rows)
+    assert q["episode"]["streak"] == wo["episode"]["streak"]
+    assert w["episode"]["streak"] == q["episode"]["streak"][:3] + [5]
+    # "on the 12 h no false alarm builds an f2 or an f3 streak at all"
+    for v in (w, wo):
+        assert all(x["longest_streak"]["2"] == x["longest_streak"]["3"] == 0
+                   for x in v["kinds"].values())
+    assert budgets == [f"detector at {b:g} per day" for b in fault_free_hours.BUDGETS]

@@ -19,9 +19,9 @@ the commit level or more).
 The isolators: the shipped model, and for each gain of ``--gains`` two whole refits of the
 default isolator at that noise gain (``fit_prepared``, as ``bench/noise_widening.py`` refits,
 about 5 min each), one with the 12 h in the margin (as training fits now) and one without
-(as it fitted before), with what each chose and its validation figures, so that the episode
-rule's order of the gains (``episode_grid.rank``) can be read beside the shipped gain's. No
-test run is read and the shipped model is not changed.
+(as it fitted before), with what each chose and its validation figures (and in the JSON its
+``episode_grid.rank``, to set beside the shipped gain's). No test run is read and the shipped
+model is not changed.
 """
 
 from __future__ import annotations
@@ -55,7 +55,7 @@ from isolation_bound import BUDGETS, longest_streaks  # noqa: E402 - bench/ on s
 from parity_channel import simulated  # noqa: E402
 
 RESULT = ROOT / "bench" / "results" / "fault_free_hours.json"
-#: noise gains refitted by default: the validation scan's first before the long runs
+#: noise gains refitted by default: the one the validation scan (``NOISE_GAIN_SCAN``) puts first
 GAINS = (0.25,)
 
 

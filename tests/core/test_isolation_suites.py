@@ -965,6 +965,9 @@ def test_doc_prose_on_the_twelve_hours_holds_for_the_bench_figures():
     # the figures are the shipped isolator's, trained with the 12 h in its margin
     assert ship["episode"] == meta["chosen"] and ship["margin_long_runs"] == 10
     assert meta["margin_alarms"]["long_runs"] == [s.name for s in long_fault_free()]
+    # "the isolation validation suites hold 20 fault-free runs, about 2 h of operation"
+    ma = meta["margin_alarms"]
+    assert ma["runs"] == 30 and 1.5 < (ma["samples"] - res["samples"]) * 0.08 / 3600 < 2.5
     budgets = [k for k in ship["kinds"] if k.startswith("detector at")]
     # "the refit at a quarter names one of the detector's false alarms at 100 per day and at
     # the looser budgets, in val_ff_table_b, as f4: 671 samples at 100 per day"

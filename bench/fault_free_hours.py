@@ -38,7 +38,7 @@ from gt_fdi import NONE, SAMPLE_TIME
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.metrics import episodes
 from gt_fdi.paths import models_dir, project_root
-from gt_fdi.training.episode_grid import KNOWN, published, rank, score_runs
+from gt_fdi.training.episode_grid import KNOWN, published_and_top, rank, score_published
 from gt_fdi.training.isolator import (
     HOURS_SUITE,
     budget_alarms,
@@ -59,10 +59,10 @@ RESULT = ROOT / "bench" / "results" / "fault_free_hours.json"
 GAINS = (0.25,)
 
 
-def shipped_row(model, meta: dict) -> dict:
-    """What the shipped model chose and the figures its record ranks it by."""
-    ep = meta["extra"]["episode"]
-    return {"made": "the shipped model", "noise_gain": model.training.get("noise_gain"),
+def choice(ep: dict, made: str, gain: float | None) -> dict:
+    """What an isolator's training chose (its episode record ``ep``) and the validation
+    figures the episode rule ranks it by."""
+    return {"made": made, "noise_gain": gain,
             "margin_long_runs": len(ep.get("margin_alarms", {}).get("long_runs", [])),
             "class_weight": ep["class_weight"], "episode": ep["chosen"],
             "validation": ep["class_streaks_by_weight"][f"{ep['class_weight']:g}"],
@@ -75,29 +75,20 @@ def refit(scheme, prepared: dict, gain: float, hours: bool) -> tuple:
     t = time.perf_counter()
     model, rec = fit_prepared(scheme, runs, stats=residual_stats(scheme), noise_gain=gain)
     ep = rec["episode"]
+    made = f"refit at noise gain {gain:g}, the 12 h {'in' if hours else 'not in'} the margin"
     return model, EpisodeConfig(**ep["chosen"]), {
-        "made": f"refit at noise gain {gain:g}, the 12 h {'in' if hours else 'not in'} the "
-                f"margin", "noise_gain": gain, "margin_long_runs": len(runs["hours"]),
-        "class_weight": model.class_weight, "episode": ep["chosen"],
-        "validation": ep["class_streaks_by_weight"][f"{model.class_weight:g}"],
-        "longest_wrong_by": ep["class_streaks"]["longest_wrong_by"],
-        "fit_seconds": round(time.perf_counter() - t, 1)}
-
-
-def stretches(mask: np.ndarray) -> np.ndarray:
-    """(start, end) of each run of True in ``mask``."""
-    return np.asarray(episodes(mask)).reshape(-1, 2)
+        **choice(ep, made, gain), "fit_seconds": round(time.perf_counter() - t, 1)}
 
 
 def alarm_row(model, episode, alarms, evidence) -> dict:
     """What the isolator publishes on one kind of false alarm (``alarms``: the fault-free runs
     with that alarm as their detection)."""
-    pub = published(model, alarms, episode, evidence)
-    scored = score_runs(model, alarms, episode, evidence)
+    pub, top, wrong = published_and_top(model, alarms, episode, evidence)
+    scored = score_published(alarms, pub, top, wrong, episode)
     spans = named = 0
     named_runs = []
     for r, p in zip(alarms, pub, strict=True):
-        se = stretches(r.detected & r.ready)
+        se = episodes(r.detected & r.ready)
         hits = [bool(np.isin(p[s:e], KNOWN).any()) for s, e in se]
         spans += len(se)
         named += sum(hits)
@@ -122,7 +113,9 @@ def main(argv: list[str] | None = None) -> int:
     runs = prepared["hours"]
     if not runs or any(r.code != NONE for r in runs):
         raise SystemExit(f"expected the fault-free runs of suite {HOURS_SUITE}")
-    made = [("shipped", model, episode, shipped_row(model, meta))]
+    made = [("shipped", model, episode,
+             choice(meta["extra"]["episode"], "the shipped model",
+                    model.training.get("noise_gain")))]
     for g in args.gains:
         for hours in (True, False):
             made.append((f"{g:g} {'with' if hours else 'without'} the 12 h",

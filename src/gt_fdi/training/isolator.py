@@ -621,7 +621,7 @@ def fit_isolator(scheme: ResidualScheme, train: Sequence[PreparedRun],
     model.class_temperature = fit_code_temperature(model.class_model, Xv, yv)
     progress(f"isolator: paper 25-15-2 MLP on the same patterns: validation accuracy "
              f"{mlp['validation_accuracy']:.4f}, temperature {model.class_temperature:.3g}")
-    margin_free = list(free_runs) + [r for r in hours if r.code == NONE]
+    margin_free = [*free_runs, *hours]  # budget_alarms keeps the fault-free runs alone
     episode = choose_episode(model, list(val) + list(unknown), free_norm,
                              stand_in_alarms(scheme, free_runs), class_weights,
                              [a for b in MARGIN_BUDGETS for a in budget_alarms(scheme,

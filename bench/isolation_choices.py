@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from gt_fdi import SAMPLE_TIME
 from gt_fdi.training.episode_grid import streak_words
-from gt_fdi.training.isolator import FIXED_NOISE_GAIN
+from gt_fdi.training.isolator import recorded_noise_gain
 
 
 def streaks_text(longest: dict[str, int]) -> str:
@@ -83,7 +83,7 @@ def choices_block(meta: dict) -> str:
         + f" (grid {len(x['episode']['grid'])} settings, rule in "
         f"`choose_episode`; on the validation runs: {_chosen_row(x)}). Noise widening of the "
         "class covariances: "
-        + (f"on (fault-free validation symptoms, gain {_gain(meta):g})"
+        + (f"on (fault-free validation symptoms, gain {recorded_noise_gain(meta['training']):g})"
            if meta.get("noise_cov") is not None else "off") + ".", "",
         *_gain_rows(x), *_streak_rows(x), *_class_streak_rows(x),
         "| class | size gain | validation relative RMS error | unit |", "|---|---|---|---|"]
@@ -92,11 +92,6 @@ def choices_block(meta: dict) -> str:
         lines.append(f"| f{f} | {size['gain'][i]:.4g} per σ | "
                      f"{'—' if e is None else f'{100 * e:.1f} %'} | {units[i]} |")
     return "\n".join(lines)
-
-
-def _gain(meta: dict) -> float:
-    """The noise gain of the model (:data:`FIXED_NOISE_GAIN` when it records none)."""
-    return meta["training"].get("noise_gain") or FIXED_NOISE_GAIN
 
 
 def _gain_rows(x: dict) -> list[str]:

@@ -150,12 +150,18 @@ def shipped_isolator(model_dir: str | Path
             EpisodeConfig(**meta["extra"]["episode"]["chosen"]))
 
 
+def recorded_noise_gain(training: dict) -> float:
+    """The noise gain a model's training record holds (:data:`FIXED_NOISE_GAIN` for a record
+    that holds none, a model fitted before the gain was chosen)."""
+    return float(training.get("noise_gain") or FIXED_NOISE_GAIN)
+
+
 def trained_noise_gain(model_dir: str | Path) -> float:
     """The noise gain training chose for the default isolator of ``model_dir``
-    (:func:`choose_noise_gain`; :data:`FIXED_NOISE_GAIN` for a model that records none): the
-    gain the refit benches refit at."""
+    (:func:`choose_noise_gain`, :func:`recorded_noise_gain`): the gain the refit benches
+    refit at."""
     model, _ = load_direction_model(Path(model_dir) / ISOLATOR_FILE)
-    return float(model.training.get("noise_gain") or FIXED_NOISE_GAIN)
+    return recorded_noise_gain(model.training)
 
 
 def detection(scheme: ResidualScheme, run: RunData) -> dict[str, np.ndarray]:

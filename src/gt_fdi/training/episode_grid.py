@@ -21,7 +21,7 @@ stepping the recursion with that setting (``tests/core/test_train_isolator.py``)
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
@@ -511,8 +511,9 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
     rows = []
     for a in class_weights:
         model.class_weight = float(a)
-        ev_val = [model.evaluate(r.symptoms) for r in validation]
-        ev_fa = [model.evaluate(r.symptoms) for r in stand_in]
+        evaluate = _shared_evaluation(model)  # the stand-ins are fault-free validation runs
+        ev_val = [evaluate(r.symptoms) for r in validation]
+        ev_fa = [evaluate(r.symptoms) for r in stand_in]
         for q in MIN_NORM_QUANTILES:
             model.min_norm = float(np.quantile(free_norm, q)) if q > 0 else 0.0
             ev, ef = _floored(model, ev_val), _floored(model, ev_fa)
@@ -546,19 +547,27 @@ def choose_episode(model: DirectionModel, validation: Sequence[PreparedRun],
                 for a, r in per_weight.items()}}
 
 
+def _shared_evaluation(model: DirectionModel) -> Callable[[np.ndarray], Evidence]:
+    """``model.evaluate`` that evaluates each symptom array once: runs made from one run with
+    another detection (``dataclasses.replace``) share its symptoms. The evidence floor is
+    applied afterwards (:func:`_floored`), so one evaluation serves every floor; the share of
+    the MLP is not, so make one per share."""
+    seen: dict[int, Evidence] = {}
+
+    def evaluate(S: np.ndarray) -> Evidence:
+        if id(S) not in seen:
+            seen[id(S)] = model.evaluate(S)
+        return seen[id(S)]
+    return evaluate
+
+
 def _per_class(model: DirectionModel, best: dict[str, Any], validation: Sequence[PreparedRun],
                stand_in: Sequence[PreparedRun], alarms: Sequence[PreparedRun],
                pairs: Sequence[PreparedRun] = ()) -> tuple[dict[str, Any], dict[str, Any]]:
     """:func:`class_streaks` from one grid row (its share of the MLP and evidence floor set
     on ``model``): the record and the figures of the lengths it chose."""
     model.min_norm, model.class_weight = best["min_norm"], best["class_weight"]
-    seen: dict[int, Evidence] = {}  # the alarm runs of each budget share their symptoms
-
-    def evaluate(S: np.ndarray) -> Evidence:
-        if id(S) not in seen:
-            seen[id(S)] = model.evaluate(S)
-        return seen[id(S)]
-
+    evaluate = _shared_evaluation(model)  # the alarm runs of each budget share their symptoms
     ev, ef, ea, ep = (_floored(model, [evaluate(r.symptoms) for r in runs])
                       for runs in (validation, stand_in, alarms, pairs))
     cfg = EpisodeConfig(**{k: best[k] for k in ("window", "commit", "min_samples", "streak")})

@@ -549,12 +549,13 @@ def test_doc_prose_on_the_onset_gaussians_holds_for_the_bench_figures():
     assert f"costs f2 {far} samples, every one before" in text
     assert losses["2"]["after_first_name"] == 0
     # the ramped onsets: "a validation run builds an f2 streak of 27 ..., and the detector's
-    # false alarms at looser budgets one of 17. So training leaves the f1 and f2 streaks off
-    # ..., and f1, f2 and f3 lose accuracy; only f4 gains, and by less than f1, f2 and f3
+    # false alarms at looser budgets (...) one of 23. So training leaves the f1 and f2 streaks
+    # off ..., and f1, f2 and f3 lose accuracy; only f4 gains, and by less than f1, f2 and f3
     # lose"
     assert gradual["onset_samples"] == ONSET_SAMPLES
     long = gradual["longest_wrong_streak"]
-    assert (long["validation"][1], long["alarms"][1]) == (27, 17)
+    assert f"builds an f2 streak of {long['validation'][1]} while f2 is the wrong" in text
+    assert f"the 12 h) one of {long['alarms'][1]}. So training" in text
     off = off_length(gradual["episode"]["window"])
     assert gradual["episode"]["streak"][:2] == [off, off]
     d = [gradual["accuracy"][f]["percent"] - shipped["accuracy"][f]["percent"]

@@ -879,12 +879,19 @@ def test_doc_prose_on_the_noise_widening_holds_for_the_bench_figures():
     q = scan[int(np.argmax(worst))]
     assert q["noise_gain"] == 0.25 and worst.count(max(worst)) == 1
     assert min(NOISE_GAIN_SCAN) < 0.25 < max(NOISE_GAIN_SCAN)
-    # "at a quarter the grid's one length is 5, the per-class step gives f2 and f4 3 (the
-    # longest wrong-class streak any of these runs builds for either is 1) and lengthens f3
-    # to 8, past the f3 streak of 5 a validation two-fault run builds"
+    # "at a quarter the grid's one length is 5; the per-class step gives f2 3 (the longest
+    # wrong-class streak any of these runs builds for it is 1), keeps f4 at 5 (the
+    # detector's false alarms at looser budgets on the 12 h build an f4 streak of 4) and
+    # lengthens f3 to 8, past the f3 streak of 5 a validation two-fault run builds"
+    import fault_free_hours
+
     longest = np.max(list(q["longest_wrong_streak"].values()), axis=0)
-    assert q["grid_streak"] == 5 and longest[1] == longest[3] == 1
-    assert q["episode"]["streak"][1] == q["episode"]["streak"][3] == 3
+    assert q["grid_streak"] == 5 and longest[1] == 1 and longest[3] == 4
+    assert q["longest_wrong_streak"]["alarms"] == [0, 0, 0, 4]
+    hours = json.loads(fault_free_hours.RESULT.read_text())["isolators"]
+    w, wo = hours["0.25 with the 12 h"], hours["0.25 without the 12 h"]
+    assert w["longest_wrong_by"]["alarms"][3] == 4 > wo["longest_wrong_by"]["alarms"][3]
+    assert q["episode"]["streak"][1] == 3 and q["episode"]["streak"][3] == 5
     assert q["episode"]["streak"][2] == 8 and q["longest_wrong_streak"]["pairs"][2] == 5
     assert q["pairs_named_wrong"] == 0
     # "on these runs f4 then reaches its goal level, f1 falls short by less than a hundredth
@@ -895,17 +902,25 @@ def test_doc_prose_on_the_noise_widening_holds_for_the_bench_figures():
     # "more widening loses, and so does none at all"
     for x in [none] + [x for x in scaled if x["noise_gain"] > 1]:
         assert x["worst_suite_accuracy"] < shipped["worst_suite_accuracy"]
-    # "no false alarm at looser budgets builds a wrong-class streak longer than 1. Its waits
-    # are shorter than gain 1's throughout (streaks of 5, 3, 8 and 3 against 10 for every
-    # class, and a name after 20 detected samples rather than the full window of 25)"
-    assert max(q["longest_wrong_streak"]["alarms"]) == 1
-    assert q["episode"]["streak"] == [5, 3, 8, 3] and shipped["episode"]["streak"] == [10] * 4
+    # on the isolation suites' runs "no false alarm at looser budgets built a wrong-class
+    # streak longer than 1" (that fit's margin, without the 12 h); "the lean to f2 ... shows
+    # on validation runs only at a sixteenth, whose false alarms at looser budgets build an
+    # f2 streak of 11"
+    assert max(wo["longest_wrong_by"]["alarms"]) == 1
+    f2 = {x["noise_gain"]: x["longest_wrong_streak"]["alarms"][1] for x in v.values()}
+    assert f2.pop(1 / 16) == 11 and max(f2.values()) == 0
+    # "the quarter's waits are shorter than gain 1's throughout (streaks of 5, 3, 8 and 5
+    # against 10 for every class, and a name after 20 detected samples rather than the full
+    # window of 25)"
+    assert q["episode"]["streak"] == [5, 3, 8, 5] and shipped["episode"]["streak"] == [10] * 4
     assert q["episode"]["window"] == shipped["episode"]["window"] == 25
     assert q["episode"]["min_samples"] == 20 and shipped["episode"]["min_samples"] is None
-    # scored once on the test runs: the JSON is of that fit
+    # scored once on the test runs: the JSON is of the quarter "as it was fitted before the
+    # 12 h joined the margin (f4's length 3 ...)", the refit without them of the 12 h's bench
     ship_t = json.loads(bench_isolation.RESULT.read_text())
     q_t = json.loads(bench_isolation.GAIN_RESULT.read_text())
-    assert q_t["episode"] == q["episode"] and ship_t["episode"] == shipped["episode"]
+    assert q_t["episode"] == wo["episode"] and ship_t["episode"] == shipped["episode"]
+    assert q_t["episode"]["streak"] == q["episode"]["streak"][:3] + [3]
     a, b = ship_t["default"], q_t["default"]
     # "the quarter gains f1, f3 and f4 less than half a point each and reaches no goal that
     # gain 1 misses"
@@ -999,9 +1014,11 @@ def test_doc_prose_on_the_twelve_hours_holds_for_the_bench_figures():
     assert [f"{100 * v['validation']['worst_suite_accuracy']:.2f}" for v in (wo, w, ship)] == [
         "98.09", "98.02", "97.73"]
     assert rank(w["validation"]) < rank(ship["validation"])
-    # "at a quarter those move f4's length from 3 to 5" (the noise-widening rows)
-    assert q["episode"]["streak"] == wo["episode"]["streak"]
-    assert w["episode"]["streak"] == q["episode"]["streak"][:3] + [5]
+    # the noise-widening rows "are fitted with them": its quarter is this bench's refit with
+    # the 12 h, whose f4 length is 5 where the one without them has 3
+    assert q["episode"] == w["episode"] and q["worst_suite_accuracy"] == w["validation"][
+        "worst_suite_accuracy"]
+    assert wo["episode"]["streak"] == q["episode"]["streak"][:3] + [3]
     # "on the 12 h no false alarm builds an f2 or an f3 streak at all"
     for v in (w, wo):
         assert all(x["longest_streak"]["2"] == x["longest_streak"]["3"] == 0

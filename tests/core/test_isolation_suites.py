@@ -465,10 +465,10 @@ def test_doc_prose_on_the_parity_channel_holds_for_the_bench_figures():
         assert v["final_right"] == v["detected_runs"] and v["final_wrong"] == 0
         assert v["near_misses"] == 0 and v["stand_in_alarm_named"] == 0
     assert six["worst_suite_accuracy"] > five["worst_suite_accuracy"]
-    # "f1, f2 and f3 gain several points and f4 loses a little"
+    # "f1, f2 and f3 gain several points, and f4 moves by under a fifth of a point"
     gain = [six["accuracy"][f]["percent"] - five["accuracy"][f]["percent"]
             for f in six["accuracy"]]
-    assert min(gain[:3]) > 2.0 and -2.0 < gain[3] < 0
+    assert min(gain[:3]) > 2.0 and abs(gain[3]) < 0.2
     # "without the parity channel the detector's false alarms at looser budgets build long
     # f2 streaks ..., with it none, so f2 can be named by a streak shorter than the window;
     # without it the validation runs also build long wrong streaks for f3, and every class

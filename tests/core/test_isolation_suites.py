@@ -903,12 +903,14 @@ def test_doc_prose_on_the_noise_widening_holds_for_the_bench_figures():
     for x in [none] + [x for x in scaled if x["noise_gain"] > 1]:
         assert x["worst_suite_accuracy"] < shipped["worst_suite_accuracy"]
     # on the isolation suites' runs "no false alarm at looser budgets built a wrong-class
-    # streak longer than 1" (that fit's margin, without the 12 h); "the lean to f2 ... shows
-    # on validation runs only at a sixteenth, whose false alarms at looser budgets build an
-    # f2 streak of 11"
+    # streak longer than 1" (that fit's margin, without the 12 h); "the false alarms' lean to
+    # f2 ... shows in the validation runs' false alarms only at a sixteenth, whose false
+    # alarms at looser budgets build an f2 streak of 11 ...; at no gain do the chance alarms
+    # build one"
     assert max(wo["longest_wrong_by"]["alarms"]) == 1
     f2 = {x["noise_gain"]: x["longest_wrong_streak"]["alarms"][1] for x in v.values()}
     assert f2.pop(1 / 16) == 11 and max(f2.values()) == 0
+    assert all(x["longest_wrong_streak"]["stand_in"][1] == 0 for x in v.values())
     # "the quarter's waits are shorter than gain 1's throughout (streaks of 5, 3, 8 and 5
     # against 10 for every class, and a name after 20 detected samples rather than the full
     # window of 25)"

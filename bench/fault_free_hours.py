@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gt_fdi import NONE, SAMPLE_TIME
+from gt_fdi import SAMPLE_TIME
 from gt_fdi.isolate.episode import EpisodeConfig
 from gt_fdi.metrics import episodes
 from gt_fdi.paths import models_dir, project_root
@@ -89,12 +89,11 @@ def alarm_row(model, episode, alarms, evidence) -> dict:
     named_runs = []
     for r, p in zip(alarms, pub, strict=True):
         se = episodes(r.detected & r.ready)
-        hits = [bool(np.isin(p[s:e], KNOWN).any()) for s, e in se]
+        known = np.isin(p, KNOWN)
         spans += len(se)
-        named += sum(hits)
-        if np.isin(p, KNOWN).any():
-            names = sorted({int(c) for c in p[np.isin(p, KNOWN)]})
-            named_runs.append([r.run.name, names])
+        named += sum(bool(known[s:e].any()) for s, e in se)
+        if known.any():
+            named_runs.append([r.run.name, sorted({int(c) for c in p[known]})])
     return {"samples": scored["false_alarm_samples"], "named": scored["false_alarm_named"],
             "stretches": spans, "stretches_named": named, "runs_named": named_runs,
             "longest_streak": longest_streaks(model, alarms, evidence,
@@ -110,9 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     scheme = gate_scheme(models_dir())
     _, model, meta, episode = shipped_isolator(models_dir())
     prepared, _ = simulated(scheme)
-    runs = prepared["hours"]
-    if not runs or any(r.code != NONE for r in runs):
-        raise SystemExit(f"expected the fault-free runs of suite {HOURS_SUITE}")
+    runs = prepared["hours"]  # fault-free, suite HOURS_SUITE: training_scenarios checks it
     made = [("shipped", model, episode,
              choice(meta["extra"]["episode"], "the shipped model",
                     model.training.get("noise_gain")))]

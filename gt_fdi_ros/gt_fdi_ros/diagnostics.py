@@ -4,7 +4,8 @@ diagnostic_updater is not available as a wheel, so :class:`Diagnostics` publishe
 ``diagnostic_msgs/DiagnosticArray`` itself, about once a second, from a status callback. Other
 parts of a node add their own key/values with :meth:`Diagnostics.add_values`, and statuses of
 their components (a fleet node's turbines) with :meth:`Diagnostics.add_statuses`; bad inputs
-and incompatible QoS on the node's topics are counted here and raise the level to WARN.
+and incompatible QoS on the node's topics are counted here and raise the level to WARN, and
+each data output's matched subscriptions are reported (:meth:`Diagnostics.add_output`).
 """
 
 from __future__ import annotations
@@ -37,6 +38,9 @@ def listened(publisher: Any) -> bool:
     return publisher.get_subscription_count() > 0
 
 
+#: the status key of a data output's matched subscriptions (:meth:`Diagnostics.add_output`)
+SUBSCRIBERS_KEY = "subscribers {topic}"
+
 #: longest wait for subscribers to acknowledge a node's last status before it exits
 FINAL_ACK_TIMEOUT_S = 2.0
 
@@ -64,6 +68,7 @@ class Diagnostics:
         self.last_problem = ""
         self.problems = 0
         self.qos_incompatible: dict[str, str] = {}
+        self._outputs: dict[str, Any] = {}
 
     def add_values(self, source: Callable[[], dict[str, Any]]) -> None:
         """Add ``source()``'s key/values to every status from now on."""
@@ -88,6 +93,23 @@ class Diagnostics:
     def listened(self) -> bool:
         """Whether a subscription to ``/diagnostics`` is matched (:func:`listened`)."""
         return listened(self._pub)
+
+    def add_output(self, publisher: Any) -> None:
+        """Report, on every status from now on, how many subscriptions ``publisher`` has
+        matched (key ``subscribers <topic>``): the middleware's own count on the publishing
+        side, so a reader knows this node's output reaches them, not only that they see it.
+        A publisher made again for the same topic replaces the old one; a destroyed one is
+        dropped."""
+        self._outputs[publisher.topic_name] = publisher
+
+    def _subscribers(self) -> dict[str, int]:
+        out = {}
+        for topic, pub in list(self._outputs.items()):
+            try:
+                out[SUBSCRIBERS_KEY.format(topic=topic)] = pub.get_subscription_count()
+            except Exception:  # destroyed (lifecycle cleanup): no longer an output
+                del self._outputs[topic]
+        return out
 
     def problem(self, text: str) -> None:
         """Log a problem with an input (bad message, bad parameter) and count it."""
@@ -120,6 +142,7 @@ class Diagnostics:
             level, message, values = self._status()
             for source in self._sources:
                 values = dict(values, **source())
+            values = dict(values, **self._subscribers())
         except Exception as exc:  # a status bug must not kill the node
             level, message, values = ERROR, f"status failed: {exc}", {}
         if self.problems:

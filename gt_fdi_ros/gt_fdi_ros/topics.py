@@ -67,12 +67,15 @@ def data_qos() -> QoSProfile:
 def data_publisher(node: Node, msg_type: Any, topic: str, diag: Diagnostics, *,
                    lifecycle: bool = False) -> Any:
     """A publisher of ``msg_type`` on ``topic`` with :data:`DATA_QOS`, overridable by
-    parameters; a lifecycle publisher (publishes only while active) when ``lifecycle``."""
+    parameters; a lifecycle publisher (publishes only while active) when ``lifecycle``. Its
+    matched subscriptions are reported on ``/diagnostics`` (``subscribers <topic>``)."""
     create = node.create_lifecycle_publisher if lifecycle else node.create_publisher
     events = PublisherEventCallbacks(incompatible_qos=diag.incompatible_qos(topic, "publisher"))
     with _overrides(topic, "publisher"):
-        return create(msg_type, topic, data_qos(), event_callbacks=events,
-                      qos_overriding_options=QoSOverridingOptions.with_default_policies())
+        pub = create(msg_type, topic, data_qos(), event_callbacks=events,
+                     qos_overriding_options=QoSOverridingOptions.with_default_policies())
+    diag.add_output(pub)
+    return pub
 
 
 def data_subscription(node: Node, msg_type: Any, topic: str, callback: Callable[..., None],

@@ -15,6 +15,7 @@ from fdi_classifier_node.node import FdiClassifierNode
 from fdi_residual_node.node import FdiResidualNode
 from gt_fdi import FAULT_LABELS, UNKNOWN, ament
 from gt_fdi.scenario import builtin_dir
+from gt_fdi_ros.diagnostics import SUBSCRIBERS_KEY
 from gt_sim_node.node import GtSimNode
 
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
@@ -123,20 +124,25 @@ def test_installed_executables_as_processes(ros, procs):
     def deep(pkg: str) -> list[str]:
         return [a for k, v in deep_queues(ros.ns, pkg).items() for a in ("-p", f"{k}:={v}")]
 
-    statuses: set[str] = set()
-    node.create_subscription(DiagnosticArray, "/diagnostics",
-                             lambda m: statuses.update(st.name for st in m.status), 50)
+    statuses: dict[str, dict[str, str]] = {}
+    node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: statuses.update(
+        {st.name: {kv.key: kv.value for kv in st.values} for st in m.status}), 50)
     pkgs = ("fdi_classifier_node", "fdi_residual_node")
     fdi = [procs.start([ament.resolve_executable(pkg, pkg), *ns, *deep(pkg)]) for pkg in pkgs]
-    # start the plant only once both FDI nodes are up and matched (they import torch: slow).
-    # That this node sees their endpoints does not mean they see this node's: a status of
-    # each received here shows that their process has discovered this one (without it, on a
-    # cold machine the first decisions went out before the classifier matched the collector)
-    assert ros.spin_until(lambda: node.count_publishers("fdi/fault") >= 1
-                          and node.count_publishers("fdi/residuals") >= 1
-                          and node.count_subscribers("fdi/residuals") >= 2
-                          and {f"{ros.ns}/{p}" for p in pkgs} <= statuses, timeout=60), \
-        ([p.stderr.read() for p in fdi if p.poll() is not None], sorted(statuses))
+
+    def matched(pkg: str, topic: str) -> int:
+        key = SUBSCRIBERS_KEY.format(topic=f"{ros.ns}/{topic}")
+        return int(statuses.get(f"{ros.ns}/{pkg}", {}).get(key, 0))
+
+    # start the plant only once both FDI nodes are up and their outputs matched (they import
+    # torch: slow). That this node sees their endpoints, or even receives their statuses, does
+    # not mean their publishers have matched the subscriptions downstream: each node's status
+    # reports its own count. Without it, fresh-clone runs lost the first 45 and then (with the
+    # statuses received) the first 83 decisions.
+    assert ros.spin_until(lambda: matched("fdi_residual_node", "fdi/residuals") >= 2
+                          and matched("fdi_classifier_node", "fdi/fault") >= 1
+                          and node.count_publishers("fdi/fault") >= 1, timeout=60), \
+        ([p.stderr.read() for p in fdi if p.poll() is not None], statuses)
     ros.spin_for(0.5)
     sim = procs.start([ament.resolve_executable("gt_sim_node", "gt_sim_node"), *ns,
                        *deep("gt_sim_node"), "-p",
@@ -146,7 +152,8 @@ def test_installed_executables_as_processes(ros, procs):
     assert sim.wait(timeout=30) == 0, sim.stderr.read()
     ros.spin_until(lambda: len(col.iso) >= 2000, timeout=60)  # the last ones on their way
     assert [m.sample for m in col.iso] == list(range(2000)), (
-        f"{len(col.iso)} of 2000 decisions arrived")
+        f"{len(col.iso)} of 2000 decisions arrived; residuals: {len(col.res)}, the first of "
+        f"sample {col.res[0].sample if col.res else None}; statuses: {statuses}")
     iso = np.array([m.fault for m in col.iso])
     det = np.array([m.detected for m in col.iso])
     decided = det & (iso != UNKNOWN)

@@ -14,6 +14,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from fdi_classifier_node.node import FdiClassifierNode
 from fdi_residual_node.node import FdiResidualNode
+from gt_fdi_ros.diagnostics import SUBSCRIBERS_KEY
 
 QOS = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE)
 MANAGED = [Parameter("auto_activate", value=False)]
@@ -41,6 +42,8 @@ def test_transitions_open_and_close_the_data_path(ros):
     assert node.state == "inactive" and node.scheme is not None
     assert ros.spin_until(lambda: io.count_publishers("fdi/residuals") == 1)
     assert pub.get_subscription_count() == 0, "no subscription before activate"
+    key = SUBSCRIBERS_KEY.format(topic=f"{ros.ns}/fdi/residuals")  # the output's own count
+    assert ros.spin_until(lambda: node.diag.collect()[2].get(key) == 1)
 
     assert node.trigger_activate() == TransitionCallbackReturn.SUCCESS
     assert ros.spin_until(lambda: pub.get_subscription_count() == 1)
@@ -58,6 +61,7 @@ def test_transitions_open_and_close_the_data_path(ros):
     assert node.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
     assert node.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
     assert node.state == "unconfigured" and node.scheme is None
+    assert key not in node.diag.collect()[2], "a destroyed publisher is no longer reported"
 
 
 def test_lifecycle_services_drive_the_classifier(ros):

@@ -41,6 +41,20 @@ def listened(publisher: Any) -> bool:
 #: the status key of a data output's matched subscriptions (:meth:`Diagnostics.add_output`)
 SUBSCRIBERS_KEY = "subscribers {topic}"
 
+def matched_outputs(status: DiagnosticStatus) -> dict[str, int]:
+    """The matched subscriptions a node's ``status`` reports per output topic
+    (:meth:`Diagnostics.add_output`); empty for a status without them."""
+    prefix = SUBSCRIBERS_KEY.format(topic="")
+    out = {}
+    for kv in status.values:
+        if kv.key.startswith(prefix):
+            try:
+                out[kv.key[len(prefix):]] = int(kv.value)
+            except ValueError:
+                continue
+    return out
+
+
 #: longest wait for subscribers to acknowledge a node's last status before it exits
 FINAL_ACK_TIMEOUT_S = 2.0
 

@@ -10,6 +10,12 @@ Topics are looked up in the graph at start and again every ``discovery_interval`
 all are found, so a publisher that starts later is picked up; a topic whose type cannot be
 recorded is reported once (again only if another type appears on it). QoS choices:
 :mod:`gt_fdi.bag.replay_plan`.
+The recorder's subscription seeing a publisher does not mean that publisher has matched it
+yet, and on these volatile topics what it publishes before then is lost. So the recorder reads
+the ``subscribers <topic>`` counts of the project's nodes' ``/diagnostics`` statuses. Once every
+publisher of a recorded topic reports at least as many matched subscriptions as the recorder
+sees on it, it logs "<topic> reaches its subscribers" once. ``gt_fdi.launch.run_recorded``
+waits for those lines before it starts the simulator.
 A timer flushes the pending chunk every ``flush_interval`` s: a killed recorder leaves a file
 that reads up to its last flush. A write error (disk full, I/O error) is logged, reported on
 ``/diagnostics`` as ERROR (waiting, at most ``diagnostics.FINAL_ACK_TIMEOUT_S``, for its
@@ -24,12 +30,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 
 from gt_fdi.bag import BagWriteError, BagWriter, DefinitionNotFoundError
 from gt_fdi.bag.replay_plan import default_output, recording_qos
 from gt_fdi_ros.bag_convert import message_class, qos_dict, rclpy_qos
-from gt_fdi_ros.diagnostics import ERROR, OK, STEADY, WARN, Diagnostics
+from gt_fdi_ros.diagnostics import ERROR, OK, STEADY, WARN, Diagnostics, matched_outputs
 from gt_fdi_ros.params import Param, declare_parameters
 from gt_fdi_ros.runner import run_node
 from gt_fdi_ros.topics import TOOL_TOPICS, TopicDiscovery, topic_names_check
@@ -62,6 +69,8 @@ class RecorderNode(Node):
         self.counts: dict[str, int] = {}
         self.before_clock = 0
         self.subs: dict[str, Any] = {}
+        self.reached: set[str] = set()
+        self._matched: dict[str, dict[str, int]] = {}  # topic -> node -> its matched count
         self._rec_clock = self.get_clock()
         self.topics = TopicDiscovery(self, self.p["topics"])
         self.diag = Diagnostics(self, self._status, hardware_id="gt_fdi record")
@@ -82,7 +91,22 @@ class RecorderNode(Node):
                                f"{self.writer.bag_path}")
         self.create_timer(self.p["flush_interval"], self._flush, clock=STEADY)
         self.create_timer(self.p["discovery_interval"], self._discover, clock=STEADY)
+        self.create_subscription(DiagnosticArray, "/diagnostics", self._on_status, 50)
         self._discover()
+
+    def _on_status(self, msg: DiagnosticArray) -> None:
+        """Note each node's matched-subscription counts; log a recorded topic once it reaches
+        its subscribers (see the module doc)."""
+        for st in msg.status:
+            for topic, n in matched_outputs(st).items():
+                self._matched.setdefault(topic, {})[st.name] = n
+        for topic in set(self.subs) - self.reached:
+            counts = self._matched.get(topic, {})
+            need, pubs = self.count_subscribers(topic), self.count_publishers(topic)
+            if pubs and sum(n >= need for n in counts.values()) >= pubs:
+                self.reached.add(topic)
+                self.get_logger().info(f"{topic} reaches its subscribers ({pubs} publisher(s), "
+                                       f"each matched to at least {need})")
 
     def _discover(self) -> None:
         if self.writer is None or self.writer.closed:

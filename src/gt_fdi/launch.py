@@ -243,20 +243,26 @@ class RecordedRun:
     """How :func:`run_recorded` went."""
 
     up: bool  #: the recorder heard both FDI nodes in time (else the simulator never started)
+    #: both FDI outputs reported matching all their subscriptions before the simulator started
+    #: (when False, the bag may miss the first residuals or decisions)
+    reached: bool
     sim_status: int | None  #: the simulator's exit status (None: not started or not finished)
     dead: list[Proc]  #: the other processes that exited with a non-zero status
 
 
 def run_recorded(g: Graph, plan: Sequence[NodeLaunch], recorder: dict, *, duration: int,
                  speed: float, fdi_params: dict | None = None, sim_params: dict | None = None,
-                 up_timeout: float = 90.0) -> RecordedRun:
+                 up_timeout: float = 90.0, reach_timeout: float = 30.0) -> RecordedRun:
     """Run one scenario (``duration`` samples at ``speed``) through the planned graph, recorded.
 
     Starts the recorder (``gt_fdi_ros record`` with ``recorder`` parameters, under
     ``use_sim_time``) and the planned FDI nodes (``fdi_params`` last), then, once the recorder
-    is subscribed to both FDI outputs (so nothing they publish is missed), the planned
-    simulator (``exit_on_end``, then ``sim_params``). The simulator is not started when an FDI
-    node or the recorder exits first or ``up_timeout`` s pass. Waits for the simulator (three
+    is subscribed to both FDI outputs, the planned simulator (``exit_on_end``, then
+    ``sim_params``). The simulator is not started when an FDI node or the recorder exits first
+    or ``up_timeout`` s pass. Before it starts, the recorder has ``reach_timeout`` s more to
+    report that both outputs reach their subscribers (the recorder and the classifier among
+    them; ``gt_fdi_ros.record``), so that nothing they publish is missed; past that the
+    simulator starts anyway and the run says so (``reached``). Waits for the simulator (three
     times the run's wall time + 60 s), gives the last messages 1 s to reach the recorder, then
     stops every process, including those started in ``g`` before (e.g. a live viewer). On
     Ctrl-C or SIGTERM it stops them at once, then raises KeyboardInterrupt.
@@ -268,10 +274,13 @@ def run_recorded(g: Graph, plan: Sequence[NodeLaunch], recorder: dict, *, durati
         g.start("recorder", "gt_fdi_ros", "record", {**recorder, "use_sim_time": True})
         for node in fdi:
             g.launch(node, fdi_params)
-        outputs = [f"subscribed to {'/' + ns if ns else ''}/{t}" for t in ("fdi/residuals",
-                                                                           "fdi/fault")]
-        up = g.wait_for_output("recorder", outputs, up_timeout, [n.spec.name for n in fdi],
-                               stop)
+        outputs = [f"{'/' + ns if ns else ''}/{t}" for t in ("fdi/residuals", "fdi/fault")]
+        needed = [n.spec.name for n in fdi]
+        up = g.wait_for_output("recorder", [f"subscribed to {t}" for t in outputs], up_timeout,
+                               needed, stop)
+        reached = up and g.wait_for_output(
+            "recorder", [f"{t} reaches its subscribers" for t in outputs], reach_timeout,
+            needed, stop)
         status = None
         if up and not stop.is_set():
             for node in sims:
@@ -285,4 +294,4 @@ def run_recorded(g: Graph, plan: Sequence[NodeLaunch], recorder: dict, *, durati
         g.stop()
     if stop.is_set():  # Ctrl-C or SIGTERM: everything is stopped; the command says so
         raise KeyboardInterrupt
-    return RecordedRun(up, status, dead)
+    return RecordedRun(up, reached, status, dead)

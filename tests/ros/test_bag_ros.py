@@ -409,6 +409,41 @@ def test_replay_allow_partial_plays_the_intact_chunks(ros, procs, tmp_path):
     assert len(samples_got) % 10 == 0 and len(samples_got) < 30  # whole chunks only
 
 
+def test_recorder_says_when_an_output_reaches_its_subscribers(ros, tmp_path):
+    """The line run_recorded waits for: a recorded topic 'reaches its subscribers' only once
+    its publisher's own status counts as many matched subscriptions as the recorder sees."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from gt_fdi_msgs.msg import FaultIsolation
+    from rclpy.parameter import Parameter
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    from gt_fdi_ros.diagnostics import OK, Diagnostics
+    from gt_fdi_ros.record import RecorderNode
+    from gt_fdi_ros.topics import data_publisher
+
+    talker = ros.node("talker")
+    diag = Diagnostics(talker, lambda: (OK, "fine", {}), period=0.2)
+    data_publisher(talker, FaultIsolation, "fdi/fault", diag)
+    # a subscription the volatile publisher can never match (it asks for transient_local)
+    blocker = ros.node("blocker")
+    sub = blocker.create_subscription(FaultIsolation, "fdi/fault", lambda m: None, QoSProfile(
+        depth=10, reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    rec = ros.add(RecorderNode(context=ros.context, namespace=ros.ns, parameter_overrides=[
+        Parameter("output", value=str(tmp_path / "r.mcap")), Parameter("topics", value=[
+            "fdi/fault"]), Parameter("discovery_interval", value=0.1)]))
+    topic = f"{ros.ns}/fdi/fault"
+    seen = []
+    ros.node("io").create_subscription(DiagnosticArray, "/diagnostics", lambda m: seen.extend(
+        st.name for st in m.status if st.name == talker.get_fully_qualified_name()), 50)
+    assert ros.spin_until(lambda: topic in rec.subs and rec.count_subscribers(topic) == 2
+                          and len(seen) >= 5, timeout=20)
+    assert rec.reached == set(), "one of the two subscriptions is not matched"
+    blocker.destroy_subscription(sub)
+    assert ros.spin_until(lambda: rec.reached == {topic}, timeout=20)
+    rec.close()
+
+
 # ---------------------------------------------------------------------- (e) write errors
 
 def test_record_refuses_unwritable_output(procs, tmp_path):

@@ -143,6 +143,9 @@ def test_demo_runs_the_graph_and_summarises_the_bag(tmp_path, capsys):
                      'value = 1.1\n[fault]\ntype = "f2"\ninception = 60\nramp = 20\n')
     out = tmp_path / "demo"
     assert demo.main(_demo_args(short, out)) == 0, capsys.readouterr().out
+    assert "did not report matching" not in capsys.readouterr().out
+    rec = (out / "recorder.log").read_text()
+    assert all(f"/fdi/{t} reaches its subscribers" in rec for t in ("residuals", "fault")), rec
     summary = json.loads((out / "summary.json").read_text())
     assert summary["fault_injected"] == FAULT_LABELS[2] and summary["inception"] == 60
     assert (summary["measurements"], summary["residuals"], summary["isolations"]) == \

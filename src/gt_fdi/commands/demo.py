@@ -123,6 +123,10 @@ def main(args) -> int:
     if not run.up:
         print(f"gt-fdi demo: the FDI nodes did not come up within 90 s; see the logs in {out}")
         return 1
+    if not run.reached:
+        rec_log = out / "recorder.log"
+        print("gt-fdi demo: the FDI outputs did not report matching the recorder within 30 s "
+              f"of its subscribing; the bag may miss their first messages (see {rec_log})")
     if run.sim_status != 0:
         print(f"gt-fdi demo: the simulator did not finish cleanly (status {run.sim_status}); "
               f"see {out / 'gt_sim_node.log'}")

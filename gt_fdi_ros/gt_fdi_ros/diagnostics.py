@@ -41,6 +41,7 @@ def listened(publisher: Any) -> bool:
 #: the status key of a data output's matched subscriptions (:meth:`Diagnostics.add_output`)
 SUBSCRIBERS_KEY = "subscribers {topic}"
 
+
 def matched_outputs(status: DiagnosticStatus) -> dict[str, int]:
     """The matched subscriptions a node's ``status`` reports per output topic
     (:meth:`Diagnostics.add_output`); empty for a status without them."""

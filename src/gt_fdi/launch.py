@@ -243,8 +243,8 @@ class RecordedRun:
     """How :func:`run_recorded` went."""
 
     up: bool  #: the recorder heard both FDI nodes in time (else the simulator never started)
-    #: both FDI outputs reported matching all their subscriptions before the simulator started
-    #: (when False, the bag may miss the first residuals or decisions)
+    #: both FDI outputs reported matching as many subscriptions as the recorder saw before the
+    #: simulator started (when False, the bag may miss the first residuals or decisions)
     reached: bool
     sim_status: int | None  #: the simulator's exit status (None: not started or not finished)
     dead: list[Proc]  #: the other processes that exited with a non-zero status
@@ -281,6 +281,7 @@ def run_recorded(g: Graph, plan: Sequence[NodeLaunch], recorder: dict, *, durati
         reached = up and g.wait_for_output(
             "recorder", [f"{t} reaches its subscribers" for t in outputs], reach_timeout,
             needed, stop)
+        up = up and all(g.procs[n].alive() for n in ("recorder", *needed))  # none left meanwhile
         status = None
         if up and not stop.is_set():
             for node in sims:

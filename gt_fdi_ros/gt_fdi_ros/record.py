@@ -97,10 +97,14 @@ class RecorderNode(Node):
     def _on_status(self, msg: DiagnosticArray) -> None:
         """Note each node's matched-subscription counts; log a recorded topic once it reaches
         its subscribers (see the module doc)."""
+        pending = set(self.subs) - self.reached
+        if not pending:  # every recorded topic reached: nothing more to read
+            return
         for st in msg.status:
             for topic, n in matched_outputs(st).items():
-                self._matched.setdefault(topic, {})[st.name] = n
-        for topic in set(self.subs) - self.reached:
+                if topic in pending:
+                    self._matched.setdefault(topic, {})[st.name] = n
+        for topic in pending:
             counts = self._matched.get(topic, {})
             need, pubs = self.count_subscribers(topic), self.count_publishers(topic)
             if pubs and sum(n >= need for n in counts.values()) >= pubs:

@@ -238,6 +238,10 @@ def _dump_stacks(live: list[Proc], wait: float = 1.0) -> None:
     time.sleep(wait)
 
 
+#: how long :func:`run_recorded` waits for the FDI outputs to reach their subscribers [s]
+REACH_TIMEOUT_S = 30.0
+
+
 @dataclass
 class RecordedRun:
     """How :func:`run_recorded` went."""
@@ -252,7 +256,7 @@ class RecordedRun:
 
 def run_recorded(g: Graph, plan: Sequence[NodeLaunch], recorder: dict, *, duration: int,
                  speed: float, fdi_params: dict | None = None, sim_params: dict | None = None,
-                 up_timeout: float = 90.0, reach_timeout: float = 30.0) -> RecordedRun:
+                 up_timeout: float = 90.0, reach_timeout: float = REACH_TIMEOUT_S) -> RecordedRun:
     """Run one scenario (``duration`` samples at ``speed``) through the planned graph, recorded.
 
     Starts the recorder (``gt_fdi_ros record`` with ``recorder`` parameters, under

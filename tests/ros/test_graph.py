@@ -15,7 +15,7 @@ from fdi_classifier_node.node import FdiClassifierNode
 from fdi_residual_node.node import FdiResidualNode
 from gt_fdi import FAULT_LABELS, UNKNOWN, ament
 from gt_fdi.scenario import builtin_dir
-from gt_fdi_ros.diagnostics import SUBSCRIBERS_KEY
+from gt_fdi_ros.diagnostics import matched_outputs
 from gt_sim_node.node import GtSimNode
 
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
@@ -124,15 +124,14 @@ def test_installed_executables_as_processes(ros, procs):
     def deep(pkg: str) -> list[str]:
         return [a for k, v in deep_queues(ros.ns, pkg).items() for a in ("-p", f"{k}:={v}")]
 
-    statuses: dict[str, dict[str, str]] = {}
+    statuses: dict[str, dict[str, int]] = {}  # node -> its outputs' matched subscriptions
     node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: statuses.update(
-        {st.name: {kv.key: kv.value for kv in st.values} for st in m.status}), 50)
+        {st.name: matched_outputs(st) for st in m.status}), 50)
     pkgs = ("fdi_classifier_node", "fdi_residual_node")
     fdi = [procs.start([ament.resolve_executable(pkg, pkg), *ns, *deep(pkg)]) for pkg in pkgs]
 
     def matched(pkg: str, topic: str) -> int:
-        key = SUBSCRIBERS_KEY.format(topic=f"{ros.ns}/{topic}")
-        return int(statuses.get(f"{ros.ns}/{pkg}", {}).get(key, 0))
+        return statuses.get(f"{ros.ns}/{pkg}", {}).get(f"{ros.ns}/{topic}", 0)
 
     # start the plant only once both FDI nodes are up and their outputs matched (they import
     # torch: slow). That this node sees their endpoints, or even receives their statuses, does

@@ -20,7 +20,7 @@ from urllib.parse import quote
 from gt_fdi import FAULT_LABELS
 from gt_fdi.ament import AmentLookupError
 from gt_fdi.graph import GRAPH
-from gt_fdi.launch import Graph, run_recorded
+from gt_fdi.launch import REACH_TIMEOUT_S, Graph, run_recorded
 from gt_fdi.metrics import detection_metrics, isolation_metrics
 from gt_fdi.runlog import RunLog, load_run
 from gt_fdi.scenario import ScenarioError, builtin_dir, load_scenario
@@ -125,8 +125,9 @@ def main(args) -> int:
         return 1
     if not run.reached:
         rec_log = out / "recorder.log"
-        print("gt-fdi demo: the FDI outputs did not report matching the recorder within 30 s "
-              f"of its subscribing; the bag may miss their first messages (see {rec_log})")
+        print("gt-fdi demo: the FDI outputs did not report matching the recorder within "
+              f"{REACH_TIMEOUT_S:g} s of its subscribing; the bag may miss their first messages "
+              f"(see {rec_log})")
     if run.sim_status != 0:
         print(f"gt-fdi demo: the simulator did not finish cleanly (status {run.sim_status}); "
               f"see {out / 'gt_sim_node.log'}")

@@ -15,7 +15,10 @@ yet, and on these volatile topics what it publishes before then is lost. So the 
 the ``subscribers <topic>`` counts of the project's nodes' ``/diagnostics`` statuses. Once every
 publisher of a recorded topic reports at least as many matched subscriptions as the recorder
 sees on it, it logs "<topic> reaches its subscribers" once. ``gt_fdi.launch.run_recorded``
-waits for those lines before it starts the simulator.
+waits for those lines before it starts the simulator. With ``expect_messages`` set to the run's
+number of samples, the recorder logs "<topic>: <n> messages recorded" when a topic has them all;
+``run_recorded`` waits for those lines, not a fixed time, before it stops the recorder, so
+outputs that lag behind the plant (a node starved of CPU) still end up in the bag.
 A timer flushes the pending chunk every ``flush_interval`` s: a killed recorder leaves a file
 that reads up to its last flush. A write error (disk full, I/O error) is logged, reported on
 ``/diagnostics`` as ERROR (waiting, at most ``diagnostics.FINAL_ACK_TIMEOUT_S``, for its
@@ -55,6 +58,8 @@ PARAMS = {
                             3600.0, read_only=True),
     "discovery_interval": Param(0.5, "look for new topics this often [s]", 0.05, 60.0,
                                 read_only=True),
+    "expect_messages": Param(0, "log '<topic>: <n> messages recorded' once a recorded topic "
+                             "has this many; 0 = never", 0, 10**9, read_only=True),
 }
 
 
@@ -70,6 +75,7 @@ class RecorderNode(Node):
         self.before_clock = 0
         self.subs: dict[str, Any] = {}
         self.reached: set[str] = set()
+        self.complete: set[str] = set()  # topics with expect_messages messages recorded
         self._matched: dict[str, dict[str, int]] = {}  # topic -> node -> its matched count
         self._rec_clock = self.get_clock()
         self.topics = TopicDiscovery(self, self.p["topics"])
@@ -151,6 +157,9 @@ class RecorderNode(Node):
             self._fail(exc)
             return
         self.counts[topic] += 1
+        if self.counts[topic] == self.p["expect_messages"]:
+            self.complete.add(topic)
+            self.get_logger().info(f"{topic}: {self.counts[topic]} messages recorded")
 
     def _flush(self) -> None:
         if self.writer is not None and not self.writer.closed:

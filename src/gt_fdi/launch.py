@@ -240,6 +240,9 @@ def _dump_stacks(live: list[Proc], wait: float = 1.0) -> None:
 
 #: how long :func:`run_recorded` waits for the FDI outputs to reach their subscribers [s]
 REACH_TIMEOUT_S = 30.0
+#: how long :func:`run_recorded` waits, after the simulator's end, for the recorder to hold
+#: every residual and decision [s]
+DRAIN_TIMEOUT_S = 30.0
 
 
 @dataclass
@@ -250,13 +253,17 @@ class RecordedRun:
     #: both FDI outputs reported matching as many subscriptions as the recorder saw before the
     #: simulator started (when False, the bag may miss the first residuals or decisions)
     reached: bool
+    #: the recorder held all ``duration`` residuals and decisions before it was stopped (when
+    #: False, the bag misses the last of them)
+    drained: bool
     sim_status: int | None  #: the simulator's exit status (None: not started or not finished)
     dead: list[Proc]  #: the other processes that exited with a non-zero status
 
 
 def run_recorded(g: Graph, plan: Sequence[NodeLaunch], recorder: dict, *, duration: int,
                  speed: float, fdi_params: dict | None = None, sim_params: dict | None = None,
-                 up_timeout: float = 90.0, reach_timeout: float = REACH_TIMEOUT_S) -> RecordedRun:
+                 up_timeout: float = 90.0, reach_timeout: float = REACH_TIMEOUT_S,
+                 drain_timeout: float = DRAIN_TIMEOUT_S) -> RecordedRun:
     """Run one scenario (``duration`` samples at ``speed``) through the planned graph, recorded.
 
     Starts the recorder (``gt_fdi_ros record`` with ``recorder`` parameters, under
@@ -267,15 +274,18 @@ def run_recorded(g: Graph, plan: Sequence[NodeLaunch], recorder: dict, *, durati
     report that both outputs reach their subscribers (the recorder and the classifier among
     them; ``gt_fdi_ros.record``), so that nothing they publish is missed; past that the
     simulator starts anyway and the run says so (``reached``). Waits for the simulator (three
-    times the run's wall time + 60 s), gives the last messages 1 s to reach the recorder, then
-    stops every process, including those started in ``g`` before (e.g. a live viewer). On
-    Ctrl-C or SIGTERM it stops them at once, then raises KeyboardInterrupt.
+    times the run's wall time + 60 s); once it has finished cleanly, waits up to
+    ``drain_timeout`` s for the recorder to hold all ``duration`` messages of both outputs
+    (``expect_messages``; ``drained``), then stops every process, including those started in
+    ``g`` before (e.g. a live viewer). On Ctrl-C or SIGTERM it stops them at once, then raises
+    KeyboardInterrupt.
     """
     ns = g.namespace.strip("/")
     fdi = [n for n in plan if not n.spec.clock_source]
     sims = [n for n in plan if n.spec.clock_source]
     with stop_requests() as stop:
-        g.start("recorder", "gt_fdi_ros", "record", {**recorder, "use_sim_time": True})
+        g.start("recorder", "gt_fdi_ros", "record",
+                {**recorder, "use_sim_time": True, "expect_messages": duration})
         for node in fdi:
             g.launch(node, fdi_params)
         outputs = [f"{'/' + ns if ns else ''}/{t}" for t in ("fdi/residuals", "fdi/fault")]
@@ -286,17 +296,19 @@ def run_recorded(g: Graph, plan: Sequence[NodeLaunch], recorder: dict, *, durati
             "recorder", [f"{t} reaches its subscribers" for t in outputs], reach_timeout,
             needed, stop)
         up = up and all(g.procs[n].alive() for n in ("recorder", *needed))  # none left meanwhile
-        status = None
+        status, drained = None, False
         if up and not stop.is_set():
             for node in sims:
                 g.launch(node, {"exit_on_end": True, **(sim_params or {})})
             if sims:
                 status = g.wait(sims[0].spec.name, duration * SAMPLE_TIME / speed * 3 + 60,
                                 stop)
-            if not stop.is_set():
-                time.sleep(1.0)  # the last residuals and decisions are still on their way
+            if status == 0 and not stop.is_set():  # the outputs may lag behind the plant
+                drained = g.wait_for_output(
+                    "recorder", [f"{t}: {duration} messages recorded" for t in outputs],
+                    drain_timeout, needed, stop)
         dead = [p for p in g.dead() if p.name not in {n.spec.name for n in sims}]
         g.stop()
     if stop.is_set():  # Ctrl-C or SIGTERM: everything is stopped; the command says so
         raise KeyboardInterrupt
-    return RecordedRun(up, reached, status, dead)
+    return RecordedRun(up, reached, drained, status, dead)

@@ -444,6 +444,49 @@ def test_recorder_says_when_an_output_reaches_its_subscribers(ros, tmp_path):
     rec.close()
 
 
+def test_recorder_says_when_a_topic_has_the_expected_messages(ros, tmp_path):
+    """The line run_recorded waits for before it stops the recorder: "<topic>: <n> messages
+    recorded", once the topic holds ``expect_messages`` messages and not one sooner."""
+    from gt_fdi_msgs.msg import FaultIsolation
+    from rclpy.parameter import Parameter
+
+    from gt_fdi_ros.record import RecorderNode
+    from gt_fdi_ros.topics import DATA_QOS
+
+    pub = ros.node("talker").create_publisher(FaultIsolation, "fdi/fault", DATA_QOS)
+    rec = ros.add(RecorderNode(context=ros.context, namespace=ros.ns, parameter_overrides=[
+        Parameter("output", value=str(tmp_path / "r.mcap")), Parameter("topics", value=[
+            "fdi/fault"]), Parameter("discovery_interval", value=0.1),
+        Parameter("expect_messages", value=5)]))
+    topic = f"{ros.ns}/fdi/fault"
+    assert ros.spin_until(lambda: topic in rec.subs and pub.get_subscription_count() == 1,
+                          timeout=20)
+    for k in range(4):
+        pub.publish(FaultIsolation(sample=k))
+    assert ros.spin_until(lambda: rec.counts[topic] == 4, timeout=10), rec.counts
+    ros.spin_for(0.2)
+    assert rec.complete == set(), "4 of 5 messages"
+    pub.publish(FaultIsolation(sample=4))
+    assert ros.spin_until(lambda: rec.complete == {topic}, timeout=10), rec.counts
+    rec.close()
+
+
+def test_recorder_parameters_are_documented():
+    """bags/README.md lists every recorder parameter with its default."""
+    from gt_fdi_ros.record import PARAMS
+
+    text = (HERE.parents[1] / "bags" / "README.md").read_text()
+    table = text.split("### Record")[1].split("| parameter |")[1].split("\n\n")[0]
+    cells = [line.split("|") for line in table.splitlines()[2:]]
+    rows = {c[1].strip(" `"): c[2].strip() for c in cells}
+    assert set(rows) == set(PARAMS)
+    for name in ("directory", "overwrite", "compression", "flush_interval",
+                 "discovery_interval", "expect_messages"):
+        default = PARAMS[name].default
+        shown = str(default).lower() if isinstance(default, bool) else str(default)
+        assert rows[name].startswith(f"`{shown}`"), (name, rows[name])
+
+
 # ---------------------------------------------------------------------- (e) write errors
 
 def test_record_refuses_unwritable_output(procs, tmp_path):

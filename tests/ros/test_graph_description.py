@@ -7,7 +7,9 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import os
 import signal
+import threading
 from pathlib import Path
 
 import pytest
@@ -15,7 +17,7 @@ import yaml
 from gt_fdi_msgs.msg import FaultIsolation
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from gt_fdi import FAULT_LABELS, ament
+from gt_fdi import FAULT_LABELS, ament, launch
 from gt_fdi.commands import demo
 from gt_fdi.graph import GRAPH, GraphArgumentError, shipped_params_file
 
@@ -143,9 +145,11 @@ def test_demo_runs_the_graph_and_summarises_the_bag(tmp_path, capsys):
                      'value = 1.1\n[fault]\ntype = "f2"\ninception = 60\nramp = 20\n')
     out = tmp_path / "demo"
     assert demo.main(_demo_args(short, out)) == 0, capsys.readouterr().out
-    assert "did not report matching" not in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "did not report matching" not in printed and "did not hold all" not in printed
     rec = (out / "recorder.log").read_text()
     assert all(f"/fdi/{t} reaches its subscribers" in rec for t in ("residuals", "fault")), rec
+    assert all(f"/fdi/{t}: 150 messages recorded" in rec for t in ("residuals", "fault")), rec
     summary = json.loads((out / "summary.json").read_text())
     assert summary["fault_injected"] == FAULT_LABELS[2] and summary["inception"] == 60
     assert (summary["measurements"], summary["residuals"], summary["isolations"]) == \
@@ -153,6 +157,32 @@ def test_demo_runs_the_graph_and_summarises_the_bag(tmp_path, capsys):
     assert (out / "plot.png").stat().st_size > 0
     logs = {p.name for p in out.glob("*.log")}
     assert logs == {"recorder.log", *(f"{n.name}.log" for n in GRAPH.nodes)}
+
+
+def test_demo_records_the_decisions_of_a_classifier_that_lags(tmp_path, capsys, monkeypatch):
+    """The classifier is paused (SIGSTOP) while the plant runs and resumed 2 s after its end:
+    the demo waits for the recorder to hold every decision before it stops the graph."""
+    real_wait = launch.Graph.wait
+
+    def wait(self, name, timeout, stop=None):
+        if name != "gt_sim_node":
+            return real_wait(self, name, timeout, stop)
+        pid = self.procs["fdi_classifier_node"].popen.pid
+        os.killpg(pid, signal.SIGSTOP)
+        try:
+            return real_wait(self, name, timeout, stop)
+        finally:
+            threading.Timer(2.0, os.killpg, (pid, signal.SIGCONT)).start()
+
+    monkeypatch.setattr(launch.Graph, "wait", wait)
+    short = tmp_path / "short.toml"
+    short.write_text('name = "short"\nseed = 4\nduration = 150\n[profile]\ntype = "constant"\n'
+                     'value = 1.1\n[fault]\ntype = "f2"\ninception = 60\nramp = 20\n')
+    out = tmp_path / "demo"
+    assert demo.main(_demo_args(short, out)) == 0, capsys.readouterr().out
+    assert "did not hold all" not in capsys.readouterr().out
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["residuals"], summary["isolations"]) == (150, 150)
 
 
 def test_demo_stops_at_once_when_an_fdi_node_refuses_to_start(tmp_path, capsys):

@@ -20,7 +20,7 @@ from urllib.parse import quote
 from gt_fdi import FAULT_LABELS
 from gt_fdi.ament import AmentLookupError
 from gt_fdi.graph import GRAPH
-from gt_fdi.launch import REACH_TIMEOUT_S, Graph, run_recorded
+from gt_fdi.launch import DRAIN_TIMEOUT_S, REACH_TIMEOUT_S, Graph, run_recorded
 from gt_fdi.metrics import detection_metrics, isolation_metrics
 from gt_fdi.runlog import RunLog, load_run
 from gt_fdi.scenario import ScenarioError, builtin_dir, load_scenario
@@ -132,6 +132,10 @@ def main(args) -> int:
         print(f"gt-fdi demo: the simulator did not finish cleanly (status {run.sim_status}); "
               f"see {out / 'gt_sim_node.log'}")
         return 1
+    if not run.drained:
+        print(f"gt-fdi demo: the recorder did not hold all {scen.duration} residuals and "
+              f"decisions within {DRAIN_TIMEOUT_S:g} s of the simulator's end; the bag misses "
+              f"the last of them (see the logs in {out})")
     from gt_fdi.plots import plot_run
 
     log = load_run(bag)

@@ -146,17 +146,19 @@ def test_demo_runs_the_graph_and_summarises_the_bag(tmp_path, capsys):
     out = tmp_path / "demo"
     assert demo.main(_demo_args(short, out)) == 0, capsys.readouterr().out
     printed = capsys.readouterr().out
-    assert "did not report matching" not in printed and "did not hold all" not in printed
+    logs = "\n".join(f"{p.name}:\n{p.read_text()[-3000:]}" for p in sorted(out.glob("*.log")))
+    assert "did not report matching" not in printed and "did not hold all" not in printed, \
+        printed + logs
     rec = (out / "recorder.log").read_text()
-    assert all(f"/fdi/{t} reaches its subscribers" in rec for t in ("residuals", "fault")), rec
-    assert all(f"/fdi/{t}: 150 messages recorded" in rec for t in ("residuals", "fault")), rec
+    assert all(f"/fdi/{t} reaches its subscribers" in rec for t in ("residuals", "fault")), logs
+    assert all(f"/fdi/{t}: 150 messages recorded" in rec for t in ("residuals", "fault")), logs
     summary = json.loads((out / "summary.json").read_text())
     assert summary["fault_injected"] == FAULT_LABELS[2] and summary["inception"] == 60
     assert (summary["measurements"], summary["residuals"], summary["isolations"]) == \
-        (150, 150, 150)
+        (150, 150, 150), logs
     assert (out / "plot.png").stat().st_size > 0
-    logs = {p.name for p in out.glob("*.log")}
-    assert logs == {"recorder.log", *(f"{n.name}.log" for n in GRAPH.nodes)}
+    assert {p.name for p in out.glob("*.log")} == \
+        {"recorder.log", *(f"{n.name}.log" for n in GRAPH.nodes)}
 
 
 def test_demo_records_the_decisions_of_a_classifier_that_lags(tmp_path, capsys, monkeypatch):

@@ -109,16 +109,19 @@ def test_single_turbine_graph_across_two_hosts(tmp_path):
                                                                        "fdi/residuals")}
         cols = [hosts.start("b", "fault_collector", [py, COLLECTOR, "fdi/fault",
                             "gt_fdi_msgs/msg/FaultIsolation", outs["fdi/fault"],
-                            "sample,fault,detected", "--count", n], env),
+                            "sample,fault,detected", "--count", n, "--await-subscribers",
+                            1], env),
                 hosts.start("b", "residual_collector", [py, COLLECTOR, "fdi/residuals",
                             "gt_fdi_msgs/msg/Residuals", outs["fdi/residuals"],
-                            "sample,fault_detected,ready", "--count", n], env)]
+                            "sample,fault_detected,ready", "--count", n,
+                            "--await-subscribers", 2], env)]  # the collector, the classifier
         fdi = [hosts.start("b", pkg, [ament.resolve_executable(pkg, pkg)], env)
                for pkg in ("fdi_classifier_node", "fdi_residual_node")]
-        for name in ("fault_collector", "residual_collector"):
-            assert _wait_log(tmp_path / f"{name}.log", "publisher matched", 120, cols + fdi), \
-                _tails(hosts)
-        time.sleep(2.0)  # the classifier's subscription to fdi/residuals matches too
+        # each FDI output's own status counts its matched subscriptions: that, not the
+        # collectors seeing a publisher, says nothing it sends is lost
+        for name, need in (("fault_collector", 1), ("residual_collector", 2)):
+            said = f"publisher has matched {need} subscription(s)"
+            assert _wait_log(tmp_path / f"{name}.log", said, 120, cols + fdi), _tails(hosts)
         sim_exe = ament.resolve_executable("gt_sim_node", "gt_sim_node")
         sim = hosts.start("a", "gt_sim_node", [sim_exe, "--ros-args", "-p",
                           f"scenario:={scenario}", "-p", "speed:=10.0", "-p",
@@ -211,12 +214,12 @@ def test_fleet_across_two_hosts(tmp_path):
     with TwoHosts(log_dir=tmp_path) as hosts:
         col = hosts.start("b", "collector", [sys.executable, COLLECTOR, "/east/fdi/fault_array",
                           "gt_fdi_msgs/msg/FaultIsolationArray", out, "ids,sample,fault",
-                          "--count", n], env)
+                          "--count", n, "--await-subscribers", 1], env)
         node = hosts.start("b", "fleet_fdi_node", node_command(
             fdi.spec.name, fdi.spec.package, fdi.spec.executable, fdi.parameters,
             fdi.params_files, fdi.namespace), env)
-        assert _wait_log(tmp_path / "collector.log", "publisher matched", 120, [col, node]), \
-            _tails(hosts)
+        said = "publisher has matched 1 subscription(s)"
+        assert _wait_log(tmp_path / "collector.log", said, 120, [col, node]), _tails(hosts)
         # the simulator holds its first sample until the FDI node subscribes
         hosts.start("a", "fleet_sim_node", node_command(
             sim.spec.name, sim.spec.package, sim.spec.executable,

@@ -12,10 +12,12 @@ recorded is reported once (again only if another type appears on it). QoS choice
 :mod:`gt_fdi.bag.replay_plan`.
 The recorder's subscription seeing a publisher does not mean that publisher has matched it
 yet, and on these volatile topics what it publishes before then is lost. So the recorder reads
-the ``subscribers <topic>`` counts of the project's nodes' ``/diagnostics`` statuses. Once every
+the ``subscribers <topic>`` counts of the project's nodes' ``/diagnostics`` statuses. When every
 publisher of a recorded topic reports at least as many matched subscriptions as the recorder
-sees on it, it logs "<topic> reaches its subscribers" once. ``gt_fdi.launch.run_recorded``
-waits for those lines before it starts the simulator. With ``expect_messages`` set to the run's
+sees on it, N, it logs "<topic> reaches its subscribers (P publisher(s), each matched to at
+least N)", again each time N grows (a subscriber the recorder discovers later).
+``gt_fdi.launch.run_recorded`` waits for the lines that count every subscriber it expects
+before it starts the simulator. With ``expect_messages`` set to the run's
 number of samples, the recorder logs "<topic>: <n> messages recorded" when a topic has them all;
 ``run_recorded`` waits for those lines, not a fixed time, before it stops the recorder, so
 outputs that lag behind the plant (a node starved of CPU) still end up in the bag.
@@ -74,7 +76,7 @@ class RecorderNode(Node):
         self.counts: dict[str, int] = {}
         self.before_clock = 0
         self.subs: dict[str, Any] = {}
-        self.reached: set[str] = set()
+        self.reached: dict[str, int] = {}  # topic -> the subscribers last logged as reached
         self.complete: set[str] = set()  # topics with expect_messages messages recorded
         self._matched: dict[str, dict[str, int]] = {}  # topic -> node -> its matched count
         self._rec_clock = self.get_clock()
@@ -101,20 +103,20 @@ class RecorderNode(Node):
         self._discover()
 
     def _on_status(self, msg: DiagnosticArray) -> None:
-        """Note each node's matched-subscription counts; log a recorded topic once it reaches
-        its subscribers (see the module doc)."""
-        pending = set(self.subs) - self.reached
-        if not pending:  # every recorded topic reached: nothing more to read
-            return
+        """Note each node's matched-subscription counts; log a recorded topic when it reaches
+        more subscribers than last logged (see the module doc)."""
+        seen = set()
         for st in msg.status:
             for topic, n in matched_outputs(st).items():
-                if topic in pending:
+                if topic in self.subs:
                     self._matched.setdefault(topic, {})[st.name] = n
-        for topic in pending:
-            counts = self._matched.get(topic, {})
+                    seen.add(topic)
+        for topic in seen:
+            counts = self._matched[topic]
             need, pubs = self.count_subscribers(topic), self.count_publishers(topic)
-            if pubs and sum(n >= need for n in counts.values()) >= pubs:
-                self.reached.add(topic)
+            if pubs and need > self.reached.get(topic, 0) and \
+                    sum(n >= need for n in counts.values()) >= pubs:
+                self.reached[topic] = need
                 self.get_logger().info(f"{topic} reaches its subscribers ({pubs} publisher(s), "
                                        f"each matched to at least {need})")
 

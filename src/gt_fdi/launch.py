@@ -16,11 +16,12 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import threading
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -185,13 +186,18 @@ class Graph:
         """Wait until the log of ``name`` contains every one of ``texts``; False after
         ``timeout`` s, when ``stop`` is set, or as soon as ``name`` or one of the ``needed``
         processes exits."""
+        return self.wait_for_log(name, lambda log: all(t in log for t in texts), timeout,
+                                 needed, stop)
+
+    def wait_for_log(self, name: str, done: Callable[[str], bool], timeout: float,
+                     needed: Sequence[str] = (), stop: StopRequest | None = None) -> bool:
+        """Wait until ``done(log of name)``; otherwise as :meth:`wait_for_output`."""
         deadline, stop = time.monotonic() + timeout, stop or StopRequest()
         p = self.procs[name]
         watched = [p, *(self.procs[n] for n in needed)]
         while time.monotonic() < deadline and all(w.alive() for w in watched) and \
                 not stop.is_set():
-            log = p.log.read_text(errors="replace") if p.log.exists() else ""
-            if all(t in log for t in texts):
+            if done(p.log.read_text(errors="replace") if p.log.exists() else ""):
                 return True
             time.sleep(0.1)
         return False
@@ -240,9 +246,21 @@ def _dump_stacks(live: list[Proc], wait: float = 1.0) -> None:
 
 #: how long :func:`run_recorded` waits for the FDI outputs to reach their subscribers [s]
 REACH_TIMEOUT_S = 30.0
+#: the subscriptions each FDI output has in the recorded graph: the recorder's, and the
+#: classifier's on the residuals
+OUTPUT_SUBSCRIBERS = {"fdi/residuals": 2, "fdi/fault": 1}
 #: how long :func:`run_recorded` waits, after the simulator's end, for the recorder to hold
 #: every residual and decision [s]
 DRAIN_TIMEOUT_S = 30.0
+
+
+_REACHED = re.compile(r"(\S+) reaches its subscribers \(\d+ publisher\(s\), each matched to "
+                      r"at least (\d+)\)")
+
+
+def reached_subscribers(log: str, topic: str) -> int:
+    """The most subscribers the recorder's ``log`` says ``topic`` reaches (0: none yet)."""
+    return max((int(n) for t, n in _REACHED.findall(log) if t == topic), default=0)
 
 
 @dataclass
@@ -263,7 +281,8 @@ class RecordedRun:
 def run_recorded(g: Graph, plan: Sequence[NodeLaunch], recorder: dict, *, duration: int,
                  speed: float, fdi_params: dict | None = None, sim_params: dict | None = None,
                  up_timeout: float = 90.0, reach_timeout: float = REACH_TIMEOUT_S,
-                 drain_timeout: float = DRAIN_TIMEOUT_S) -> RecordedRun:
+                 drain_timeout: float = DRAIN_TIMEOUT_S, extra_subscribers: int = 0
+                 ) -> RecordedRun:
     """Run one scenario (``duration`` samples at ``speed``) through the planned graph, recorded.
 
     Starts the recorder (``gt_fdi_ros record`` with ``recorder`` parameters, under
@@ -271,13 +290,14 @@ def run_recorded(g: Graph, plan: Sequence[NodeLaunch], recorder: dict, *, durati
     is subscribed to both FDI outputs, the planned simulator (``exit_on_end``, then
     ``sim_params``). The simulator is not started when an FDI node or the recorder exits first
     or ``up_timeout`` s pass. Before it starts, the recorder has ``reach_timeout`` s more to
-    report that both outputs reach their subscribers (the recorder and the classifier among
-    them; ``gt_fdi_ros.record``), so that nothing they publish is missed; past that the
-    simulator starts anyway and the run says so (``reached``). Waits for the simulator (three
-    times the run's wall time + 60 s); once it has finished cleanly, waits up to
-    ``drain_timeout`` s for the recorder to hold all ``duration`` messages of both outputs
-    (``expect_messages``; ``drained``), then stops every process, including those started in
-    ``g`` before (e.g. a live viewer). On Ctrl-C or SIGTERM it stops them at once, then raises
+    report that both outputs reach their subscribers (``gt_fdi_ros.record``): as many as
+    :data:`OUTPUT_SUBSCRIBERS` counts, plus ``extra_subscribers`` on each (processes started in
+    ``g`` before that subscribe to them, e.g. a live viewer), so that nothing they publish is
+    missed; past that the simulator starts anyway and the run says so (``reached``). Waits
+    for the simulator (three times the run's wall time + 60 s); once it has finished cleanly,
+    waits up to ``drain_timeout`` s for the recorder to hold all ``duration`` messages of both
+    outputs (``expect_messages``; ``drained``), then stops every process, including those
+    started in ``g`` before. On Ctrl-C or SIGTERM it stops them at once, then raises
     KeyboardInterrupt.
     """
     ns = g.namespace.strip("/")
@@ -288,13 +308,15 @@ def run_recorded(g: Graph, plan: Sequence[NodeLaunch], recorder: dict, *, durati
                 {**recorder, "use_sim_time": True, "expect_messages": duration})
         for node in fdi:
             g.launch(node, fdi_params)
-        outputs = [f"{'/' + ns if ns else ''}/{t}" for t in ("fdi/residuals", "fdi/fault")]
+        want = {f"{'/' + ns if ns else ''}/{t}": n + extra_subscribers
+                for t, n in OUTPUT_SUBSCRIBERS.items()}  # output -> its subscribers
+        outputs = list(want)
         needed = [n.spec.name for n in fdi]
         up = g.wait_for_output("recorder", [f"subscribed to {t}" for t in outputs], up_timeout,
                                needed, stop)
-        reached = up and g.wait_for_output(
-            "recorder", [f"{t} reaches its subscribers" for t in outputs], reach_timeout,
-            needed, stop)
+        reached = up and g.wait_for_log(
+            "recorder", lambda log: all(reached_subscribers(log, t) >= n
+                                        for t, n in want.items()), reach_timeout, needed, stop)
         up = up and all(g.procs[n].alive() for n in ("recorder", *needed))  # none left meanwhile
         status, drained = None, False
         if up and not stop.is_set():

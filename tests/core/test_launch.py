@@ -15,7 +15,7 @@ import time
 import pytest
 
 from gt_fdi.graph import GRAPH
-from gt_fdi.launch import Graph, Proc, ros_value, stop_requests
+from gt_fdi.launch import Graph, Proc, reached_subscribers, ros_value, stop_requests
 
 
 def test_a_node_planned_in_another_namespace_is_refused(tmp_path):
@@ -25,6 +25,20 @@ def test_a_node_planned_in_another_namespace_is_refused(tmp_path):
                                              "in '/turbine_8'"):
             g.launch(node)
         assert g.procs == {}  # nothing was started
+
+
+def test_the_recorder_log_tells_how_many_subscribers_an_output_reaches():
+    log = ("[INFO] [1.0] [ns.recorder]: subscribed to /ns/fdi/residuals (gt_fdi_msgs/msg/R)\n"
+           "[INFO] [1.5] [ns.recorder]: /ns/fdi/residuals reaches its subscribers (1 "
+           "publisher(s), each matched to at least 1)\n"
+           "[INFO] [1.6] [ns.recorder]: /ns/fdi/fault reaches its subscribers (1 publisher(s), "
+           "each matched to at least 1)\n"
+           "[INFO] [2.0] [ns.recorder]: /ns/fdi/residuals reaches its subscribers (1 "
+           "publisher(s), each matched to at least 2)\n")
+    assert reached_subscribers(log, "/ns/fdi/residuals") == 2
+    assert reached_subscribers(log, "/ns/fdi/fault") == 1
+    assert reached_subscribers(log, "/ns/fdi/res") == 0  # a prefix is another topic
+    assert reached_subscribers(log, "/other/fdi/fault") == 0
 
 
 def test_parameter_values_keep_their_types():

@@ -410,8 +410,9 @@ def test_replay_allow_partial_plays_the_intact_chunks(ros, procs, tmp_path):
 
 
 def test_recorder_says_when_an_output_reaches_its_subscribers(ros, tmp_path):
-    """The line run_recorded waits for: a recorded topic 'reaches its subscribers' only once
-    its publisher's own status counts as many matched subscriptions as the recorder sees."""
+    """The lines run_recorded waits for: a recorded topic 'reaches its subscribers' only once
+    its publisher's own status counts as many matched subscriptions as the recorder sees, and
+    again when that number grows."""
     from diagnostic_msgs.msg import DiagnosticArray
     from gt_fdi_msgs.msg import FaultIsolation
     from rclpy.parameter import Parameter
@@ -419,7 +420,7 @@ def test_recorder_says_when_an_output_reaches_its_subscribers(ros, tmp_path):
 
     from gt_fdi_ros.diagnostics import OK, Diagnostics
     from gt_fdi_ros.record import RecorderNode
-    from gt_fdi_ros.topics import data_publisher
+    from gt_fdi_ros.topics import DATA_QOS, data_publisher
 
     talker = ros.node("talker")
     diag = Diagnostics(talker, lambda: (OK, "fine", {}), period=0.2)
@@ -438,9 +439,12 @@ def test_recorder_says_when_an_output_reaches_its_subscribers(ros, tmp_path):
         st.name for st in m.status if st.name == talker.get_fully_qualified_name()), 50)
     assert ros.spin_until(lambda: topic in rec.subs and rec.count_subscribers(topic) == 2
                           and len(seen) >= 5, timeout=20)
-    assert rec.reached == set(), "one of the two subscriptions is not matched"
+    assert rec.reached == {}, "one of the two subscriptions is not matched"
     blocker.destroy_subscription(sub)
-    assert ros.spin_until(lambda: rec.reached == {topic}, timeout=20)
+    assert ros.spin_until(lambda: rec.reached == {topic: 1}, timeout=20)
+    # a subscriber that comes later: the topic reaches it too, and the recorder says so again
+    blocker.create_subscription(FaultIsolation, "fdi/fault", lambda m: None, DATA_QOS)
+    assert ros.spin_until(lambda: rec.reached == {topic: 2}, timeout=20), rec.reached
     rec.close()
 
 

@@ -10,7 +10,7 @@ from interfaces_tables import message_tables, node_params
 
 from gt_fdi import FAULT_LABELS, ament
 from gt_fdi.graph import GRAPH
-from gt_fdi.launch import DRAIN_TIMEOUT_S, REACH_TIMEOUT_S
+from gt_fdi.launch import DRAIN_TIMEOUT_S, OUTPUT_SUBSCRIBERS, REACH_TIMEOUT_S
 from gt_fdi_ros.diagnostics import SUBSCRIBERS_KEY
 from gt_fdi_ros.params import markdown_table
 from gt_fdi_ros.topics import DATA_QOS
@@ -33,7 +33,9 @@ def test_qos_fault_codes_executables_and_arguments():
     assert f"**reliable, keep_last {q.depth}, volatile**" in DOC
     assert f"keep_last {q.depth}** = {q.depth * 0.08:.0f} s of data at 12.5 Hz" in DOC
     assert f"`{SUBSCRIBERS_KEY.format(topic='/gt/measurements')}` = `2`" in DOC
-    assert f"`fdi/residuals` and `fdi/fault`, or after {REACH_TIMEOUT_S:g} s more" in DOC
+    assert f"`fdi/residuals` and the recorder on `fdi/fault` (one more on each with `--live`,\n" \
+        f"the viewer), or after {REACH_TIMEOUT_S:g} s more" in DOC
+    assert OUTPUT_SUBSCRIBERS == {"fdi/residuals": 2, "fdi/fault": 1}  # as the doc counts them
     assert f"both outputs, or {DRAIN_TIMEOUT_S:g} s after the simulator's end" in DOC
     from gt_fdi_msgs.msg import FaultIsolation
 

@@ -114,7 +114,8 @@ def main(args) -> int:
                       f"WebSocket, {ws}); layout: docs/foxglove/operator-layout.json")
             run = run_recorded(g, plan, {"output": str(bag)}, duration=scen.duration,
                                speed=args.speed, fdi_params=models,
-                               sim_params={"wait_for_subscribers": 3 if args.live else 2})
+                               sim_params={"wait_for_subscribers": 3 if args.live else 2},
+                               extra_subscribers=int(args.live))  # the viewer takes every topic
     except AmentLookupError as exc:
         print(f"gt-fdi demo: {exc}")
         return 2

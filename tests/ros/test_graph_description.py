@@ -173,7 +173,9 @@ def test_demo_runs_the_graph_and_summarises_the_bag(tmp_path, capsys):
 
 def test_demo_records_the_decisions_of_a_classifier_that_lags(tmp_path, capsys, monkeypatch):
     """The classifier is paused (SIGSTOP) while the plant runs and resumed 2 s after its end:
-    the demo waits for the recorder to hold every decision before it stops the graph."""
+    the demo waits for the recorder to hold every decision before it stops the graph. Paused,
+    it cannot finish matching its subscription either, so this also fails when the plant
+    starts before fdi/residuals has matched the classifier (its residuals are then lost)."""
     real_wait = launch.Graph.wait
 
     def wait(self, name, timeout, stop=None):

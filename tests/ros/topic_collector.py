@@ -63,7 +63,7 @@ def main() -> int:
         node.create_subscription(cls, a.topic, on_msg,
                                  QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE))
         topic = node.resolve_topic_name(a.topic)
-        reported = [not a.await_subscribers]
+        reported = [False]
 
         def on_status(msg) -> None:
             if not reported[0] and any(matched_outputs(st).get(topic, 0) >= a.await_subscribers
@@ -71,7 +71,8 @@ def main() -> int:
                 print(f"publisher has matched {a.await_subscribers} subscription(s)", flush=True)
                 reported[0] = True
 
-        node.create_subscription(DiagnosticArray, "/diagnostics", on_status, 50)
+        if a.await_subscribers:
+            node.create_subscription(DiagnosticArray, "/diagnostics", on_status, 50)
         said = False
         while not stop and not (a.count and got[0] >= a.count):
             rclpy.spin_once(node, timeout_sec=0.05)

@@ -126,9 +126,9 @@ def main(args) -> int:
         return 1
     if not run.reached:
         rec_log = out / "recorder.log"
-        print("gt-fdi demo: the FDI outputs did not report matching the recorder within "
-              f"{REACH_TIMEOUT_S:g} s of its subscribing; the bag may miss their first messages "
-              f"(see {rec_log})")
+        print("gt-fdi demo: the FDI outputs did not report matching all their subscribers "
+              f"(the recorder; the classifier on the residuals) within {REACH_TIMEOUT_S:g} s of "
+              f"the recorder's subscribing; the bag may miss their first messages (see {rec_log})")
     if run.sim_status != 0:
         print(f"gt-fdi demo: the simulator did not finish cleanly (status {run.sim_status}); "
               f"see {out / 'gt_sim_node.log'}")

@@ -66,6 +66,10 @@ class RosHarness:
         self.executor.add_node(node)
         return node
 
+    def output_matches(self, node) -> OutputMatches:
+        """Have ``node`` read ``/diagnostics`` for the nodes' matched-subscription counts."""
+        return OutputMatches(node, self.ns)
+
     def spin_until(self, predicate, timeout: float = 10.0, step: float = 0.01) -> bool:
         """Spin the executor until ``predicate()`` is true or ``timeout`` seconds pass."""
         deadline = time.monotonic() + timeout
@@ -89,6 +93,25 @@ class RosHarness:
             n.destroy_node()
         self.executor.shutdown()
         self.rclpy.try_shutdown(context=self.context)
+
+
+class OutputMatches:
+    """What each node's ``/diagnostics`` status last said of its outputs' matched
+    subscriptions (``gt_fdi_ros.diagnostics.matched_outputs``): ``self(node, topic)``, both
+    relative to the test's namespace, is 0 until that node reports the topic."""
+
+    def __init__(self, node, ns: str) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        from gt_fdi_ros.diagnostics import matched_outputs
+
+        self.ns = ns
+        self.statuses: dict[str, dict[str, int]] = {}  # node -> topic -> matched
+        node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: self.statuses.update(
+            {st.name: matched_outputs(st) for st in m.status}), 50)
+
+    def __call__(self, node: str, topic: str) -> int:
+        return self.statuses.get(f"{self.ns}/{node}", {}).get(f"{self.ns}/{topic}", 0)
 
 
 @pytest.fixture

@@ -17,10 +17,10 @@ publisher of a recorded topic reports at least as many matched subscriptions as 
 sees on it, N, it logs "<topic> reaches its subscribers (P publisher(s), each matched to at
 least N)", again each time N grows (a subscriber the recorder discovers later).
 ``gt_fdi.launch.run_recorded`` waits for the lines that count every subscriber it expects
-before it starts the simulator. With ``expect_messages`` set to the run's
-number of samples, the recorder logs "<topic>: <n> messages recorded" when a topic has them all;
-``run_recorded`` waits for those lines, not a fixed time, before it stops the recorder, so
-outputs that lag behind the plant (a node starved of CPU) still end up in the bag.
+before it starts the simulator. With ``expect_messages`` set to the run's number of samples,
+the recorder logs "<topic>: <n> messages recorded" when a topic has them all; ``run_recorded``
+waits for those lines, not a fixed time, before it stops the recorder, so outputs that lag
+behind the plant (a node starved of CPU) still end up in the bag.
 A timer flushes the pending chunk every ``flush_interval`` s: a killed recorder leaves a file
 that reads up to its last flush. A write error (disk full, I/O error) is logged, reported on
 ``/diagnostics`` as ERROR (waiting, at most ``diagnostics.FINAL_ACK_TIMEOUT_S``, for its
@@ -77,7 +77,6 @@ class RecorderNode(Node):
         self.before_clock = 0
         self.subs: dict[str, Any] = {}
         self.reached: dict[str, int] = {}  # topic -> the subscribers last logged as reached
-        self.complete: set[str] = set()  # topics with expect_messages messages recorded
         self._matched: dict[str, dict[str, int]] = {}  # topic -> node -> its matched count
         self._rec_clock = self.get_clock()
         self.topics = TopicDiscovery(self, self.p["topics"])
@@ -160,8 +159,13 @@ class RecorderNode(Node):
             return
         self.counts[topic] += 1
         if self.counts[topic] == self.p["expect_messages"]:
-            self.complete.add(topic)
             self.get_logger().info(f"{topic}: {self.counts[topic]} messages recorded")
+
+    @property
+    def complete(self) -> set[str]:
+        """The topics that hold ``expect_messages`` messages (none when it is 0)."""
+        n = self.p["expect_messages"]
+        return {t for t, c in self.counts.items() if n and c >= n}
 
     def _flush(self) -> None:
         if self.writer is not None and not self.writer.closed:

@@ -268,8 +268,9 @@ class RecordedRun:
     """How :func:`run_recorded` went."""
 
     up: bool  #: the recorder heard both FDI nodes in time (else the simulator never started)
-    #: both FDI outputs reported matching as many subscriptions as the recorder saw before the
-    #: simulator started (when False, the bag may miss the first residuals or decisions)
+    #: both FDI outputs reported matching their subscriptions (:data:`OUTPUT_SUBSCRIBERS`, plus
+    #: the extra ones) before the simulator started (when False, the bag may miss the first
+    #: residuals or decisions)
     reached: bool
     #: the recorder held all ``duration`` residuals and decisions before it was stopped (when
     #: False, the bag misses the last of them)

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
 from gt_fdi_msgs.msg import FaultIsolation, FaultTruth, Residuals
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -15,7 +14,6 @@ from fdi_classifier_node.node import FdiClassifierNode
 from fdi_residual_node.node import FdiResidualNode
 from gt_fdi import FAULT_LABELS, UNKNOWN, ament
 from gt_fdi.scenario import builtin_dir
-from gt_fdi_ros.diagnostics import matched_outputs
 from gt_sim_node.node import GtSimNode
 
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
@@ -124,14 +122,9 @@ def test_installed_executables_as_processes(ros, procs):
     def deep(pkg: str) -> list[str]:
         return [a for k, v in deep_queues(ros.ns, pkg).items() for a in ("-p", f"{k}:={v}")]
 
-    statuses: dict[str, dict[str, int]] = {}  # node -> its outputs' matched subscriptions
-    node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: statuses.update(
-        {st.name: matched_outputs(st) for st in m.status}), 50)
+    matched = ros.output_matches(node)
     pkgs = ("fdi_classifier_node", "fdi_residual_node")
     fdi = [procs.start([ament.resolve_executable(pkg, pkg), *ns, *deep(pkg)]) for pkg in pkgs]
-
-    def matched(pkg: str, topic: str) -> int:
-        return statuses.get(f"{ros.ns}/{pkg}", {}).get(f"{ros.ns}/{topic}", 0)
 
     # start the plant only once both FDI nodes are up and their outputs matched (they import
     # torch: slow). That this node sees their endpoints, or even receives their statuses, does
@@ -141,7 +134,7 @@ def test_installed_executables_as_processes(ros, procs):
     assert ros.spin_until(lambda: matched("fdi_residual_node", "fdi/residuals") >= 2
                           and matched("fdi_classifier_node", "fdi/fault") >= 1
                           and node.count_publishers("fdi/fault") >= 1, timeout=60), \
-        ([p.stderr.read() for p in fdi if p.poll() is not None], statuses)
+        ([p.stderr.read() for p in fdi if p.poll() is not None], matched.statuses)
     ros.spin_for(0.5)
     sim = procs.start([ament.resolve_executable("gt_sim_node", "gt_sim_node"), *ns,
                        *deep("gt_sim_node"), "-p",
@@ -152,7 +145,7 @@ def test_installed_executables_as_processes(ros, procs):
     ros.spin_until(lambda: len(col.iso) >= 2000, timeout=60)  # the last ones on their way
     assert [m.sample for m in col.iso] == list(range(2000)), (
         f"{len(col.iso)} of 2000 decisions arrived; residuals: {len(col.res)}, the first of "
-        f"sample {col.res[0].sample if col.res else None}; statuses: {statuses}")
+        f"sample {col.res[0].sample if col.res else None}; statuses: {matched.statuses}")
     iso = np.array([m.fault for m in col.iso])
     det = np.array([m.detected for m in col.iso])
     decided = det & (iso != UNKNOWN)

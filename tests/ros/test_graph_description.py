@@ -14,14 +14,12 @@ from pathlib import Path
 
 import pytest
 import yaml
-from diagnostic_msgs.msg import DiagnosticArray
 from gt_fdi_msgs.msg import FaultIsolation, GasTurbineMeasurement
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from gt_fdi import FAULT_LABELS, ament, launch
 from gt_fdi.commands import demo
 from gt_fdi.graph import GRAPH, GraphArgumentError, shipped_params_file
-from gt_fdi_ros.diagnostics import matched_outputs
 
 ROOT = Path(__file__).resolve().parents[2]
 SOURCE_YAML = ROOT / "gt_fdi_bringup" / "config" / "gt_fdi.yaml"
@@ -110,19 +108,17 @@ def test_one_process_graph_runs_a_scenario_and_exits(ros, procs, tmp_path):
     short.write_text('name = "short"\nseed = 4\nduration = 150\n[profile]\ntype = "constant"\n'
                      'value = 1.1\n[fault]\ntype = "f2"\ninception = 60\nramp = 20\n')
     io = ros.node("collector")
-    got, matched = [], {}
+    got, matched = [], ros.output_matches(io)
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     io.create_subscription(FaultIsolation, "fdi/fault", got.append, qos)
-    io.create_subscription(DiagnosticArray, "/diagnostics", lambda m: matched.update(
-        {st.name: matched_outputs(st) for st in m.status}), 50)
     exe = ament.resolve_executable("gt_fdi_bringup", "graph")
     p = procs.start([exe, "--ros-args", "--params-file", SOURCE_YAML, "-r", f"__ns:={ros.ns}",
                      "-p", f"scenario:={short}", "-p", "speed:=10.0", "-p",
                      "exit_on_end:=true", "-p", "wait_for_subscribers:=2"])
     # the simulator holds its first sample for a second gt/measurements subscriber: this
     # node's, made once the classifier reports its fdi/fault publisher matched to this node
-    assert ros.spin_until(lambda: matched.get(f"{ros.ns}/fdi_classifier_node", {}).get(
-        f"{ros.ns}/fdi/fault", 0) >= 1 or p.poll() is not None, timeout=120), matched
+    assert ros.spin_until(lambda: matched("fdi_classifier_node", "fdi/fault") >= 1
+                          or p.poll() is not None, timeout=120), matched.statuses
     io.create_subscription(GasTurbineMeasurement, "gt/measurements", lambda m: None, qos)
     ros.spin_until(lambda: p.poll() is not None, timeout=180)
     out, err = p.communicate(timeout=30)

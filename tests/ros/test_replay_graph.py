@@ -14,7 +14,6 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from gt_fdi import ament
 from gt_fdi.bag import BagReader
 from gt_fdi.paths import project_root
-from gt_fdi_ros.diagnostics import SUBSCRIBERS_KEY
 
 QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
 BAG = project_root() / "bags" / "f1_compressor_contamination.mcap"
@@ -36,14 +35,10 @@ def test_replay_through_the_live_graph_loses_nothing(ros, procs):
     ns = ["--ros-args", "-r", f"__ns:={ros.ns}", "-p", "use_sim_time:=true"]
     for pkg in ("fdi_classifier_node", "fdi_residual_node"):
         procs.start([ament.resolve_executable(pkg, pkg), *ns])
-    res, cls = f"{ros.ns}/fdi_residual_node", f"{ros.ns}/fdi_classifier_node"
-
-    def matched(name: str, topic: str) -> int:  # the publisher's own count (its status)
-        return int(diag.get(name, {}).get(SUBSCRIBERS_KEY.format(topic=f"{ros.ns}/{topic}"), 0))
-
+    matched = ros.output_matches(node)  # each publisher's own count (its status)
     # the replay waits for its own subscriber; the FDI outputs must have matched theirs too
-    assert ros.spin_until(lambda: matched(res, "fdi/residuals") >= 1
-                          and matched(cls, "fdi/fault") >= 1
+    assert ros.spin_until(lambda: matched("fdi_residual_node", "fdi/residuals") >= 1
+                          and matched("fdi_classifier_node", "fdi/fault") >= 1
                           and node.count_subscribers("gt/measurements") >= 1, timeout=90), diag
     gt_fdi = Path(sys.executable).parent / "gt-fdi"
     rep = procs.start([gt_fdi, "replay", BAG, "--rate", str(RATE), "--topics", RECORDED,
@@ -52,6 +47,7 @@ def test_replay_through_the_live_graph_loses_nothing(ros, procs):
     assert ros.spin_until(lambda: len(got) >= n or rep.poll() not in (None, 0), timeout=120)
     assert rep.wait(timeout=30) == 0, rep.stderr.read()
     assert [m.sample for m in got] == list(range(n))
+    res, cls = f"{ros.ns}/fdi_residual_node", f"{ros.ns}/fdi_classifier_node"
     assert ros.spin_until(lambda: diag.get(cls, {}).get("received") == str(n), timeout=10)
     for name in (res, cls):
         assert diag[name]["lost"] == "0" and diag[name]["gaps"] == "0", diag[name]
